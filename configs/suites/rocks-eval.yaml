@@ -1,0 +1,6 @@
+# Evaluation suite: 100 generated rock fields with the default parameters.
+# Seeds lie in the evaluation range [2e9, 2.1e9); training draws map seeds below 1e9.
+name: rocks-eval
+family: rocks
+seeds: {start: 2000000000, count: 100}
+params: {}

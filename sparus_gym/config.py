@@ -1,0 +1,420 @@
+"""Typed configuration of :class:`~sparus_gym.envs.sparus_msis.SparusMSISEnv`.
+
+One frozen dataclass per component, with units in the field comments and validation in
+``__post_init__``. :func:`make_config` merges nested dictionaries (from ``gym.make`` keyword
+arguments, ``config={...}`` or a YAML file) into the defaults and rejects unknown keys by name.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any, TypeVar, get_type_hints
+
+import yaml
+
+__all__ = [
+    "ConfigError",
+    "CurrentConfig",
+    "DetectorConfig",
+    "EnvConfig",
+    "MemoryConfig",
+    "NavigationConfig",
+    "ObservationConfig",
+    "RewardConfig",
+    "SonarConfig",
+    "VehicleConfig",
+    "config_to_dict",
+    "load_config",
+    "make_config",
+]
+
+
+class ConfigError(ValueError):
+    """A configuration value or key is invalid."""
+
+
+def _positive(name: str, value: float) -> None:
+    if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
+        raise ConfigError(f"{name} must be a positive finite number, got {value!r}")
+
+
+def _non_negative(name: str, value: float) -> None:
+    if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):
+        raise ConfigError(f"{name} must be a non-negative finite number, got {value!r}")
+
+
+def _choice(name: str, value: str, choices: tuple[str, ...]) -> None:
+    if value not in choices:
+        raise ConfigError(f"{name} must be one of {list(choices)}, got {value!r}")
+
+
+@dataclass(frozen=True)
+class VehicleConfig:
+    """Sparus II 3-DOF model (surge, sway, yaw); values from ``msis-sparus-physics.md`` §4."""
+
+    length: float = 1.6  # hull length [m]
+    diameter: float = 0.23  # hull diameter [m]
+    mass_surge: float = 54.1  # rigid-body + added mass in surge [kg]
+    mass_sway: float = 122.4  # rigid-body + added mass in sway [kg]
+    inertia_yaw: float = 26.7  # rigid-body + added inertia in yaw [kg m^2]
+    damping_linear: tuple[float, float, float] = (3.0, 15.0, 3.0)  # X_u, Y_v [N s/m], N_r [N m s/rad]
+    damping_quadratic: tuple[float, float, float] = (36.4, 96.0, 19.0)  # X_uu, Y_vv [N s²/m²], N_rr
+    thrust_forward: float = 30.0  # maximum forward thrust of each horizontal thruster [N]
+    thrust_reverse: float = 12.6  # maximum reverse thrust of each thruster [N] (0.42 of forward)
+    thruster_arm: float = 0.17  # lateral offset of each horizontal thruster [m]
+    thruster_time_constant: float = 0.8  # first-order thruster lag [s]
+    max_surge: float = 1.0  # surge set-point for action +1 [m/s]
+    max_reverse: float = 0.2  # surge set-point for action -1 [m/s] (backwards)
+    max_yaw_rate: float = 0.5  # yaw-rate set-point for action ±1 [rad/s]
+    surge_gains: tuple[float, float] = (60.0, 10.0)  # PI gains of the surge-velocity loop [N/(m/s)], [N/m]
+    yaw_gains: tuple[float, float] = (30.0, 5.0)  # PI gains of the yaw-rate loop [N m/(rad/s)], [N m/rad]
+    sonar_mount: float = 0.7  # sonar head ahead of the vehicle centre [m] (thesis URDF)
+
+    def __post_init__(self) -> None:
+        for f in ("length", "diameter", "mass_surge", "mass_sway", "inertia_yaw", "thrust_forward",
+                  "thruster_arm", "thruster_time_constant", "max_surge", "max_yaw_rate"):
+            _positive(f"vehicle.{f}", getattr(self, f))
+        _non_negative("vehicle.thrust_reverse", self.thrust_reverse)
+        _non_negative("vehicle.max_reverse", self.max_reverse)
+        _non_negative("vehicle.sonar_mount", self.sonar_mount)
+        if self.diameter >= self.length:
+            raise ConfigError("vehicle.diameter must be smaller than vehicle.length")
+        for name in ("damping_linear", "damping_quadratic"):
+            values = getattr(self, name)
+            if len(values) != 3:
+                raise ConfigError(f"vehicle.{name} needs 3 values (surge, sway, yaw), got {values!r}")
+            for v in values:
+                _non_negative(f"vehicle.{name}", v)
+        for name in ("surge_gains", "yaw_gains"):
+            values = getattr(self, name)
+            if len(values) != 2:
+                raise ConfigError(f"vehicle.{name} needs 2 values (kp, ki), got {values!r}")
+            for v in values:
+                _non_negative(f"vehicle.{name}", v)
+        top_speed = _steady_speed(2 * self.thrust_forward, self.damping_linear[0], self.damping_quadratic[0])
+        if self.max_surge > top_speed:
+            raise ConfigError(
+                f"vehicle.max_surge={self.max_surge} m/s exceeds the top speed {top_speed:.2f} m/s "
+                "that two thrusters can hold against the surge damping"
+            )
+
+    @property
+    def hull_radius(self) -> float:
+        """Half the hull diameter [m]."""
+        return self.diameter / 2
+
+
+def _steady_speed(force: float, linear: float, quadratic: float) -> float:
+    """Speed at which ``linear * u + quadratic * u**2`` equals ``force``."""
+    if quadratic == 0:
+        return force / linear if linear > 0 else math.inf
+    return (-linear + math.sqrt(linear**2 + 4 * quadratic * force)) / (2 * quadratic)
+
+
+@dataclass(frozen=True)
+class SonarConfig:
+    """Mechanically scanned imaging sonar (Tritech Miniking); defaults from the thesis's Table 4.1."""
+
+    range: float = 50.0  # maximum range [m] (thesis ρ_max)
+    bins: int = 100  # range bins per ping (0.5 m bins at 50 m)
+    range_min: float = 0.5  # blanking range: bins closer than this read 0 [m]
+    beam_width: float = 3.0  # horizontal beam width, -3 dB two-way [deg] (thesis α)
+    beam_height: float = 40.0  # vertical aperture [deg] (thesis γ)
+    step: float = 1.8  # mechanical step between pings [deg] (thesis β); Miniking: 0.225/0.45/0.9/1.8
+    scan: str = "sector"  # "sector" (ping-pong between the limits) or "continuous" (360°)
+    sector: tuple[float, float] = (-59.4, 59.4)  # sector limits, relative to the bow [deg]
+    sub_rays: int = 7  # horizontal sub-rays across the beam width (0.44 m apart at 50 m)
+    sound_speed: float = 1500.0  # [m/s]
+    ping_overhead: float = 0.1  # ping period = (1 + overhead) * 2R/c + motor_step_time
+    motor_step_time: float = 0.00025  # [s]
+    intensity_model: str = "physical"  # "physical" or "thesis"
+    # physical model
+    absorption: float = 0.2  # absorption at 675 kHz in sea water [dB/m] (one way)
+    backscatter_obstacle: float = -20.0  # Lambert backscatter strength μ of rock/concrete [dB]
+    backscatter_seabed: float = -30.0  # Lambert backscatter strength μ of the sandy seabed [dB]
+    tvg_spreading: float = 20.0  # time-varied gain k in k·log10(r) + 2αr [dB]
+    speckle_looks: float = 4.0  # Gamma(L, 1/L) speckle on echo intensity (L=1: exponential)
+    noise_level: float = -104.0  # noise floor before TVG, referred to 1 m [dB]; grows with range after TVG
+    ad_low: float = -62.0  # level mapped to intensity 0 [dB]
+    ad_span: float = 45.0  # level span mapped to 0..255 [dB]
+
+    def __post_init__(self) -> None:
+        for f in ("range", "beam_width", "beam_height", "step", "sound_speed", "speckle_looks", "ad_span"):
+            _positive(f"sonar.{f}", getattr(self, f))
+        for f in ("range_min", "ping_overhead", "motor_step_time", "absorption", "tvg_spreading"):
+            _non_negative(f"sonar.{f}", getattr(self, f))
+        if not isinstance(self.bins, int) or isinstance(self.bins, bool) or self.bins < 2:
+            raise ConfigError(f"sonar.bins must be an integer >= 2, got {self.bins!r}")
+        if not isinstance(self.sub_rays, int) or isinstance(self.sub_rays, bool) or self.sub_rays < 1:
+            raise ConfigError(f"sonar.sub_rays must be a positive integer, got {self.sub_rays!r}")
+        if self.range_min >= self.range:
+            raise ConfigError(f"sonar.range_min ({self.range_min}) must be below sonar.range ({self.range})")
+        if self.beam_height >= 180:
+            raise ConfigError(f"sonar.beam_height must be below 180 deg, got {self.beam_height}")
+        _choice("sonar.scan", self.scan, ("sector", "continuous"))
+        _choice("sonar.intensity_model", self.intensity_model, ("physical", "thesis"))
+        if self.scan == "continuous":
+            _whole_steps("360 deg (continuous scan)", 360.0, self.step)
+        else:
+            left, right = self.sector
+            if not -180 <= left < right <= 180:
+                raise ConfigError(f"sonar.sector must satisfy -180 <= left < right <= 180, got {self.sector!r}")
+            _whole_steps(f"the sector {list(self.sector)}", right - left, self.step)
+
+    @property
+    def bin_length(self) -> float:
+        """Length of one range bin [m]."""
+        return self.range / self.bins
+
+    @property
+    def ping_period(self) -> float:
+        """Time between pings [s]: two-way travel time over the range plus overheads."""
+        return (1 + self.ping_overhead) * 2 * self.range / self.sound_speed + self.motor_step_time
+
+    @property
+    def head_angles(self) -> tuple[float, ...]:
+        """Head positions of one sweep, relative to the bow [rad]."""
+        if self.scan == "continuous":
+            n = round(360.0 / self.step)
+            return tuple(math.radians(-180.0 + i * self.step) for i in range(n))
+        n = round((self.sector[1] - self.sector[0]) / self.step) + 1
+        return tuple(math.radians(self.sector[0] + i * self.step) for i in range(n))
+
+
+def _whole_steps(what: str, width: float, step: float) -> None:
+    n = width / step
+    if abs(n - round(n)) > 1e-6 or round(n) < 1:
+        raise ConfigError(
+            f"sonar.step={step} deg does not divide {what} ({width:g} deg = {n:.3f} steps); "
+            "the head moves in whole steps"
+        )
+
+
+@dataclass(frozen=True)
+class DetectorConfig:
+    """Obstacle detector on each sonar beam."""
+
+    type: str = "thesis"  # "thesis" (peak followed by a shadow) or "threshold" (threshold and group)
+    min_height: int = 110  # thesis: minimum peak intensity (detect_peaks mph) [0..255]
+    min_distance: int = 2  # thesis: minimum separation between peaks (detect_peaks mpd) [bins]
+    shadow_level: int = 0  # thesis: bins at or below this intensity are shadow [0..255]
+    shadow_bins: int = 2  # thesis: a shadow is at least this many consecutive bins
+    threshold: int = 110  # threshold detector: bins above this are echoes [0..255]
+    gap_bins: int = 3  # threshold detector: a group ends after this many bins below threshold
+    min_range: float = 1.0  # both: ignore echoes closer than this (ring-down) [m]
+
+    def __post_init__(self) -> None:
+        _choice("detector.type", self.type, ("thesis", "threshold"))
+        for f in ("min_height", "shadow_level", "threshold"):
+            v = getattr(self, f)
+            if not isinstance(v, int) or isinstance(v, bool) or not 0 <= v <= 255:
+                raise ConfigError(f"detector.{f} must be an integer in [0, 255], got {v!r}")
+        for f in ("min_distance", "shadow_bins", "gap_bins"):
+            v = getattr(self, f)
+            if not isinstance(v, int) or isinstance(v, bool) or v < 1:
+                raise ConfigError(f"detector.{f} must be a positive integer, got {v!r}")
+        _non_negative("detector.min_range", self.min_range)
+
+
+@dataclass(frozen=True)
+class MemoryConfig:
+    """Memory of detections, kept in the dead-reckoned frame."""
+
+    lifetime: float = 30.0  # a detection is forgotten after this long [s]
+    capacity: int = 1024  # most detections kept (oldest dropped first)
+
+    def __post_init__(self) -> None:
+        _positive("memory.lifetime", self.lifetime)
+        if not isinstance(self.capacity, int) or self.capacity < 1:
+            raise ConfigError(f"memory.capacity must be a positive integer, got {self.capacity!r}")
+
+
+@dataclass(frozen=True)
+class NavigationConfig:
+    """Dead reckoning from a DVL (ground velocity) and an AHRS (heading)."""
+
+    drift: float = 0.01  # RMS position error per distance travelled (0.01 = 1 %); 0 disables drift
+    velocity_noise: float = 0.0015  # DVL white noise [m/s] (Stonefish Sparus II model)
+
+    def __post_init__(self) -> None:
+        _non_negative("navigation.drift", self.drift)
+        _non_negative("navigation.velocity_noise", self.velocity_noise)
+
+
+@dataclass(frozen=True)
+class CurrentConfig:
+    """Ocean current: uniform mean plus a slow first-order Gauss–Markov variation."""
+
+    speed: float | None = None  # mean speed [m/s]; None: the map's current, else 0.1 m/s
+    direction: float | None = None  # direction the water flows to [deg]; None: the map's, else random
+    speed_sigma: float = 0.02  # stationary standard deviation of the speed variation [m/s]
+    direction_sigma: float = 10.0  # stationary standard deviation of the direction variation [deg]
+    time_constant: float = 120.0  # correlation time of the variation [s]
+
+    def __post_init__(self) -> None:
+        if self.speed is not None:
+            _non_negative("current.speed", self.speed)
+        if self.direction is not None and not math.isfinite(self.direction):
+            raise ConfigError(f"current.direction must be finite, got {self.direction!r}")
+        _non_negative("current.speed_sigma", self.speed_sigma)
+        _non_negative("current.direction_sigma", self.direction_sigma)
+        _positive("current.time_constant", self.time_constant)
+
+
+@dataclass(frozen=True)
+class ObservationConfig:
+    """Layout of the observation (see the env card)."""
+
+    sectors: int = 24  # bearing sectors around the vehicle in the ``sectors`` mode
+    max_detections: int = 128  # padded length of the detection list in the ``dict`` mode
+    goal_scale: float = 100.0  # goal distance is divided by this and clipped to 1 [m]
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.sectors, int) or self.sectors < 4:
+            raise ConfigError(f"observation.sectors must be an integer >= 4, got {self.sectors!r}")
+        if not isinstance(self.max_detections, int) or self.max_detections < 1:
+            raise ConfigError(f"observation.max_detections must be a positive integer, got {self.max_detections!r}")
+        _positive("observation.goal_scale", self.goal_scale)
+
+
+@dataclass(frozen=True)
+class RewardConfig:
+    """Reward terms; each is reported in ``info["rewards"]``."""
+
+    progress: float = 1.0  # per metre of true distance gained towards the goal
+    success: float = 50.0  # on reaching the goal
+    collision: float = -50.0  # on touching a collidable obstacle or leaving the map
+    time: float = -0.1  # per second
+    proximity: float = -1.0  # per second, times (1 - clearance / proximity_distance)²
+    proximity_distance: float = 3.0  # true clearance below which the proximity penalty applies [m]
+    safety_distance: float = 1.0  # ``info["cost"]`` is 1 when the true clearance is below this [m]
+
+    def __post_init__(self) -> None:
+        for f in ("progress", "success", "collision", "time", "proximity"):
+            v = getattr(self, f)
+            if not isinstance(v, int | float) or not math.isfinite(v):
+                raise ConfigError(f"reward.{f} must be a finite number, got {v!r}")
+        _positive("reward.proximity_distance", self.proximity_distance)
+        _non_negative("reward.safety_distance", self.safety_distance)
+
+
+@dataclass(frozen=True)
+class EnvConfig:
+    """Everything :class:`SparusMSISEnv` needs; see the env card for the meaning of each part."""
+
+    map: str = "random"  # "random" (rocks or columns), "rocks", "columns", a shipped map name or a YAML path
+    map_params: dict[str, Any] = field(default_factory=dict)  # generator parameters for rocks/columns
+    obs_mode: str = "sectors"  # "sectors", "image" or "dict"
+    control_period: float = 0.5  # time between agent actions [s]
+    physics_period: float = 0.1  # vehicle controller and physics step [s] (COLA2 runs at 10 Hz)
+    vehicle: VehicleConfig = field(default_factory=VehicleConfig)
+    sonar: SonarConfig = field(default_factory=SonarConfig)
+    detector: DetectorConfig = field(default_factory=DetectorConfig)
+    memory: MemoryConfig = field(default_factory=MemoryConfig)
+    navigation: NavigationConfig = field(default_factory=NavigationConfig)
+    current: CurrentConfig = field(default_factory=CurrentConfig)
+    observation: ObservationConfig = field(default_factory=ObservationConfig)
+    reward: RewardConfig = field(default_factory=RewardConfig)
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.map, str) or not self.map:
+            raise ConfigError(f"map must be a non-empty string, got {self.map!r}")
+        _choice("obs_mode", self.obs_mode, ("sectors", "image", "dict"))
+        _positive("control_period", self.control_period)
+        _positive("physics_period", self.physics_period)
+        n = self.control_period / self.physics_period
+        if abs(n - round(n)) > 1e-6:
+            raise ConfigError(
+                f"control_period ({self.control_period} s) must be a whole multiple of "
+                f"physics_period ({self.physics_period} s)"
+            )
+        if not isinstance(self.map_params, dict):
+            raise ConfigError(f"map_params must be a mapping, got {self.map_params!r}")
+
+    @property
+    def substeps(self) -> int:
+        """Physics steps per agent step."""
+        return round(self.control_period / self.physics_period)
+
+
+T = TypeVar("T")
+
+
+def _build(cls: type[T], values: dict[str, Any], path: str) -> T:
+    """Build dataclass ``cls`` from ``values``, recursing into nested dataclasses."""
+    if not isinstance(values, dict):
+        raise ConfigError(f"{path or 'config'} must be a mapping, got {values!r}")
+    hints = get_type_hints(cls)
+    names = {f.name for f in fields(cls)}  # type: ignore[arg-type]
+    unknown = sorted(set(values) - names)
+    if unknown:
+        where = f" in {path}" if path else ""
+        raise ConfigError(f"unknown config key {unknown[0]!r}{where}; valid keys: {sorted(names)}")
+    kwargs: dict[str, Any] = {}
+    for key, value in values.items():
+        sub = hints[key]
+        if dataclasses.is_dataclass(sub):
+            kwargs[key] = _build(sub, value, f"{path}.{key}" if path else key)  # type: ignore[arg-type]
+        elif isinstance(value, list):
+            kwargs[key] = tuple(value)
+        else:
+            kwargs[key] = value
+    try:
+        return cls(**kwargs)
+    except TypeError as exc:  # e.g. comparing a string with a number in validation
+        raise ConfigError(f"{path or 'config'}: {exc}") from exc
+
+
+def config_to_dict(config: Any) -> dict[str, Any]:
+    """Plain, YAML-ready dictionary of a config dataclass (tuples become lists)."""
+
+    def plain(v: Any) -> Any:
+        if isinstance(v, tuple | list):
+            return [plain(x) for x in v]
+        if isinstance(v, dict):
+            return {k: plain(x) for k, x in v.items()}
+        return v
+
+    return {k: plain(v) for k, v in dataclasses.asdict(config).items()}
+
+
+def _merge(base: dict[str, Any], override: dict[str, Any]) -> dict[str, Any]:
+    out = dict(base)
+    for k, v in override.items():
+        if isinstance(v, dict) and isinstance(out.get(k), dict) and k != "map_params":
+            out[k] = _merge(out[k], v)
+        else:
+            out[k] = v
+    return out
+
+
+def make_config(config: EnvConfig | dict[str, Any] | None = None, **overrides: Any) -> EnvConfig:
+    """Merge ``config`` and keyword ``overrides`` (applied last) into the defaults and validate.
+
+    Nested parts are given as dictionaries, e.g. ``make_config(sonar={"range": 30.0})``.
+    """
+    if isinstance(config, EnvConfig):
+        base = config_to_dict(config)
+    elif config is None:
+        base = {}
+    elif isinstance(config, dict):
+        base = config
+    else:
+        raise ConfigError(f"config must be a mapping or an EnvConfig, got {type(config).__name__}")
+    return _build(EnvConfig, _merge(base, overrides), "")
+
+
+def load_config(path: str | Path) -> EnvConfig:
+    """Load an env config from a YAML file of (partial) overrides."""
+    path = Path(path)
+    try:
+        data = yaml.safe_load(path.read_text()) or {}
+    except (OSError, yaml.YAMLError) as exc:
+        raise ConfigError(f"{path}: cannot read env config: {exc}") from exc
+    try:
+        return make_config(data)
+    except ConfigError as exc:
+        raise ConfigError(f"{path}: {exc}") from exc

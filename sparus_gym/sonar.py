@@ -1,0 +1,237 @@
+"""Mechanically scanned imaging sonar (MSIS) in 2.5D: head scheduling, beam ensonification, intensity.
+
+The vehicle moves in a horizontal plane at ``altitude`` above a flat seabed; obstacles are vertical
+prisms with a height. Each ping fans ``sub_rays`` horizontal rays across the beam width. Along each
+ray the vertical aperture is treated exactly rather than by sampling elevations: an obstacle's face
+is hit by the elevations that reach it below its top and above the seabed and above whatever blocks
+lower rays in front of it; a low obstacle's flat top catches the next elevations; the seabed returns
+at every slant range ``r`` whose depression ``asin(altitude / r)`` is inside the aperture and not
+shadowed. Each surface patch returns over its slant-range interval with the mean ``cos(incidence)``
+of the patch, so shadows and the seabed onset at ``altitude / sin(aperture / 2)`` fall out of the
+geometry.
+
+Two intensity models turn the ensonified surfaces into 8-bit bins:
+
+* ``thesis`` — the mean of ``sin(grazing) = cos(incidence)`` over the surfaces returning in a bin,
+  scaled to 0–255, as the thesis computed it (its chapter 4.2), with its bugs fixed: incidence from
+  the true surface normal instead of sorted ranges, and no cosine-rule sign error.
+* ``physical`` — Lambert backscatter ``μ cos²θ`` per unit area (``μ cos θ`` per unit solid angle),
+  a two-way Gaussian beam pattern, spreading and absorption loss, speckle, an additive noise floor,
+  then time-varied gain and the device's dB-to-byte mapping.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .config import SonarConfig
+from .geometry import ObstacleSet, RayHits
+
+__all__ = ["Pings", "Sonar", "SonarHead"]
+
+_FOUR_LN2 = 4.0 * math.log(2.0)
+
+
+class SonarHead:
+    """Schedule of pings: when each happens and where the head points, on the sonar's own clock.
+
+    Pings are numbered from the episode start; ping ``k`` happens at ``(k + phase) * ping_period``.
+    In ``sector`` mode the head ping-pongs between the limits; in ``continuous`` mode it wraps.
+
+    Args:
+        config: Sonar configuration.
+        start_index: Head position of ping 0 within one sweep cycle (see :attr:`cycle`).
+    """
+
+    def __init__(self, config: SonarConfig, start_index: int = 0) -> None:
+        self.angles = np.array(config.head_angles)
+        self.period = config.ping_period
+        n = len(self.angles)
+        self.continuous = config.scan == "continuous"
+        self.cycle = n if self.continuous or n == 1 else 2 * (n - 1)
+        self.start_index = start_index % self.cycle
+        self.next_ping = 0
+
+    def index(self, k: np.ndarray) -> np.ndarray:
+        """Head position index of pings ``k``."""
+        m = (k + self.start_index) % self.cycle
+        if self.continuous:
+            return m
+        n = len(self.angles)
+        return np.where(m < n, m, self.cycle - m)
+
+    def take(self, until: float) -> tuple[np.ndarray, np.ndarray]:
+        """Pings due up to time ``until`` [s] not yet taken: their times and head position indices."""
+        last = math.floor(until / self.period + 1e-9)
+        k = np.arange(self.next_ping, last + 1)
+        self.next_ping = max(self.next_ping, last + 1)
+        return k * self.period, self.index(k)
+
+
+@dataclass(frozen=True)
+class Pings:
+    """One batch of pings (beams). Arrays have a leading axis of length ``P``."""
+
+    time: np.ndarray  # [s]
+    head: np.ndarray  # head position index into ``SonarHead.angles``
+    angle: np.ndarray  # head angle relative to the bow [rad]
+    pose_true: np.ndarray  # (P, 3) true vehicle pose x, y, yaw at the ping
+    pose_est: np.ndarray  # (P, 3) dead-reckoned pose at the ping
+    intensity: np.ndarray  # (P, bins) uint8 echo intensities
+
+    def __len__(self) -> int:
+        return len(self.time)
+
+
+class Sonar:
+    """Ensonifies beams against the true map and turns the echoes into 8-bit intensities.
+
+    Args:
+        config: Sonar configuration.
+        obstacles: Obstacles of the true map.
+        altitude: Sonar height above the flat seabed [m].
+    """
+
+    def __init__(self, config: SonarConfig, obstacles: ObstacleSet, altitude: float) -> None:
+        self.config = config
+        self.obstacles = obstacles
+        self.altitude = altitude
+        self.half_aperture = math.radians(config.beam_height) / 2
+        width = math.radians(config.beam_width)
+        k = config.sub_rays
+        self.offsets = np.linspace(-width / 2, width / 2, k) if k > 1 else np.zeros(1)
+        self.edges = np.linspace(0.0, config.range, config.bins + 1)
+        self.centres = 0.5 * (self.edges[1:] + self.edges[:-1])
+        self.blanked = self.centres < config.range_min
+        self.physical = config.intensity_model == "physical"
+        if self.physical:
+            self.h_weight = np.exp(-_FOUR_LN2 * (self.offsets / width) ** 2)
+            self.mu_obstacle = 10 ** (config.backscatter_obstacle / 10)
+            self.mu_seabed = 10 ** (config.backscatter_seabed / 10)
+        else:
+            self.h_weight = np.ones(k)
+            self.mu_obstacle = self.mu_seabed = 1.0
+        self.h_weight = self.h_weight / self.h_weight.sum()
+        r = self.centres
+        two_way_absorption = 2 * config.absorption * r
+        # Spreading of an extended surface sampled per unit solid angle is 1/r² (20 log r) two-way.
+        self.loss = 10 ** (-(20 * np.log10(r) + two_way_absorption) / 10)
+        self.tvg_db = config.tvg_spreading * np.log10(r) + two_way_absorption
+        self.noise = 10 ** (config.noise_level / 10)
+        self._seabed = self._seabed_terms()
+        self._open_echo = self._seabed[2] * self._seabed[3]
+        self._open_area = self._seabed[2]
+
+    def _vertical_weight(self, elevation: np.ndarray) -> np.ndarray:
+        if not self.physical:
+            return np.ones_like(elevation)
+        return np.exp(-_FOUR_LN2 * (elevation / (2 * self.half_aperture)) ** 2)
+
+    def _seabed_terms(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Per-bin seabed geometry, fixed for a given altitude: depression, horizontal range, weights."""
+        h, a = self.altitude, self.half_aperture
+
+        def elevation(r: np.ndarray) -> np.ndarray:
+            return -np.arcsin(np.clip(h / np.maximum(r, 1e-9), 0.0, 1.0))
+
+        e_edges = np.maximum(elevation(self.edges), -a)
+        span = np.diff(e_edges)  # angular measure of the seabed annulus of each bin
+        e = elevation(self.centres)
+        visible = (span > 0) & (self.centres > h)
+        horizontal = np.sqrt(np.maximum(self.centres**2 - h**2, 0.0))
+        weight = np.where(visible, span * self._vertical_weight(e) * self.mu_seabed, 0.0)
+        cos_inc = np.where(visible, h / np.maximum(self.centres, 1e-9), 0.0)
+        return e, horizontal, weight, cos_inc
+
+    def ping(self, origins: np.ndarray, bearings: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        """Intensities of pings from sonar positions ``origins`` (P, 2) along world ``bearings`` (P,).
+
+        Returns:
+            ``(P, bins)`` uint8 intensities.
+        """
+        p, k = len(origins), len(self.offsets)
+        angles = (bearings[:, None] + self.offsets[None, :]).ravel()
+        hits = self.obstacles.cast(np.repeat(origins, k, axis=0), angles, self.config.range)
+        # Open seabed everywhere, then what the obstacles hide and what they return themselves.
+        echo, area = self._open_echo, self._open_area
+        if hits is not None:
+            d_echo, d_area = self._obstacle_terms(hits, p)
+            echo = echo + d_echo
+            area = area + d_area
+        else:
+            echo = np.broadcast_to(echo, (p, len(echo)))
+        if self.physical:
+            return self._physical(echo, rng)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            level = np.where(area > 1e-12, echo / area, 0.0)
+        out = (255 * np.minimum(level, 1.0)).astype(np.uint8)
+        out[:, self.blanked] = 0
+        return out
+
+    def _obstacle_terms(self, hits: RayHits, n_pings: int) -> tuple[np.ndarray, np.ndarray]:
+        """Change to each ping's Σ weight·cos(incidence) and Σ weight caused by the obstacles."""
+        h, a = self.altitude, self.half_aperture
+        seabed_e, seabed_d, seabed_w, seabed_cos = self._seabed
+        k = len(self.offsets)
+        d_in, d_out, height = hits.t_in, hits.t_out, hits.height
+        hit = np.isfinite(d_in)
+        d_in_safe = np.where(hit, d_in, 1.0)
+        rise = height - h
+        low = rise < 0
+        top_far = np.arctan2(rise, np.where(hit, d_out, 1.0))  # elevation grazing the far edge of a low top
+        top_near = np.arctan2(rise, d_in_safe)  # elevation grazing the near edge of the top
+        # Elevations at or below `block` are stopped by this obstacle for everything behind it.
+        block = np.where(hit, np.where(low, top_far, top_near), -a)
+        prev = np.maximum.accumulate(np.concatenate([np.full((len(block), 1), -a), block[:, :-1]], axis=1), axis=1)
+
+        # Vertical face at the entry point, between the seabed, the top and what blocks in front.
+        f_lo = np.maximum(prev, np.arctan2(-h, d_in_safe))
+        f_hi = np.minimum(top_near, a)
+        f_w = np.where(hit, np.maximum(f_hi - f_lo, 0.0), 0.0)
+        f_mid = 0.5 * (f_lo + f_hi)
+        f_near = d_in_safe / np.cos(np.clip(0.0, f_lo, f_hi))
+        f_far = d_in_safe / np.cos(np.maximum(np.abs(f_lo), np.abs(f_hi)))
+        f_cos = np.cos(f_mid) * hits.cos_incidence
+        # Flat top of a low obstacle, seen from above.
+        t_lo = np.maximum(prev, top_near)
+        t_hi = np.minimum(top_far, a)
+        t_w = np.where(hit & low, np.maximum(t_hi - t_lo, 0.0), 0.0)
+        t_mid = 0.5 * (t_lo + t_hi)
+        drop = np.maximum(-rise, 1e-9)
+        t_near = drop / np.maximum(np.sin(-t_lo), 1e-9)
+        t_far = drop / np.maximum(np.sin(-t_hi), 1e-9)
+        t_cos = np.sin(np.maximum(-t_mid, 0.0))
+
+        # Only patches that return something are spread over their slant-range interval.
+        weight = np.concatenate([f_w * self._vertical_weight(f_mid), t_w * self._vertical_weight(t_mid)], axis=1)
+        row, col = np.nonzero(weight > 0)
+        r_a = np.concatenate([f_near, t_near], axis=1)[row, col]
+        r_b = np.concatenate([f_far, t_far], axis=1)[row, col]
+        w = weight[row, col] * self.mu_obstacle * self.h_weight[hits.ray[row] % k]
+        c = np.concatenate([f_cos, t_cos], axis=1)[row, col]
+        cum = np.minimum(np.maximum((self.edges - r_a[:, None]) / (r_b - r_a + 1e-9)[:, None], 0.0), 1.0)
+        frac = np.diff(cum, axis=1)
+        to_ping = np.zeros((n_pings, len(row)))
+        to_ping[hits.ray[row] // k, np.arange(len(row))] = 1.0
+        echo = to_ping @ (frac * (w * c)[:, None])
+        area = to_ping @ (frac * w[:, None])
+
+        # Seabed hidden under an obstacle or in its shadow, removed from the open-seabed returns.
+        hidden = ((d_in[:, :, None] <= seabed_d) & (seabed_e <= block[:, :, None])).any(axis=1)
+        ray_to_ping = np.zeros((n_pings, len(hits.ray)))
+        ray_to_ping[hits.ray // k, np.arange(len(hits.ray))] = self.h_weight[hits.ray % k]
+        lost = ray_to_ping @ hidden.astype(float) * seabed_w
+        return echo - lost * seabed_cos, area - lost
+
+    def _physical(self, echo: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        looks = self.config.speckle_looks
+        speckle = rng.standard_gamma(looks, size=echo.shape, dtype=np.float32) * (1.0 / looks)
+        received = echo * speckle * self.loss + self.noise * rng.standard_exponential(size=echo.shape)
+        level = 10 * np.log10(received + 1e-30) + self.tvg_db
+        out = (level - self.config.ad_low).clip(0.0, self.config.ad_span) * (255 / self.config.ad_span)
+        out = out.astype(np.uint8)
+        out[:, self.blanked] = 0
+        return out

@@ -1,0 +1,88 @@
+"""Sparus II AUV: 3-DOF dynamics (surge, sway, yaw), thrusters and the COLA2-style velocity controller.
+
+Relative to the water, with ``ν = (u, v, r)`` in the body frame (x forward, y to port, z up):
+
+    m_u u̇ = τ_u + m_v v r − (X_u + X_uu|u|) u
+    m_v v̇ =     − m_u u r − (Y_v + Y_vv|v|) v
+    I_r ṙ = τ_r − (m_v − m_u) u v − (N_r + N_rr|r|) r
+
+The masses include added mass, so the Munk moment ``(m_v − m_u) u v`` appears; sway has no actuator,
+so a cross current drifts the vehicle. Two horizontal thrusters at ``±arm`` give ``τ_u = T_l + T_r``
+and ``τ_r = arm (T_r − T_l)``; each saturates (reverse thrust is weaker) and follows its command with
+a first-order lag. The controller turns surge-speed and yaw-rate set-points into thruster commands
+with feed-forward from the damping model plus PI feedback on the DVL and gyro readings.
+"""
+
+from __future__ import annotations
+
+import math
+
+from .config import VehicleConfig
+
+__all__ = ["SparusII"]
+
+
+class SparusII:
+    """State and dynamics of one vehicle, integrated with semi-implicit Euler at the physics rate.
+
+    Scalar maths in plain Python floats: a handful of operations per step is faster than numpy.
+
+    Args:
+        config: Vehicle parameters.
+    """
+
+    def __init__(self, config: VehicleConfig) -> None:
+        self.config = config
+        self.u = self.v = self.r = 0.0  # velocity relative to the water, body frame [m/s, m/s, rad/s]
+        self.thrust = [0.0, 0.0]  # actual thrust of the left and right thrusters [N]
+        self._integral = [0.0, 0.0]  # PI integrators of the surge and yaw loops
+
+    def setpoints(self, surge: float, yaw_rate: float) -> tuple[float, float]:
+        """Map a normalised action in [-1, 1]² to surge [m/s] and yaw-rate [rad/s] set-points."""
+        c = self.config
+        u_ref = surge * c.max_surge if surge >= 0 else surge * c.max_reverse
+        return u_ref, yaw_rate * c.max_yaw_rate
+
+    def step(self, dt: float, u_ref: float, r_ref: float, u_meas: float, r_meas: float) -> None:
+        """Advance the controller, thrusters and rigid body by ``dt`` seconds.
+
+        Args:
+            dt: Time step [s].
+            u_ref: Surge-speed set-point over ground [m/s].
+            r_ref: Yaw-rate set-point [rad/s].
+            u_meas: Measured surge speed over ground (DVL) [m/s].
+            r_meas: Measured yaw rate (gyro) [rad/s].
+        """
+        c = self.config
+        xl, yl, nl = c.damping_linear
+        xq, yq, nq = c.damping_quadratic
+        # Feed-forward from the damping model, PI on the measured error.
+        e_u, e_r = u_ref - u_meas, r_ref - r_meas
+        tau_u = (xl + xq * abs(u_ref)) * u_ref + c.surge_gains[0] * e_u + c.surge_gains[1] * self._integral[0]
+        tau_r = (nl + nq * abs(r_ref)) * r_ref + c.yaw_gains[0] * e_r + c.yaw_gains[1] * self._integral[1]
+        half_yaw = tau_r / (2 * c.thruster_arm)
+        cmd_l, cmd_r = 0.5 * tau_u - half_yaw, 0.5 * tau_u + half_yaw
+        lo, hi = -c.thrust_reverse, c.thrust_forward
+        saturated = not (lo < cmd_l < hi and lo < cmd_r < hi)
+        if not saturated:  # conditional integration: no wind-up while the thrusters saturate
+            self._integral[0] += e_u * dt
+            self._integral[1] += e_r * dt
+        cmd_l = min(max(cmd_l, lo), hi)
+        cmd_r = min(max(cmd_r, lo), hi)
+        alpha = 1.0 - math.exp(-dt / c.thruster_time_constant)
+        t_l = self.thrust[0] + alpha * (cmd_l - self.thrust[0])
+        t_r = self.thrust[1] + alpha * (cmd_r - self.thrust[1])
+        self.thrust = [t_l, t_r]
+
+        u, v, r = self.u, self.v, self.r
+        mu, mv, iz = c.mass_surge, c.mass_sway, c.inertia_yaw
+        du = (t_l + t_r + mv * v * r - (xl + xq * abs(u)) * u) / mu
+        dv = (-mu * u * r - (yl + yq * abs(v)) * v) / mv
+        dr = (c.thruster_arm * (t_r - t_l) - (mv - mu) * u * v - (nl + nq * abs(r)) * r) / iz
+        self.u, self.v, self.r = u + du * dt, v + dv * dt, r + dr * dt
+
+    @property
+    def wrench(self) -> tuple[float, float]:
+        """Surge force [N] and yaw moment [N m] of the thrusters now."""
+        t_l, t_r = self.thrust
+        return t_l + t_r, self.config.thruster_arm * (t_r - t_l)

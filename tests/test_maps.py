@@ -1,0 +1,542 @@
+"""Tests of sparus_gym.maps: data model, YAML I/O, generators, rasterisation and path metrics."""
+
+from __future__ import annotations
+
+import math
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+import yaml
+
+from sparus_gym import maps
+from sparus_gym.maps import (
+    EVAL_SEED_RANGE,
+    TRAIN_SEED_RANGE,
+    Circle,
+    Goal,
+    Map,
+    MapError,
+    Polygon,
+    Start,
+    clearance_grid,
+    generate_map,
+    is_feasible,
+    load_map,
+    load_suite,
+    make_polygon,
+    map_from_dict,
+    map_to_dict,
+    rasterize,
+    resolve_map,
+    save_map,
+    shipped_map,
+    shortest_path,
+    shortest_path_length,
+)
+
+SEEDS = range(10)
+
+
+def shoelace(points: Any) -> float:
+    p = np.asarray(points, dtype=float)
+    x, y = p[:, 0], p[:, 1]
+    return 0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
+
+
+def inside_convex(p: tuple[float, float], part: Any) -> bool:
+    """Strictly inside a counter-clockwise convex polygon."""
+    q = np.asarray(part)
+    e = np.roll(q, -1, axis=0) - q
+    return bool(np.all(e[:, 0] * (p[1] - q[:, 1]) - e[:, 1] * (p[0] - q[:, 0]) > 1e-12))
+
+
+def empty_map(obstacles: tuple = (), size: tuple[float, float] = (120.0, 60.0), **route: Any) -> Map:
+    start = route.get("start", Start(5.0, 30.0, 0.0))
+    goal = route.get("goal", Goal(110.0, 30.0, 2.0))
+    return Map("test", size, 4.0, start, goal, tuple(obstacles))
+
+
+def rect(x0: float, y0: float, x1: float, y1: float, height: float = 10.0) -> Polygon:
+    return make_polygon([(x0, y0), (x1, y0), (x1, y1), (x0, y1)], height)
+
+
+def line_clearance(m: Map, resolution: float = 0.25) -> float:
+    """Smallest clearance_grid value along the straight start→goal segment."""
+    clear = clearance_grid(m, resolution)
+    t = np.linspace(0.0, 1.0, 2000)
+    x = m.start.x + t * (m.goal.x - m.start.x)
+    y = m.start.y + t * (m.goal.y - m.start.y)
+    return float(clear[(y / resolution).astype(int), (x / resolution).astype(int)].min())
+
+
+# -- generators ----------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("family", ["rocks", "columns"])
+def test_generated_maps_are_feasible_reproducible_and_distinct(family: str) -> None:
+    generated, times = [], []
+    for seed in SEEDS:
+        t0 = time.perf_counter()
+        m = generate_map(family, seed)
+        times.append(time.perf_counter() - t0)
+        assert generate_map(family, seed) == m
+        assert is_feasible(m)
+        # The straight route must come within the feasibility clearance of a collidable obstacle.
+        assert line_clearance(m) <= 0.6
+        assert m.name == f"{family}-{seed}"
+        assert m.size == (120.0, 60.0) and m.altitude == 4.0
+        assert m.start.x == 5.0 and abs(m.start.y - 30.0) <= 2.0 and abs(m.start.heading) <= math.radians(5.0)
+        assert m.goal.x == 110.0 and abs(m.goal.y - 30.0) <= 2.0 and m.goal.radius == 2.0
+        generated.append(m)
+    assert len({m.obstacles for m in generated}) == len(generated)
+    print(f"{family}: generation {1e3 * np.mean(times):.1f} ms mean, {1e3 * max(times):.1f} ms max")
+
+
+def test_rocks_layout() -> None:
+    keel = 4.0 - maps.HULL_RADIUS
+    for seed in SEEDS:
+        m = generate_map("rocks", seed)
+        assert all(isinstance(o, Polygon) and o.parts == (o.points,) for o in m.obstacles)
+        # Blobs of one rock share its height; rock heights are continuous draws, so they tell rocks apart.
+        heights = {o.height for o in m.obstacles}
+        assert 30 <= len(heights) <= 41  # 41 rocks drawn by default, minus the odd height clash
+        low = sum(h < keel for h in heights) / len(heights)
+        assert 0.2 <= low <= 0.4
+        assert all(abs(h - keel) >= 0.25 and 0.5 <= h <= 10.0 for h in heights)
+        pts = np.array([p for o in m.obstacles for p in o.points])
+        assert pts[:, 0].min() >= 15.0 - 2.0 and pts[:, 0].max() <= 100.0 + 2.0
+        for x, y in ((m.start.x, m.start.y), (m.goal.x, m.goal.y)):
+            assert np.hypot(pts[:, 0] - x, pts[:, 1] - y).min() >= 5.0
+        # Every blob fits in a disc of 4 m diameter, the largest rock size.
+        assert all(np.ptp(np.array(o.points), axis=0).max() <= 4.0 for o in m.obstacles)
+
+
+def test_columns_layout() -> None:
+    for seed in SEEDS:
+        m = generate_map("columns", seed)
+        cols = sorted(m.obstacles, key=lambda c: c.y)
+        assert all(isinstance(c, Circle) and c.height == 10.0 and 0.4 <= c.radius <= 0.75 for c in cols)
+        assert all(abs(c.x - 55.0) <= 0.3 for c in cols)
+        gaps = [math.hypot(b.x - a.x, b.y - a.y) - a.radius - b.radius for a, b in zip(cols, cols[1:], strict=False)]
+        assert min(gaps) >= 1.5
+        assert max(gaps) <= 4.3  # spacing 4 m + 0.3 m jitter minus two radii
+        assert cols[0].y - cols[0].radius < 4.3 and cols[-1].y + cols[-1].radius > 60.0 - 4.3
+        # One column sits across the straight line (the line passes through it).
+        y_line = m.start.y + (m.goal.y - m.start.y) * (55.0 - m.start.x) / (m.goal.x - m.start.x)
+        assert any(abs(c.y - y_line) < c.radius for c in cols)
+
+
+def test_columns_rows_are_staggered() -> None:
+    m = generate_map("columns", 3, rows=3)
+    assert is_feasible(m)
+    xs = sorted({round(c.x / 5) * 5 for c in m.obstacles})  # rows at 40, 55 and 70 m, ±0.3 m jitter
+    assert xs == [40, 55, 70]
+    y_line = m.start.y + (m.goal.y - m.start.y) * (40.0 - m.start.x) / (m.goal.x - m.start.x)
+    middle = [c for c in m.obstacles if abs(c.x - 55.0) < 1.0]
+    # The middle row is offset by half a spacing: a gap, not a column, lies on the line there.
+    assert all(abs(c.y - y_line) > c.radius for c in middle)
+
+
+def test_generator_parameters_are_validated() -> None:
+    with pytest.raises(ValueError, match=r"unknown rocks parameter 'densty'.*density"):
+        generate_map("rocks", 1, densty=3.0)
+    with pytest.raises(ValueError, match="min_gap"):
+        generate_map("columns", 1, min_gap=0.2)
+    with pytest.raises(ValueError, match="rows"):
+        generate_map("columns", 1, rows=4)
+    with pytest.raises(ValueError, match="low_fraction"):
+        generate_map("rocks", 1, low_fraction=1.0)
+    with pytest.raises(ValueError, match="density must be a finite number"):
+        generate_map("rocks", 1, density="many")
+    with pytest.raises(ValueError, match="unknown map family 'volcano'"):
+        generate_map("volcano", 1)
+    with pytest.raises(ValueError, match="seed"):
+        generate_map("rocks", -1)
+    # Lists from YAML are accepted for tuple parameters.
+    small = generate_map("rocks", 1, rock_size=[0.5, 1.0])
+    assert max(np.ptp(np.array(o.points), axis=0).max() for o in small.obstacles) <= 1.0
+
+
+def test_generator_gives_up_after_50_draws(monkeypatch: pytest.MonkeyPatch) -> None:
+    calls = []
+    monkeypatch.setattr(maps, "_connected", lambda *args: calls.append(1) or False)
+    with pytest.raises(RuntimeError, match=r"columns.*seed 7"):
+        generate_map("columns", 7)
+    assert len(calls) == 50
+
+
+# -- YAML ----------------------------------------------------------------------------------------
+
+
+def round_trip_maps() -> list[Map]:
+    current = map_from_dict(
+        {
+            "name": "with-current",
+            "description": "a current and a heading",
+            "size": [50, 40],
+            "altitude": 3,
+            "start": {"x": 2, "y": 20, "heading": 33.3},
+            "goal": {"x": 45, "y": 20, "radius": 1.5},
+            "current": {"speed": 0.25, "direction": -120.7},
+            "obstacles": [{"shape": "polygon", "points": [[20, 10], [24, 10], [24, 14], [22, 12], [20, 14]], "height": 5}],
+        }
+    )
+    generated = [generate_map(f, s) for f in ("rocks", "columns") for s in (0, 1, 2)]
+    return [current, shipped_map("stone-field"), shipped_map("breakwater"), *generated]
+
+
+@pytest.mark.parametrize("m", round_trip_maps(), ids=lambda m: m.name)
+def test_yaml_round_trip_is_exact(m: Map, tmp_path: Path) -> None:
+    path = tmp_path / "map.yaml"
+    save_map(m, path)
+    assert load_map(path) == m
+    assert map_from_dict(map_to_dict(m)) == m
+    assert len(path.read_text().splitlines()) == len(m.obstacles) + 7 + bool(m.description) + (m.current is not None)
+
+
+def test_yaml_units() -> None:
+    m = round_trip_maps()[0]
+    assert m.start.heading == pytest.approx(math.radians(33.3))
+    assert m.current is not None and m.current.direction == pytest.approx(math.radians(-120.7))
+    assert map_to_dict(m)["start"]["heading"] == 33.3
+    assert map_to_dict(m)["current"] == {"speed": 0.25, "direction": -120.7}
+    assert isinstance(m.size[0], float) and m.altitude == 3.0
+
+
+BASE: dict[str, Any] = {
+    "name": "x",
+    "size": [120.0, 60.0],
+    "altitude": 4.0,
+    "start": {"x": 5.0, "y": 30.0, "heading": 0.0},
+    "goal": {"x": 110.0, "y": 30.0, "radius": 2.0},
+    "obstacles": [{"shape": "circle", "x": 60.0, "y": 30.0, "radius": 1.0, "height": 30.0}],
+}
+
+
+def with_(path: str, value: Any) -> dict[str, Any]:
+    """A deep copy of BASE with the dotted ``path`` set to ``value`` (or removed if value is DROP)."""
+    d = yaml.safe_load(yaml.safe_dump(BASE))
+    *parents, last = path.split(".")
+    node = d
+    for key in parents:
+        node = node[int(key)] if isinstance(node, list) else node[key]
+    if value is DROP:
+        del node[last]
+    elif isinstance(node, list):
+        node[int(last)] = value
+    else:
+        node[last] = value
+    return d
+
+
+DROP = object()
+BOWTIE = {"shape": "polygon", "points": [[40, 20], [44, 24], [44, 20], [40, 24]], "height": 6.0}
+BAD_MAPS = {
+    "missing key": (with_("goal", DROP), "missing key 'goal'"),
+    "missing nested key": (with_("start.heading", DROP), "start: missing key 'heading'"),
+    "size wrong type": (with_("size", "abc"), "'size' must be a list of two positive numbers, got 'abc'"),
+    "size negative": (with_("size", [120, -5]), "'size' must be a list of two positive numbers"),
+    "bool is not a number": (with_("altitude", True), "'altitude' must be a finite number, got True"),
+    "string number": (with_("start.x", "5"), "start: 'x' must be a finite number, got '5'"),
+    "not finite": (with_("goal.radius", float("nan")), "goal: 'radius' must be a finite number, got nan"),
+    "altitude zero": (with_("altitude", 0), "'altitude' must be > 0, got 0"),
+    "negative radius": (with_("obstacles.0.radius", -1.0), "obstacles[0]: 'radius' must be > 0, got -1"),
+    "negative height": (with_("obstacles.0.height", -2), "obstacles[0]: 'height' must be > 0, got -2"),
+    "self-intersecting": (with_("obstacles.0", BOWTIE), "obstacles[0]: polygon is self-intersecting"),
+    "too few points": (
+        with_("obstacles.0", {"shape": "polygon", "points": [[1, 1], [2, 2]], "height": 6.0}),
+        "obstacles[0]: polygon needs at least 3 points, got 2",
+    ),
+    "repeated point": (
+        with_("obstacles.0", {"shape": "polygon", "points": [[40, 20], [44, 20], [40, 20], [40, 24]], "height": 6}),
+        "obstacles[0]: polygon repeats the point (40.0, 20.0)",
+    ),
+    "zero area": (
+        with_("obstacles.0", {"shape": "polygon", "points": [[40, 20], [42, 21], [44, 22]], "height": 6.0}),
+        "obstacles[0]: polygon has zero area",
+    ),
+    "bad points": (
+        with_("obstacles.0", {"shape": "polygon", "points": [[40, 20], [44], [40, 24]], "height": 6.0}),
+        "obstacles[0]: 'points' must be a list of [x, y] pairs",
+    ),
+    "unknown shape": (with_("obstacles.0.shape", "cube"), "obstacles[0]: unknown shape 'cube' (valid shapes: circle"),
+    "unknown top key": (with_("colour", "red"), "unknown key 'colour' (valid keys: name, size,"),
+    "unknown entry key": (with_("obstacles.0.colour", "red"), "obstacles[0]: unknown key 'colour' (valid keys: shape"),
+    "start inside obstacle": (with_("obstacles.0.x", 5.5), "start (5, 30) is inside (or within the hull radius of) obstacles[0]"),
+    "start outside map": (with_("start.x", -1.0), "start (-1, 30) lies outside the map [0, 120] x [0, 60]"),
+    "goal outside map": (with_("goal.x", 130.0), "goal (130, 30) lies outside the map [0, 120] x [0, 60]"),
+    "goal inside obstacle": (with_("obstacles.0.x", 110.5), "goal (110, 30) is inside obstacles[0]"),
+    "obstacle off the map": (with_("obstacles.0.x", 125.0), "obstacles[0]: lies entirely outside the map"),
+    "obstacles not a list": (with_("obstacles", {"a": 1}), "'obstacles' must be a list"),
+    "name not a string": (with_("name", 12), "'name' must be a non-empty string, got 12"),
+}
+
+
+@pytest.mark.parametrize("case", BAD_MAPS, ids=list(BAD_MAPS))
+def test_malformed_maps_are_rejected_naming_file_and_problem(case: str, tmp_path: Path) -> None:
+    data, problem = BAD_MAPS[case]
+    path = tmp_path / "bad.yaml"
+    path.write_text(yaml.safe_dump(data))
+    with pytest.raises(MapError) as info:
+        load_map(path)
+    message = str(info.value)
+    assert message.startswith(f"{path}: ")
+    assert problem in message
+
+
+def test_base_of_bad_maps_is_valid(tmp_path: Path) -> None:
+    path = tmp_path / "good.yaml"
+    path.write_text(yaml.safe_dump(BASE))
+    assert load_map(path).obstacles == (Circle(60.0, 30.0, 1.0, 30.0),)
+    # Obstacles the vehicle passes over may lie under the start: only collidable ones are rejected.
+    assert load_map_text(tmp_path, with_("obstacles.0", {**BASE["obstacles"][0], "x": 5.0, "height": 3.8}))
+
+
+def load_map_text(tmp_path: Path, data: Any) -> Map:
+    path = tmp_path / "case.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return load_map(path)
+
+
+@pytest.mark.parametrize(
+    ("text", "problem"),
+    [
+        ("name: [unclosed\nsize: 3\n", "not valid YAML"),
+        ("- just\n- a list\n", "expected a YAML mapping at the top level, got list"),
+        ("plain words\n", "expected a YAML mapping at the top level, got str"),
+        ("", "expected a YAML mapping at the top level, got NoneType"),
+    ],
+)
+def test_non_yaml_files_are_rejected(text: str, problem: str, tmp_path: Path) -> None:
+    path = tmp_path / "notmap.yaml"
+    path.write_text(text)
+    with pytest.raises(MapError, match=rf"^{path}: {problem}"):
+        load_map(path)
+
+
+def test_unreadable_files_are_rejected(tmp_path: Path) -> None:
+    binary = tmp_path / "binary.yaml"
+    binary.write_bytes(b"\xff\xfe\x00\x81")
+    with pytest.raises(MapError, match=rf"^{binary}: not a UTF-8 text file"):
+        load_map(binary)
+    with pytest.raises(MapError, match="missing.yaml: cannot read the file"):
+        load_map(tmp_path / "missing.yaml")
+
+
+# -- polygons ------------------------------------------------------------------------------------
+
+
+def test_concave_l_shape_is_split_into_convex_ccw_parts() -> None:
+    # Clockwise on purpose: the outline is normalised to counter-clockwise, first vertex kept.
+    outline = [(0, 0), (0, 3), (1, 3), (1, 1), (4, 1), (4, 0)]
+    poly = make_polygon(outline, 2.0)
+    assert poly.points == ((0, 0), (4, 0), (4, 1), (1, 1), (1, 3), (0, 3))
+    assert shoelace(poly.points) == pytest.approx(6.0)  # 4 x 1 + 1 x 2
+    assert len(poly.parts) == 2  # the fewest convex parts an L admits
+    for part in poly.parts:
+        n = len(part)
+        turns = [np.cross(np.subtract(part[k], part[k - 1]), np.subtract(part[(k + 1) % n], part[k])) for k in range(n)]
+        assert min(turns) >= 0 and shoelace(part) > 0  # convex and counter-clockwise
+    assert sum(shoelace(p) for p in poly.parts) == pytest.approx(6.0)
+    # The parts tile the outline: each interior sample point lies in exactly one part, none outside.
+    for x in np.arange(0.05, 4.0, 0.1):
+        for y in np.arange(0.05, 3.0, 0.1):
+            in_l = x < 1 or y < 1
+            hits = sum(inside_convex((x, y), part) for part in poly.parts)
+            assert hits == (1 if in_l else 0) or (in_l and hits == 0 and _on_a_diagonal(x, y, poly))
+
+
+def _on_a_diagonal(x: float, y: float, poly: Polygon) -> bool:
+    """Sample points on a shared edge of two parts are in neither part's interior."""
+    return any(abs(np.cross(np.subtract(b, a), np.subtract((x, y), a))) < 1e-9 for part in poly.parts
+               for a, b in zip(part, part[1:] + part[:1], strict=True))
+
+
+def test_c_shape_and_convex_polygons() -> None:
+    c = make_polygon([(97, 28), (97, 32), (93, 32), (93, 31), (95.5, 31), (95.5, 29), (93, 29), (93, 28)], 6.0)
+    assert len(c.parts) == 3
+    assert sum(shoelace(p) for p in c.parts) == pytest.approx(16.0 - 2.5 * 2.0)
+    square = make_polygon([(0, 0), (2, 0), (2, 2), (0, 2)], 1.0)
+    assert square.parts == (square.points,)
+    # A collinear vertex on a convex outline keeps it one part.
+    assert len(make_polygon([(0, 0), (1, 0), (2, 0), (2, 2), (0, 2)], 1.0).parts) == 1
+
+
+@pytest.mark.parametrize(
+    ("points", "problem"),
+    [
+        ([(0, 0), (2, 2), (2, 0), (0, 2)], "polygon is self-intersecting"),
+        ([(0, 0), (4, 0), (4, 4), (2, -1), (0, 4)], "polygon is self-intersecting"),
+        ([(0, 0), (4, 0), (4, 2), (4, 1), (0, 2)], "polygon is self-intersecting"),  # folds back on an edge
+        ([(0, 0), (1, 1)], "at least 3 points"),
+        ([(0, 0), (1, 0), (1, 1), (1, 0)], "repeats the point (1.0, 0.0)"),
+        ([(0, 0), (1, 1), (3, 3)], "zero area"),
+    ],
+)
+def test_degenerate_polygons_are_rejected(points: list, problem: str) -> None:
+    with pytest.raises(MapError) as info:
+        make_polygon(points, 1.0)
+    assert problem in str(info.value)
+
+
+# -- rasterisation -------------------------------------------------------------------------------
+
+
+def test_rasterized_circle_area_and_orientation() -> None:
+    m = empty_map([Circle(30.3, 20.7, 2.0, 10.0)], size=(60.0, 40.0), start=Start(5, 5, 0), goal=Goal(55, 5, 1))
+    grid = rasterize(m, 0.1)
+    assert grid.shape == (400, 600)  # (ny, nx)
+    assert grid.sum() * 0.01 == pytest.approx(math.pi * 4.0, rel=0.03)
+    assert grid[207, 303] and not grid[303, 207]  # row index is y
+    assert not grid[207, 303 + 21] and grid[207, 303 + 19]  # cell centres 2.15 m and 1.95 m east
+
+
+def test_low_rocks_only_in_the_full_raster() -> None:
+    keel = 4.0 - maps.HULL_RADIUS
+    low = rect(40.0, 20.0, 43.0, 24.0, height=keel - 0.1)
+    m = empty_map([low])
+    assert not m.collidable(low) and m.collidable(low, hull_radius=0.0)
+    assert not rasterize(m, 0.25).any()
+    full = rasterize(m, 0.25, collidable_only=False)
+    assert full.sum() * 0.25**2 == pytest.approx(12.0, rel=0.03)
+    assert rasterize(m, 0.25, hull_radius=0.0).sum() == full.sum()
+
+
+def test_partly_outside_obstacles_are_clipped() -> None:
+    m = empty_map([Circle(0.0, 0.0, 2.0, 10.0)])
+    assert rasterize(m, 0.1).sum() * 0.01 == pytest.approx(math.pi, rel=0.03)  # a quarter of the disc
+
+
+def test_clearance_grid_distances() -> None:
+    m = empty_map([Circle(10.0, 10.0, 1.0, 10.0)], size=(30.0, 20.0), start=Start(2, 2, 0), goal=Goal(28, 2, 1))
+    clear = clearance_grid(m, 0.1)
+    ys, xs = (np.mgrid[0:200, 0:300] + 0.5) * 0.1
+    true = np.maximum(np.hypot(xs - 10.0, ys - 10.0) - 1.0, 0.0)
+    assert np.all(np.abs(clear - true) <= 0.1 + 1e-9)  # within one cell
+    assert np.all(clear[true == 0.0] == 0.0)
+    assert np.isinf(clearance_grid(empty_map(), 0.5)).all()
+
+
+# -- feasibility and paths -----------------------------------------------------------------------
+
+
+def column_wall(gap: tuple[int, ...] = ()) -> Map:
+    """Columns of 0.5 m radius every 1 m across the full height at x = 60, touching, minus ``gap``."""
+    return empty_map([Circle(60.0, float(k), 0.5, 10.0) for k in range(61) if k not in gap])
+
+
+def test_feasibility_of_walls() -> None:
+    assert not is_feasible(column_wall())
+    assert is_feasible(column_wall(gap=(44, 45, 46)))  # free from y = 43.5 to 46.5: 3 m
+    # A 1 m gap lets the hull through but not the 0.6 m clearance disc.
+    assert not is_feasible(column_wall(gap=(45,)))
+    assert is_feasible(column_wall(gap=(45,)), clearance=0.3)
+    assert is_feasible(empty_map())
+
+
+def test_shortest_path_on_empty_map_is_the_straight_line() -> None:
+    t0 = time.perf_counter()
+    length = shortest_path_length(empty_map())
+    elapsed = time.perf_counter() - t0
+    assert length == pytest.approx(110.0 - 5.0 - 2.0, rel=0.02)
+    path = shortest_path(empty_map())
+    assert np.allclose(path[:, 1], 30.125)
+    print(f"shortest_path_length, empty 120 m x 60 m map at 0.25 m: {1e3 * elapsed:.0f} ms")
+
+
+def test_shortest_path_detours_through_a_gap() -> None:
+    # A wall at x = 29.5..30.5 with a 4 m gap at y = 53..57: the route bends 45 degrees up to the gap's
+    # lower corners and back down. Hand computed: |(5, 30) - (29.5, 53)| = 33.60 m, 1 m along the
+    # gap, |(30.5, 53) - (55, 30)| - 1 m goal radius = 32.60 m, plus small arcs around the corners:
+    # 67.2 m against 49 m straight.
+    wall = [rect(29.5, -1.0, 30.5, 53.0), rect(29.5, 57.0, 30.5, 61.0)]
+    m = empty_map(wall, size=(60.0, 60.0), start=Start(5.0, 30.0, 0.0), goal=Goal(55.0, 30.0, 1.0))
+    length = shortest_path_length(m)
+    assert length > 49.0 * 1.3
+    assert length == pytest.approx(67.2, rel=0.05)
+    path = shortest_path(m)
+    steps = np.hypot(*np.diff(path, axis=0).T)
+    assert np.all(steps <= 0.25 * math.sqrt(2) + 1e-9)
+    assert steps.sum() == pytest.approx(length)
+    in_wall = np.abs(path[:, 0] - 30.0) <= 0.5
+    assert in_wall.any() and np.all((path[in_wall, 1] > 53.6) & (path[in_wall, 1] < 56.4))
+    assert math.hypot(path[-1, 0] - 55.0, path[-1, 1] - 30.0) <= 1.0
+
+
+def test_shortest_path_when_infeasible() -> None:
+    assert shortest_path_length(column_wall()) == math.inf
+    assert shortest_path(column_wall()).shape == (0, 2)
+
+
+def test_shortest_path_timing_on_generated_map() -> None:
+    m = generate_map("rocks", 5)
+    t0 = time.perf_counter()
+    length = shortest_path_length(m)
+    elapsed = time.perf_counter() - t0
+    straight = math.hypot(m.goal.x - m.start.x, m.goal.y - m.start.y) - m.goal.radius
+    assert straight <= length < 1.2 * straight
+    print(f"shortest_path_length, rocks-5: {length:.1f} m in {1e3 * elapsed:.0f} ms")
+
+
+# -- shipped maps and suites ---------------------------------------------------------------------
+
+
+def test_shipped_maps_are_valid_and_need_avoidance() -> None:
+    keel = 4.0 - maps.HULL_RADIUS
+    stones = shipped_map("stone-field")
+    assert 12 <= len(stones.obstacles) <= 20
+    assert any(o.height < keel for o in stones.obstacles) and any(o.height > keel for o in stones.obstacles)
+    water = shipped_map("breakwater")
+    assert all(isinstance(o, Circle) and o.radius == 0.6 and o.height == 10.0 for o in water.obstacles)
+    for m in (stones, water):
+        assert m.size == (120.0, 60.0) and m.altitude == 4.0 and (m.start.x, m.start.y) == (5.0, 30.0)
+        assert is_feasible(m)
+        assert line_clearance(m) == 0.0  # the straight route runs into a collidable obstacle
+        assert shortest_path_length(m) > 103.0
+    with pytest.raises(MapError, match=r"unknown shipped map 'reef' \(shipped: breakwater, stone-field\)"):
+        shipped_map("reef")
+
+
+def test_resolve_map(tmp_path: Path) -> None:
+    assert resolve_map("rocks") is None and resolve_map("columns") is None
+    assert resolve_map("breakwater") == shipped_map("breakwater")
+    path = tmp_path / "mine.yaml"
+    save_map(shipped_map("stone-field"), path)
+    assert resolve_map(str(path)) == resolve_map(path) == shipped_map("stone-field")
+
+
+@pytest.mark.parametrize("name", ["rocks-eval", "columns-eval"])
+def test_eval_suites(name: str) -> None:
+    suite = load_suite(name)
+    assert suite.name == name and suite.family == name.split("-")[0] and suite.params == {}
+    assert len(suite.seeds) == len(set(suite.seeds)) == 100
+    assert all(EVAL_SEED_RANGE[0] <= s < EVAL_SEED_RANGE[1] for s in suite.seeds)
+    assert min(suite.seeds) >= TRAIN_SEED_RANGE[1]
+    first = next(suite.maps())
+    assert first == generate_map(suite.family, suite.seeds[0])
+
+
+def test_suite_files_are_validated(tmp_path: Path) -> None:
+    good = {"name": "mine", "family": "columns", "seeds": {"start": 5, "count": 3}, "params": {"rows": 2}}
+    path = tmp_path / "suite.yaml"
+    path.write_text(yaml.safe_dump(good))
+    suite = load_suite(path)
+    assert suite.seeds == (5, 6, 7) and suite.params == {"rows": 2}
+    cases = [
+        ({**good, "extra": 1}, "unknown key 'extra'"),
+        ({**good, "family": "reef"}, "unknown family 'reef'"),
+        ({**good, "seeds": {"start": 5}}, "seeds: missing key 'count'"),
+        ({**good, "seeds": {"start": 5, "count": 0}}, "seeds: 'count' must be an integer >= 1, got 0"),
+        ({**good, "params": {"row": 2}}, "params: unknown columns parameter 'row'"),
+        ({**good, "params": {"rows": 9}}, "params: ColumnsParams: rows must be 1, 2 or 3, got 9"),
+    ]
+    for data, problem in cases:
+        path.write_text(yaml.safe_dump(data))
+        with pytest.raises(MapError) as info:
+            load_suite(path)
+        assert str(info.value).startswith(f"{path}: ") and problem in str(info.value)
+    with pytest.raises(MapError, match="unknown shipped suite 'nope'"):
+        load_suite("nope")
