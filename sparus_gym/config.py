@@ -61,7 +61,10 @@ class VehicleConfig:
     mass_sway: float = 122.4  # rigid-body + added mass in sway [kg]
     inertia_yaw: float = 26.7  # rigid-body + added inertia in yaw [kg m^2]
     damping_linear: tuple[float, float, float] = (3.0, 15.0, 3.0)  # X_u, Y_v [N s/m], N_r [N m s/rad]
-    damping_quadratic: tuple[float, float, float] = (36.4, 96.0, 19.0)  # X_uu, Y_vv [N s²/m²], N_rr
+    # X_uu, Y_vv [N s²/m²], N_rr of hull and antenna at the centre; the thruster housings come below
+    damping_quadratic: tuple[float, float, float] = (36.4, 71.0, 19.0)
+    thruster_x: float = -0.573  # longitudinal position of the two horizontal thrusters [m]
+    thruster_sway_drag: float = 12.5  # cross-flow drag Y_vv of each thruster housing [N s²/m²]
     thrust_forward: float = 30.0  # maximum forward thrust of each horizontal thruster [N]
     thrust_reverse: float = 12.6  # maximum reverse thrust of each thruster [N] (0.42 of forward)
     thruster_arm: float = 0.17  # lateral offset of each horizontal thruster [m]
@@ -80,6 +83,9 @@ class VehicleConfig:
         _non_negative("vehicle.thrust_reverse", self.thrust_reverse)
         _non_negative("vehicle.max_reverse", self.max_reverse)
         _non_negative("vehicle.sonar_mount", self.sonar_mount)
+        _non_negative("vehicle.thruster_sway_drag", self.thruster_sway_drag)
+        if not (isinstance(self.thruster_x, int | float) and math.isfinite(self.thruster_x)):
+            raise ConfigError(f"vehicle.thruster_x must be a finite number, got {self.thruster_x!r}")
         if self.diameter >= self.length:
             raise ConfigError("vehicle.diameter must be smaller than vehicle.length")
         for name in ("damping_linear", "damping_quadratic"):
@@ -134,10 +140,10 @@ class SonarConfig:
     # physical model
     absorption: float = 0.2  # absorption at 675 kHz in sea water [dB/m] (one way)
     backscatter_obstacle: float = -20.0  # Lambert backscatter strength μ of rock/concrete [dB]
-    backscatter_seabed: float = -30.0  # Lambert backscatter strength μ of the sandy seabed [dB]
+    backscatter_seabed: float = -27.0  # Lambert backscatter strength μ of the seabed (Mackenzie) [dB]
     tvg_spreading: float = 20.0  # time-varied gain k in k·log10(r) + 2αr [dB]
     speckle_looks: float = 4.0  # Gamma(L, 1/L) speckle on echo intensity (L=1: exponential)
-    noise_level: float = -104.0  # noise floor before TVG, referred to 1 m [dB]; grows with range after TVG
+    noise_level: float = -110.0  # noise floor before TVG, referred to 1 m [dB]; grows with range after TVG
     ad_low: float = -62.0  # level mapped to intensity 0 [dB]
     ad_span: float = 45.0  # level span mapped to 0..255 [dB]
 

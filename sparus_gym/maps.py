@@ -256,9 +256,7 @@ def _triangulate(pts: Sequence[Point]) -> list[list[int]]:
             if abs(turn) <= _EPS:  # clipping made this vertex flat
                 del ring[k]
                 break
-            if turn > 0 and not any(
-                _in_triangle(pts[v], pts[a], pts[b], pts[c]) for v in ring if v not in (a, b, c)
-            ):
+            if turn > 0 and not any(_in_triangle(pts[v], pts[a], pts[b], pts[c]) for v in ring if v not in (a, b, c)):
                 triangles.append([a, b, c])
                 del ring[k]
                 break
@@ -400,9 +398,7 @@ def _check_keys(d: Any, required: Sequence[str], optional: Sequence[str], where:
             raise MapError(_at(where, f"missing key {key!r}"))
 
 
-def _number(
-    d: dict[str, Any], key: str, where: str, *, minimum: float | None = None, strict: bool = False
-) -> float:
+def _number(d: dict[str, Any], key: str, where: str, *, minimum: float | None = None, strict: bool = False) -> float:
     x = _finite(d[key])
     if x is None:
         raise MapError(_at(where, f"'{key}' must be a finite number, got {_show(d[key])}"))
@@ -439,13 +435,11 @@ def _parse_obstacle(d: Any, where: str) -> Obstacle:
         radius = _number(d, "radius", where, minimum=0.0, strict=True)
         return Circle(_number(d, "x", where), _number(d, "y", where), radius, height)
     raw = d["points"]
-    points = [_pair(p) for p in raw] if isinstance(raw, list) else [None]
-    if None in points:
-        raise MapError(
-            _at(where, f"'points' must be a list of [x, y] pairs of finite numbers, got {_show(raw)}")
-        )
+    points = [p for p in map(_pair, raw) if p is not None] if isinstance(raw, list) else []
+    if not isinstance(raw, list) or len(points) != len(raw):
+        raise MapError(_at(where, f"'points' must be a list of [x, y] pairs of finite numbers, got {_show(raw)}"))
     try:
-        return make_polygon(points, height)  # type: ignore[arg-type]
+        return make_polygon(points, height)
     except MapError as exc:
         raise MapError(_at(where, str(exc))) from None
 
@@ -504,9 +498,7 @@ def _check_layout(m: Map) -> None:
         if not m.collidable(obstacle):
             continue
         if _distance(s.x, s.y, obstacle) < HULL_RADIUS:
-            raise MapError(
-                f"start ({s.x:g}, {s.y:g}) is inside (or within the hull radius of) obstacles[{k}]"
-            )
+            raise MapError(f"start ({s.x:g}, {s.y:g}) is inside (or within the hull radius of) obstacles[{k}]")
         if _distance(g.x, g.y, obstacle) == 0.0:
             raise MapError(f"goal ({g.x:g}, {g.y:g}) is inside obstacles[{k}]")
 
@@ -659,9 +651,7 @@ def _fill_convex(grid: np.ndarray, resolution: float, part: Sequence[Point]) -> 
         grid[rows, cols] |= np.all(ex * (ys - py) - ey * (xs - px) >= 0, axis=0)
 
 
-def rasterize(
-    m: Map, resolution: float, hull_radius: float = HULL_RADIUS, collidable_only: bool = True
-) -> np.ndarray:
+def rasterize(m: Map, resolution: float, hull_radius: float = HULL_RADIUS, collidable_only: bool = True) -> np.ndarray:
     """Occupancy grid of the map.
 
     Args:
@@ -740,9 +730,7 @@ def _grid_graph(free: np.ndarray, resolution: float) -> coo_matrix:
         rows.append(ids[src][both])
         cols.append(ids[dst][both])
         weights.append(np.full(rows[-1].size, resolution * math.hypot(di, dj)))
-    return coo_matrix(
-        (np.concatenate(weights), (np.concatenate(rows), np.concatenate(cols))), shape=(ny * nx,) * 2
-    )
+    return coo_matrix((np.concatenate(weights), (np.concatenate(rows), np.concatenate(cols))), shape=(ny * nx,) * 2)
 
 
 def _grid_route(m: Map, clearance: float, resolution: float) -> tuple[float, list[int], int]:
@@ -767,9 +755,9 @@ def _grid_route(m: Map, clearance: float, resolution: float) -> tuple[float, lis
 def shortest_path_length(m: Map, clearance: float = 0.6, resolution: float = 0.25) -> float:
     """Length [m] of the shortest 8-connected grid path from the start's cell into the goal circle.
 
-    Free cells are as in :func:`is_feasible`. The path runs between cell centres, so it is an upper
-    bound of the Euclidean shortest path for the same clearance up to the cell size (straight legs
-    off the grid's 8 directions cost up to 8 % more): good enough as the reference of SPL.
+    Free cells are as in :func:`is_feasible`. The path moves between cell centres in the grid's 8
+    directions, so it is an upper bound of the Euclidean shortest path with the same clearance, up to
+    the cell size (legs off those directions cost up to 8 % more): good enough as the reference of SPL.
 
     Returns:
         The length, or inf when the goal cannot be reached.
@@ -990,8 +978,7 @@ class ColumnsParams(RouteParams):
             ),
             (self.column_jitter < 0, f"column_jitter must be >= 0, got {self.column_jitter}"),
             (
-                self.rows > 1
-                and self.row_spacing <= self.diameter[1] + 2 * self.column_jitter + self.min_gap,
+                self.rows > 1 and self.row_spacing <= self.diameter[1] + 2 * self.column_jitter + self.min_gap,
                 "row_spacing must exceed the largest diameter + 2 * column_jitter + min_gap",
             ),
             (
@@ -1053,6 +1040,8 @@ def _rock_heights(rng: np.random.Generator, cfg: RocksParams, n: int) -> np.ndar
     h0, h1 = cfg.rock_height
     low = np.zeros(n, dtype=bool)
     low[rng.permutation(n)[: round(cfg.low_fraction * n)]] = True
+    # Both heights are drawn for every rock so the draws do not depend on which rocks are low; max()
+    # keeps the unused range valid when low_fraction is 0.
     low_h = rng.uniform(h0, max(h0, keel - _HEIGHT_MARGIN), n)
     high_h = rng.uniform(max(h0, keel + _HEIGHT_MARGIN), h1, n)
     return np.round(np.where(low, low_h, high_h), _DECIMALS)
@@ -1092,16 +1081,10 @@ def _column_row(rng: np.random.Generator, cfg: ColumnsParams, x: float, y0: floa
             step = max(cfg.spacing + rng.uniform(-j, j), r + r_next + cfg.min_gap + 1e-3)
             y, r = _r(y + direction * step), r_next
             placed.append((y, r))
-    return [
-        Circle(_r(x + rng.uniform(-j, j)), y, r, cfg.column_height)
-        for y, r in sorted(placed)
-        if -r < y < h + r
-    ]
+    return [Circle(_r(x + rng.uniform(-j, j)), y, r, cfg.column_height) for y, r in sorted(placed) if -r < y < h + r]
 
 
-def _draw_columns(
-    rng: np.random.Generator, cfg: ColumnsParams, start: Start, goal: Goal
-) -> tuple[Obstacle, ...]:
+def _draw_columns(rng: np.random.Generator, cfg: ColumnsParams, start: Start, goal: Goal) -> tuple[Obstacle, ...]:
     columns: list[Obstacle] = []
     for k in range(cfg.rows):
         x = cfg.row_x + (k - (cfg.rows - 1) / 2) * cfg.row_spacing
@@ -1112,7 +1095,7 @@ def _draw_columns(
     return tuple(columns)
 
 
-def _generate(family: str, seed: int, cfg: Any, draw: Callable[..., tuple[Obstacle, ...]]) -> Map:
+def _generate(family: str, seed: int, cfg: RouteParams, draw: Callable[..., tuple[Obstacle, ...]]) -> Map:
     if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
         raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
     rng = np.random.default_rng(seed)
@@ -1133,7 +1116,7 @@ def _generate(family: str, seed: int, cfg: Any, draw: Callable[..., tuple[Obstac
 def generate_rocks(seed: int, cfg: RocksParams | None = None) -> Map:
     """A field of rocks, reproducible from ``seed``.
 
-    Draws are redrawn from the same generator until the map is feasible (:func:`is_feasible` with
+    Layouts are redrawn from the same generator until the map is feasible (:func:`is_feasible` with
     ``cfg.clearance``) and the straight start→goal line is blocked.
 
     Raises:
@@ -1147,15 +1130,18 @@ def generate_columns(seed: int, cfg: ColumnsParams | None = None) -> Map:
     return _generate("columns", seed, cfg or ColumnsParams(), _draw_columns)
 
 
-_PARAMS: dict[str, type[RouteParams]] = {"rocks": RocksParams, "columns": ColumnsParams}
+_FAMILIES: dict[str, tuple[type[RouteParams], Callable[..., tuple[Obstacle, ...]]]] = {
+    "rocks": (RocksParams, _draw_rocks),
+    "columns": (ColumnsParams, _draw_columns),
+}
 #: Generated map families.
-FAMILIES = tuple(_PARAMS)
+FAMILIES = tuple(_FAMILIES)
 
 
 def _make_params(family: str, params: dict[str, Any]) -> RouteParams:
-    if family not in _PARAMS:
+    if family not in _FAMILIES:
         raise ValueError(f"unknown map family {family!r} (valid families: {', '.join(FAMILIES)})")
-    cls = _PARAMS[family]
+    cls = _FAMILIES[family][0]
     valid = [f.name for f in dataclasses.fields(cls)]
     for key in params:
         if key not in valid:
@@ -1170,8 +1156,7 @@ def generate_map(family: str, seed: int, **params: Any) -> Map:
         ValueError: Unknown family, unknown or impossible parameter, bad seed.
         RuntimeError: No acceptable map in 50 draws.
     """
-    cfg = _make_params(family, params)
-    return generate_rocks(seed, cfg) if family == "rocks" else generate_columns(seed, cfg)  # type: ignore[arg-type]
+    return _generate(family, seed, _make_params(family, params), _FAMILIES[family][1])
 
 
 # -- shipped maps and suites ---------------------------------------------------------------------
@@ -1192,11 +1177,7 @@ def _shipped(kind: str, name: str) -> tuple[Traversable, str]:
     file = _resource(kind, f"{name}.yaml")
     if not file.is_file():
         folder = _resource(kind)
-        names = (
-            sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".yaml"))
-            if folder.is_dir()
-            else []
-        )
+        names = sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".yaml")) if folder.is_dir() else []
         raise MapError(f"unknown shipped {kind[:-1]} {name!r} (shipped: {', '.join(names) or 'none'})")
     return file, f"{kind}/{name}.yaml"
 

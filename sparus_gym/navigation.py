@@ -39,14 +39,23 @@ class DeadReckoning:
         return self.x, self.y, self.yaw
 
     def update(
-        self, dt: float, yaw_true: float, u_ground: float, v_ground: float, r: float, n_u: float, n_v: float
+        self,
+        dt: float,
+        yaw_start: float,
+        yaw_end: float,
+        u_ground: float,
+        v_ground: float,
+        r: float,
+        n_u: float,
+        n_v: float,
     ) -> None:
         """Integrate one step of DVL and AHRS readings.
 
         Args:
             dt: Time step [s].
-            yaw_true: True heading at the end of the step [rad].
-            u_ground: True surge velocity over ground [m/s].
+            yaw_start: True heading during the step, in whose frame the DVL velocity is given [rad].
+            yaw_end: True heading at the end of the step [rad].
+            u_ground: True surge velocity over ground in the ``yaw_start`` frame [m/s].
             v_ground: True sway velocity over ground [m/s].
             r: True yaw rate [rad/s].
             n_u: Standard-normal draw for the DVL surge noise (drawn in batches by the caller).
@@ -55,7 +64,8 @@ class DeadReckoning:
         u_ground += self.noise * n_u
         v_ground += self.noise * n_v
         self.u, self.v, self.r = self.scale * u_ground, self.scale * v_ground, r
-        self.yaw = yaw_true + self.heading_bias
-        c, s = math.cos(self.yaw), math.sin(self.yaw)
+        heading = yaw_start + self.heading_bias
+        c, s = math.cos(heading), math.sin(heading)
         self.x += (c * self.u - s * self.v) * dt
         self.y += (s * self.u + c * self.v) * dt
+        self.yaw = yaw_end + self.heading_bias

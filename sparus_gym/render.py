@@ -56,6 +56,9 @@ COLOURS: dict[str, tuple[int, int, int]] = {
 }
 
 
+_STATUS_COLOURS = {"collision": (255, 80, 80), "out of bounds": (255, 80, 80), "goal reached": COLOURS["goal"]}
+
+
 def _import_pygame() -> Any:
     os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
     try:
@@ -69,7 +72,7 @@ def _sonar_lut() -> np.ndarray:
     """RGBA of each intensity: a dim veil at 0, through copper to pale yellow at 255, more opaque as it brightens."""
     x = np.linspace(0.0, 1.0, 256)
     rgb = np.stack([np.clip(1.35 * x + 0.05, 0, 1), np.clip(1.1 * x - 0.08, 0, 1), np.clip(1.3 * x - 0.55, 0, 1)])
-    alpha = 0.3 + 0.65 * np.clip(2.0 * x, 0, 1)
+    alpha = 0.3 + 0.55 * np.clip(2.0 * x, 0, 1)
     return np.rint(255 * np.vstack([rgb, alpha]).T).astype(np.uint8)
 
 
@@ -157,7 +160,7 @@ class Renderer:
         self.packed_lut = np.ascontiguousarray(self.lut[:, [2, 1, 0, 3]]).view(np.uint32).ravel()
         self.inset = _Fan(config.sonar, _INSET_RADIUS / config.sonar.range)
         self.fan: _Fan | None = None
-        self.inset_centre = (_VIEW[0] + (SIZE[0] - _VIEW[0]) // 2, 340)
+        self.inset_centre = (_VIEW[0] + (SIZE[0] - _VIEW[0]) // 2, 352)
         self.map: Map | None = None
         self.window: Any = None
         self.clock: Any = None
@@ -185,6 +188,7 @@ class Renderer:
         if self.fan is None or self.fan.px_per_m != self.scale:
             self.fan = _Fan(self.config.sonar, self.scale)
         self.background = self._static_layer(world_map)
+        self.outlines = self._outline_layer(world_map)
 
     # -- the picture ---------------------------------------------------------------------------
     def draw(self, env: SparusMSISEnv) -> np.ndarray | None:
@@ -205,6 +209,7 @@ class Renderer:
         mount = self.config.vehicle.sonar_mount
         sonar = self._pixels((x + mount * math.cos(yaw), y + mount * math.sin(yaw)))
         self._blit_fan(self.fan, env.image, yaw, sonar)
+        canvas.blit(self.outlines, (0, 0))
         if len(env.trail) > 1:
             pygame.draw.lines(canvas, COLOURS["trail"], False, self._pixels(env.trail).tolist(), 2)
         if env.last_pings is not None:
@@ -274,8 +279,14 @@ class Renderer:
         half_l = max(vehicle.length * self.scale, 16) / 2
         half_w = max(vehicle.diameter * self.scale, 6) / 2
         outline = np.array(
-            [(-half_l, -half_w), (half_l - 2 * half_w, -half_w), (half_l, 0), (half_l - 2 * half_w, half_w),
-             (-half_l, half_w), (-half_l - 0.6 * half_w, 0)]
+            [
+                (-half_l, -half_w),
+                (half_l - 2 * half_w, -half_w),
+                (half_l, 0),
+                (half_l - 2 * half_w, half_w),
+                (-half_l, half_w),
+                (-half_l - 0.6 * half_w, 0),
+            ]
         )
         c, s = math.cos(yaw), math.sin(yaw)
         centre = self._pixels((x, y))
@@ -286,6 +297,16 @@ class Renderer:
         bow = centre + half_l * np.array([c, -s])
         pygame.draw.line(self.canvas, COLOURS["heading"], bow.tolist(), (bow + 22 * np.array([c, -s])).tolist(), 2)
 
+    @staticmethod
+    def _status(env: SparusMSISEnv) -> str:
+        x, y, _ = env.world.pose
+        width, height = env.map.size  # type: ignore[union-attr]
+        if env.world.collided:
+            return "collision"
+        if not (0 <= x <= width and 0 <= y <= height):
+            return "out of bounds"
+        return "goal reached" if env.goal_distance <= env.map.goal.radius else "under way"  # type: ignore[union-attr]
+
     def _draw_panel(self, env: SparusMSISEnv) -> None:
         pygame = self.pygame
         canvas, font = self.canvas, self.fonts[20]
@@ -294,24 +315,27 @@ class Renderer:
             ("goal distance", f"{env.goal_distance:6.1f} m"),
             ("clearance", f"{env.clearance:6.1f} m"),
             ("current", f"{env.current.speed:6.2f} m/s"),
+            ("status", self._status(env)),
         ]
         left, right = _VIEW[0] + 20, SIZE[0] - 20
         for i, (label, value) in enumerate(lines):
-            row = 80 + 24 * i
+            row = 80 + 22 * i
             canvas.blit(font.render(label, True, COLOURS["dim"]), (left, row))
-            text = font.render(value, True, COLOURS["text"])
+            text = font.render(value, True, _STATUS_COLOURS.get(value, COLOURS["text"]))
             canvas.blit(text, (right - 30 - text.get_width(), row))
         # The current's direction as an arrow after its speed.
         direction = env.current.direction
-        tip = np.array([right - 12 + 9 * math.cos(direction), 80 + 24 * 3 + 7 - 9 * math.sin(direction)])
-        tail = 2 * np.array([right - 12, 80 + 24 * 3 + 7]) - tip
+        tip = np.array([right - 12 + 9 * math.cos(direction), 80 + 22 * 3 + 7 - 9 * math.sin(direction)])
+        tail = 2 * np.array([right - 12, 80 + 22 * 3 + 7]) - tip
         pygame.draw.line(canvas, COLOURS["text"], tail.tolist(), tip.tolist(), 2)
         pygame.draw.circle(canvas, COLOURS["text"], tip.tolist(), 3)
         self._blit_fan(self.inset, env.image, math.pi / 2, self.inset_centre)
         if env.last_pings is not None:
             angle = math.pi / 2 + float(env.last_pings.angle[-1])
-            tip = (self.inset_centre[0] + _INSET_RADIUS * math.cos(angle),
-                   self.inset_centre[1] - _INSET_RADIUS * math.sin(angle))
+            tip = (
+                self.inset_centre[0] + _INSET_RADIUS * math.cos(angle),
+                self.inset_centre[1] - _INSET_RADIUS * math.sin(angle),
+            )
             pygame.draw.aaline(canvas, COLOURS["beam"], self.inset_centre, tip)
 
     # -- the static layer ----------------------------------------------------------------------
@@ -322,9 +346,9 @@ class Renderer:
         layer.fill(COLOURS["void"])
         width, height = world_map.size
         corner = self._pixels((0.0, height))
-        extent = (int(round(width * self.scale)), int(round(height * self.scale)))
+        extent = (round(width * self.scale), round(height * self.scale))
         pygame.draw.rect(layer, COLOURS["seabed"], (*corner, *extent))
-        spacing = 10.0 if max(width, height) <= 250 else 50.0
+        spacing = self._grid_spacing()
         for gx in np.arange(spacing, width, spacing):
             pygame.draw.line(layer, COLOURS["grid"], *self._pixels([(gx, 0.0), (gx, height)]).tolist())
         for gy in np.arange(spacing, height, spacing):
@@ -335,12 +359,27 @@ class Renderer:
         self._draw_low(layer, low)
         for obstacle in solid:
             self._shape(layer, obstacle, COLOURS["obstacle"], 0)
-            self._shape(layer, obstacle, COLOURS["obstacle_edge"], 1)
         pygame.draw.rect(layer, COLOURS["border"], (*corner, *extent), 2)
         self._draw_start_goal(layer, world_map)
-        self._draw_scale_bar(layer, spacing)
         self._panel_frame(layer, world_map)
+        self._draw_scale_bar(layer, spacing)
         return layer
+
+    def _outline_layer(self, world_map: Map) -> Any:
+        """Obstacle outlines, drawn over the sonar fan so that the true map shows through its echoes."""
+        pygame = self.pygame
+        layer = pygame.Surface(SIZE, pygame.SRCALPHA)
+        hull_radius = self.config.vehicle.hull_radius
+        for obstacle in world_map.obstacles:
+            solid = world_map.collidable(obstacle, hull_radius)
+            self._shape(layer, obstacle, COLOURS["obstacle_edge" if solid else "low_hatch"], 1)
+        return layer
+
+    def _grid_spacing(self) -> float:
+        """The smallest of ... 1, 2, 5, 10, 20 ... metres that spaces grid lines at least 40 px apart."""
+        least = 40 / self.scale
+        decade = 10.0 ** math.floor(math.log10(least))
+        return next(m * decade for m in (1, 2, 5, 10) if m * decade >= least)
 
     def _shape(self, surface: Any, obstacle: Any, colour: Any, width: int) -> None:
         """Fill (``width`` 0) or outline an obstacle; polygons are filled part by part, outlined whole."""
@@ -368,8 +407,6 @@ class Renderer:
             pygame.draw.line(hatch, (*COLOURS["low_hatch"], 255), (start, 0), (start + SIZE[1], SIZE[1]))
         hatch.blit(mask, (0, 0), special_flags=pygame.BLEND_RGBA_MULT)
         layer.blit(hatch, (0, 0))
-        for obstacle in obstacles:
-            self._shape(layer, obstacle, COLOURS["low_hatch"], 1)
 
     def _draw_start_goal(self, layer: Any, world_map: Map) -> None:
         pygame = self.pygame
@@ -389,13 +426,14 @@ class Renderer:
         pygame.draw.line(layer, COLOURS["start"], at.tolist(), ahead.tolist(), 2)
 
     def _draw_scale_bar(self, layer: Any, length: float) -> None:
+        """A bar of one grid spacing at the foot of the panel, where the sonar fan never covers it."""
         pygame = self.pygame
-        left, row = 14, _VIEW[1] - 14
+        left, row = _VIEW[0] + 20, SIZE[1] - 20
         right = left + round(length * self.scale)
         pygame.draw.line(layer, COLOURS["text"], (left, row), (right, row), 2)
         for end in (left, right):
             pygame.draw.line(layer, COLOURS["text"], (end, row - 4), (end, row + 4), 2)
-        label = self.fonts[17].render(f"{length:g} m", True, COLOURS["text"])
+        label = self.fonts[20].render(f"{length:g} m (grid)", True, COLOURS["text"])
         layer.blit(label, (right + 6, row - label.get_height() // 2))
 
     def _panel_frame(self, layer: Any, world_map: Map) -> None:
@@ -409,7 +447,7 @@ class Renderer:
         layer.blit(fonts[20].render(f"map  {world_map.name}", True, COLOURS["dim"]), (left, 48))
 
         cx, cy = self.inset_centre
-        layer.blit(fonts[20].render("sonar, bow up", True, COLOURS["dim"]), (left, cy - _INSET_RADIUS - 30))
+        layer.blit(fonts[20].render("sonar, bow up", True, COLOURS["dim"]), (left, cy - _INSET_RADIUS - 26))
         pygame.draw.circle(layer, (0, 0, 0), self.inset_centre, _INSET_RADIUS)
         sonar_range = self.config.sonar.range
         ring = 10.0 if sonar_range <= 60 else 25.0

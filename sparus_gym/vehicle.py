@@ -3,12 +3,14 @@
 Relative to the water, with ``ν = (u, v, r)`` in the body frame (x forward, y to port, z up):
 
     m_u u̇ = τ_u + m_v v r − (X_u + X_uu|u|) u
-    m_v v̇ =     − m_u u r − (Y_v + Y_vv|v|) v
-    I_r ṙ = τ_r − (m_v − m_u) u v − (N_r + N_rr|r|) r
+    m_v v̇ =     − m_u u r − (Y_v + Y_vv|v|) v + Y_t
+    I_r ṙ = τ_r − (m_v − m_u) u v − (N_r + N_rr|r|) r + x_t Y_t
 
-The masses include added mass, so the Munk moment ``(m_v − m_u) u v`` appears; sway has no actuator,
-so a cross current drifts the vehicle. Two horizontal thrusters at ``±arm`` give ``τ_u = T_l + T_r``
-and ``τ_r = arm (T_r − T_l)``; each saturates (reverse thrust is weaker) and follows its command with
+The masses include added mass, so the destabilising Munk moment ``(m_v − m_u) u v`` appears. The two
+thruster housings at ``x_t`` (aft) carry their own cross-flow drag ``Y_t = −2 Y_tvv |v_t| v_t`` at
+``v_t = v + x_t r``; placed there rather than lumped at the centre, they act as the tail fins that keep
+the vehicle directionally stable. Sway has no actuator, so a cross current drifts the vehicle. Two horizontal thrusters at ``±arm`` give ``τ_u = T_l + T_r``
+and ``τ_r = arm (T_r − T_l)``; they saturate (reverse thrust is weaker) and follow their commands with
 a first-order lag. The controller turns surge-speed and yaw-rate set-points into thruster commands
 with feed-forward from the damping model plus PI feedback on the DVL and gyro readings.
 """
@@ -62,13 +64,13 @@ class SparusII:
         tau_r = (nl + nq * abs(r_ref)) * r_ref + c.yaw_gains[0] * e_r + c.yaw_gains[1] * self._integral[1]
         half_yaw = tau_r / (2 * c.thruster_arm)
         cmd_l, cmd_r = 0.5 * tau_u - half_yaw, 0.5 * tau_u + half_yaw
-        lo, hi = -c.thrust_reverse, c.thrust_forward
-        saturated = not (lo < cmd_l < hi and lo < cmd_r < hi)
-        if not saturated:  # conditional integration: no wind-up while the thrusters saturate
+        # Saturation scales both commands by one factor, keeping the direction of the wrench: a
+        # turn in place stays in place, at the rate the weaker reverse thrust allows.
+        scale = min(1.0, _room(cmd_l, c), _room(cmd_r, c))
+        if scale == 1.0:  # conditional integration: no wind-up while the thrusters saturate
             self._integral[0] += e_u * dt
             self._integral[1] += e_r * dt
-        cmd_l = min(max(cmd_l, lo), hi)
-        cmd_r = min(max(cmd_r, lo), hi)
+        cmd_l, cmd_r = scale * cmd_l, scale * cmd_r
         alpha = 1.0 - math.exp(-dt / c.thruster_time_constant)
         t_l = self.thrust[0] + alpha * (cmd_l - self.thrust[0])
         t_r = self.thrust[1] + alpha * (cmd_r - self.thrust[1])
@@ -76,13 +78,16 @@ class SparusII:
 
         u, v, r = self.u, self.v, self.r
         mu, mv, iz = c.mass_surge, c.mass_sway, c.inertia_yaw
+        v_t = v + c.thruster_x * r
+        y_t = -2.0 * c.thruster_sway_drag * abs(v_t) * v_t
         du = (t_l + t_r + mv * v * r - (xl + xq * abs(u)) * u) / mu
-        dv = (-mu * u * r - (yl + yq * abs(v)) * v) / mv
-        dr = (c.thruster_arm * (t_r - t_l) - (mv - mu) * u * v - (nl + nq * abs(r)) * r) / iz
+        dv = (-mu * u * r - (yl + yq * abs(v)) * v + y_t) / mv
+        dr = (c.thruster_arm * (t_r - t_l) - (mv - mu) * u * v - (nl + nq * abs(r)) * r + c.thruster_x * y_t) / iz
         self.u, self.v, self.r = u + du * dt, v + dv * dt, r + dr * dt
 
-    @property
-    def wrench(self) -> tuple[float, float]:
-        """Surge force [N] and yaw moment [N m] of the thrusters now."""
-        t_l, t_r = self.thrust
-        return t_l + t_r, self.config.thruster_arm * (t_r - t_l)
+
+
+def _room(command: float, c: VehicleConfig) -> float:
+    """Largest factor in (0, 1] that brings a thruster command within its limits."""
+    limit = c.thrust_forward if command > 0 else c.thrust_reverse
+    return limit / abs(command) if abs(command) > limit else 1.0

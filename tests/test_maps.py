@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import itertools
 import math
+import re
 import time
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -19,6 +22,7 @@ from sparus_gym.maps import (
     Goal,
     Map,
     MapError,
+    Obstacle,
     Polygon,
     Start,
     clearance_grid,
@@ -46,6 +50,10 @@ def shoelace(points: Any) -> float:
     return 0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
 
 
+def turn(a: Any, b: Any, c: Any) -> float:
+    return (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
+
+
 def inside_convex(p: tuple[float, float], part: Any) -> bool:
     """Strictly inside a counter-clockwise convex polygon."""
     q = np.asarray(part)
@@ -53,7 +61,17 @@ def inside_convex(p: tuple[float, float], part: Any) -> bool:
     return bool(np.all(e[:, 0] * (p[1] - q[:, 1]) - e[:, 1] * (p[0] - q[:, 0]) > 1e-12))
 
 
-def empty_map(obstacles: tuple = (), size: tuple[float, float] = (120.0, 60.0), **route: Any) -> Map:
+def polygons(m: Map) -> list[Polygon]:
+    assert all(isinstance(o, Polygon) for o in m.obstacles)
+    return [o for o in m.obstacles if isinstance(o, Polygon)]
+
+
+def circles(m: Map) -> list[Circle]:
+    assert all(isinstance(o, Circle) for o in m.obstacles)
+    return [o for o in m.obstacles if isinstance(o, Circle)]
+
+
+def empty_map(obstacles: Sequence[Obstacle] = (), size: tuple[float, float] = (120.0, 60.0), **route: Any) -> Map:
     start = route.get("start", Start(5.0, 30.0, 0.0))
     goal = route.get("goal", Goal(110.0, 30.0, 2.0))
     return Map("test", size, 4.0, start, goal, tuple(obstacles))
@@ -99,43 +117,57 @@ def test_rocks_layout() -> None:
     keel = 4.0 - maps.HULL_RADIUS
     for seed in SEEDS:
         m = generate_map("rocks", seed)
-        assert all(isinstance(o, Polygon) and o.parts == (o.points,) for o in m.obstacles)
+        rocks = polygons(m)
+        assert all(o.parts == (o.points,) for o in rocks)
         # Blobs of one rock share its height; rock heights are continuous draws, so they tell rocks apart.
-        heights = {o.height for o in m.obstacles}
+        heights = {o.height for o in rocks}
         assert 30 <= len(heights) <= 41  # 41 rocks drawn by default, minus the odd height clash
         low = sum(h < keel for h in heights) / len(heights)
         assert 0.2 <= low <= 0.4
-        assert all(abs(h - keel) >= 0.25 and 0.5 <= h <= 10.0 for h in heights)
-        pts = np.array([p for o in m.obstacles for p in o.points])
+        assert all(abs(h - keel) >= 0.249 and 0.5 <= h <= 10.0 for h in heights)
+        # 30 % of the 41 rocks (12) are centred within 2 m of the start-goal line, and blobs shift a
+        # rock's mean point by about 1 m at most; unbiased, only some 41 x 6 / 60 = 4 would lie within 3 m.
+        means = [np.mean([p for o in rocks if o.height == h for p in o.points], axis=0) for h in heights]
+        near_line = [abs(y - (m.start.y + (m.goal.y - m.start.y) * (x - 5.0) / 105.0)) <= 3.0 for x, y in means]
+        assert sum(near_line) >= 10
+        pts = np.array([p for o in rocks for p in o.points])
         assert pts[:, 0].min() >= 15.0 - 2.0 and pts[:, 0].max() <= 100.0 + 2.0
         for x, y in ((m.start.x, m.start.y), (m.goal.x, m.goal.y)):
             assert np.hypot(pts[:, 0] - x, pts[:, 1] - y).min() >= 5.0
-        # Every blob fits in a disc of 4 m diameter, the largest rock size.
-        assert all(np.ptp(np.array(o.points), axis=0).max() <= 4.0 for o in m.obstacles)
+        # Every blob fits in a disc of 4 m diameter, the largest rock size (plus millimetre rounding).
+        assert all(np.ptp(np.array(o.points), axis=0).max() <= 4.002 for o in rocks)
 
 
 def test_columns_layout() -> None:
     for seed in SEEDS:
         m = generate_map("columns", seed)
-        cols = sorted(m.obstacles, key=lambda c: c.y)
-        assert all(isinstance(c, Circle) and c.height == 10.0 and 0.4 <= c.radius <= 0.75 for c in cols)
+        cols = sorted(circles(m), key=lambda c: c.y)
+        assert all(c.height == 10.0 and 0.4 <= c.radius <= 0.75 for c in cols)
         assert all(abs(c.x - 55.0) <= 0.3 for c in cols)
-        gaps = [math.hypot(b.x - a.x, b.y - a.y) - a.radius - b.radius for a, b in zip(cols, cols[1:], strict=False)]
+        gaps = [math.hypot(b.x - a.x, b.y - a.y) - a.radius - b.radius for a, b in itertools.pairwise(cols)]
         assert min(gaps) >= 1.5
-        assert max(gaps) <= 4.3  # spacing 4 m + 0.3 m jitter minus two radii
+        assert max(gaps) <= 3.6  # at most 4.3 m between centres (plus x jitter), minus two radii >= 0.4 m
         assert cols[0].y - cols[0].radius < 4.3 and cols[-1].y + cols[-1].radius > 60.0 - 4.3
         # One column sits across the straight line (the line passes through it).
         y_line = m.start.y + (m.goal.y - m.start.y) * (55.0 - m.start.x) / (m.goal.x - m.start.x)
         assert any(abs(c.y - y_line) < c.radius for c in cols)
 
 
+def test_columns_min_gap_overrides_tight_spacing() -> None:
+    # 2.5 m between centres minus up to 1.5 m of diameter would leave 1 m gaps: the 1.5 m minimum wins.
+    for seed in SEEDS:
+        cols = sorted(circles(generate_map("columns", seed, spacing=2.5)), key=lambda c: c.y)
+        gaps = [math.hypot(b.x - a.x, b.y - a.y) - a.radius - b.radius for a, b in itertools.pairwise(cols)]
+        assert 1.5 <= min(gaps) < 1.6
+
+
 def test_columns_rows_are_staggered() -> None:
     m = generate_map("columns", 3, rows=3)
     assert is_feasible(m)
-    xs = sorted({round(c.x / 5) * 5 for c in m.obstacles})  # rows at 40, 55 and 70 m, ±0.3 m jitter
+    xs = sorted({round(c.x / 5) * 5 for c in circles(m)})  # rows at 40, 55 and 70 m, ±0.3 m jitter
     assert xs == [40, 55, 70]
-    y_line = m.start.y + (m.goal.y - m.start.y) * (40.0 - m.start.x) / (m.goal.x - m.start.x)
-    middle = [c for c in m.obstacles if abs(c.x - 55.0) < 1.0]
+    y_line = m.start.y + (m.goal.y - m.start.y) * (55.0 - m.start.x) / (m.goal.x - m.start.x)
+    middle = [c for c in circles(m) if abs(c.x - 55.0) < 1.0]
     # The middle row is offset by half a spacing: a gap, not a column, lies on the line there.
     assert all(abs(c.y - y_line) > c.radius for c in middle)
 
@@ -157,12 +189,17 @@ def test_generator_parameters_are_validated() -> None:
         generate_map("rocks", -1)
     # Lists from YAML are accepted for tuple parameters.
     small = generate_map("rocks", 1, rock_size=[0.5, 1.0])
-    assert max(np.ptp(np.array(o.points), axis=0).max() for o in small.obstacles) <= 1.0
+    assert max(np.ptp(np.array(o.points), axis=0).max() for o in polygons(small)) <= 1.002
 
 
 def test_generator_gives_up_after_50_draws(monkeypatch: pytest.MonkeyPatch) -> None:
-    calls = []
-    monkeypatch.setattr(maps, "_connected", lambda *args: calls.append(1) or False)
+    calls: list[int] = []
+
+    def never(*args: Any) -> bool:
+        calls.append(1)
+        return False
+
+    monkeypatch.setattr(maps, "_connected", never)
     with pytest.raises(RuntimeError, match=r"columns.*seed 7"):
         generate_map("columns", 7)
     assert len(calls) == 50
@@ -171,8 +208,8 @@ def test_generator_gives_up_after_50_draws(monkeypatch: pytest.MonkeyPatch) -> N
 # -- YAML ----------------------------------------------------------------------------------------
 
 
-def round_trip_maps() -> list[Map]:
-    current = map_from_dict(
+def current_map() -> Map:
+    return map_from_dict(
         {
             "name": "with-current",
             "description": "a current and a heading",
@@ -181,11 +218,16 @@ def round_trip_maps() -> list[Map]:
             "start": {"x": 2, "y": 20, "heading": 33.3},
             "goal": {"x": 45, "y": 20, "radius": 1.5},
             "current": {"speed": 0.25, "direction": -120.7},
-            "obstacles": [{"shape": "polygon", "points": [[20, 10], [24, 10], [24, 14], [22, 12], [20, 14]], "height": 5}],
+            "obstacles": [
+                {"shape": "polygon", "points": [[20, 10], [24, 10], [24, 14], [22, 12], [20, 14]], "height": 5}
+            ],
         }
     )
+
+
+def round_trip_maps() -> list[Map]:
     generated = [generate_map(f, s) for f in ("rocks", "columns") for s in (0, 1, 2)]
-    return [current, shipped_map("stone-field"), shipped_map("breakwater"), *generated]
+    return [current_map(), shipped_map("stone-field"), shipped_map("breakwater"), *generated]
 
 
 @pytest.mark.parametrize("m", round_trip_maps(), ids=lambda m: m.name)
@@ -194,11 +236,12 @@ def test_yaml_round_trip_is_exact(m: Map, tmp_path: Path) -> None:
     save_map(m, path)
     assert load_map(path) == m
     assert map_from_dict(map_to_dict(m)) == m
-    assert len(path.read_text().splitlines()) == len(m.obstacles) + 7 + bool(m.description) + (m.current is not None)
+    # One line each for name, size, altitude, start, goal, "obstacles:", then one per obstacle.
+    assert len(path.read_text().splitlines()) == 6 + len(m.obstacles) + bool(m.description) + (m.current is not None)
 
 
 def test_yaml_units() -> None:
-    m = round_trip_maps()[0]
+    m = current_map()
     assert m.start.heading == pytest.approx(math.radians(33.3))
     assert m.current is not None and m.current.direction == pytest.approx(math.radians(-120.7))
     assert map_to_dict(m)["start"]["heading"] == 33.3
@@ -265,7 +308,10 @@ BAD_MAPS = {
     "unknown shape": (with_("obstacles.0.shape", "cube"), "obstacles[0]: unknown shape 'cube' (valid shapes: circle"),
     "unknown top key": (with_("colour", "red"), "unknown key 'colour' (valid keys: name, size,"),
     "unknown entry key": (with_("obstacles.0.colour", "red"), "obstacles[0]: unknown key 'colour' (valid keys: shape"),
-    "start inside obstacle": (with_("obstacles.0.x", 5.5), "start (5, 30) is inside (or within the hull radius of) obstacles[0]"),
+    "start inside obstacle": (
+        with_("obstacles.0.x", 5.5),
+        "start (5, 30) is inside (or within the hull radius of) obstacles[0]",
+    ),
     "start outside map": (with_("start.x", -1.0), "start (-1, 30) lies outside the map [0, 120] x [0, 60]"),
     "goal outside map": (with_("goal.x", 130.0), "goal (130, 30) lies outside the map [0, 120] x [0, 60]"),
     "goal inside obstacle": (with_("obstacles.0.x", 110.5), "goal (110, 30) is inside obstacles[0]"),
@@ -292,7 +338,8 @@ def test_base_of_bad_maps_is_valid(tmp_path: Path) -> None:
     path.write_text(yaml.safe_dump(BASE))
     assert load_map(path).obstacles == (Circle(60.0, 30.0, 1.0, 30.0),)
     # Obstacles the vehicle passes over may lie under the start: only collidable ones are rejected.
-    assert load_map_text(tmp_path, with_("obstacles.0", {**BASE["obstacles"][0], "x": 5.0, "height": 3.8}))
+    under_start = with_("obstacles.0", {**BASE["obstacles"][0], "x": 5.0, "height": 3.8})
+    assert load_map_text(tmp_path, under_start).obstacles == (Circle(5.0, 30.0, 1.0, 3.8),)
 
 
 def load_map_text(tmp_path: Path, data: Any) -> Map:
@@ -313,16 +360,16 @@ def load_map_text(tmp_path: Path, data: Any) -> Map:
 def test_non_yaml_files_are_rejected(text: str, problem: str, tmp_path: Path) -> None:
     path = tmp_path / "notmap.yaml"
     path.write_text(text)
-    with pytest.raises(MapError, match=rf"^{path}: {problem}"):
+    with pytest.raises(MapError, match=f"^{re.escape(f'{path}: {problem}')}"):
         load_map(path)
 
 
 def test_unreadable_files_are_rejected(tmp_path: Path) -> None:
     binary = tmp_path / "binary.yaml"
     binary.write_bytes(b"\xff\xfe\x00\x81")
-    with pytest.raises(MapError, match=rf"^{binary}: not a UTF-8 text file"):
+    with pytest.raises(MapError, match=f"^{re.escape(f'{binary}: not a UTF-8 text file')}"):
         load_map(binary)
-    with pytest.raises(MapError, match="missing.yaml: cannot read the file"):
+    with pytest.raises(MapError, match=re.escape("missing.yaml: cannot read the file")):
         load_map(tmp_path / "missing.yaml")
 
 
@@ -338,21 +385,15 @@ def test_concave_l_shape_is_split_into_convex_ccw_parts() -> None:
     assert len(poly.parts) == 2  # the fewest convex parts an L admits
     for part in poly.parts:
         n = len(part)
-        turns = [np.cross(np.subtract(part[k], part[k - 1]), np.subtract(part[(k + 1) % n], part[k])) for k in range(n)]
-        assert min(turns) >= 0 and shoelace(part) > 0  # convex and counter-clockwise
+        assert all(turn(part[k - 1], part[k], part[(k + 1) % n]) >= 0 for k in range(n))  # convex
+        assert shoelace(part) > 0  # counter-clockwise
     assert sum(shoelace(p) for p in poly.parts) == pytest.approx(6.0)
-    # The parts tile the outline: each interior sample point lies in exactly one part, none outside.
+    # The parts tile the outline: each sample point of the L lies in exactly one part, others in none.
+    # The odd y offset keeps samples off every line through two vertices, where a diagonal could run.
     for x in np.arange(0.05, 4.0, 0.1):
-        for y in np.arange(0.05, 3.0, 0.1):
-            in_l = x < 1 or y < 1
+        for y in np.arange(0.0731, 3.0, 0.1):
             hits = sum(inside_convex((x, y), part) for part in poly.parts)
-            assert hits == (1 if in_l else 0) or (in_l and hits == 0 and _on_a_diagonal(x, y, poly))
-
-
-def _on_a_diagonal(x: float, y: float, poly: Polygon) -> bool:
-    """Sample points on a shared edge of two parts are in neither part's interior."""
-    return any(abs(np.cross(np.subtract(b, a), np.subtract((x, y), a))) < 1e-9 for part in poly.parts
-               for a, b in zip(part, part[1:] + part[:1], strict=True))
+            assert hits == (1 if x < 1 or y < 1 else 0)
 
 
 def test_c_shape_and_convex_polygons() -> None:
@@ -398,11 +439,12 @@ def test_low_rocks_only_in_the_full_raster() -> None:
     keel = 4.0 - maps.HULL_RADIUS
     low = rect(40.0, 20.0, 43.0, 24.0, height=keel - 0.1)
     m = empty_map([low])
-    assert not m.collidable(low) and m.collidable(low, hull_radius=0.0)
+    # A bigger hull reaches lower: with a 0.3 m radius the keel is at 3.7 m and touches the rock.
+    assert not m.collidable(low) and m.collidable(low, hull_radius=0.3)
     assert not rasterize(m, 0.25).any()
     full = rasterize(m, 0.25, collidable_only=False)
     assert full.sum() * 0.25**2 == pytest.approx(12.0, rel=0.03)
-    assert rasterize(m, 0.25, hull_radius=0.0).sum() == full.sum()
+    assert np.array_equal(rasterize(m, 0.25, hull_radius=0.3), full)
 
 
 def test_partly_outside_obstacles_are_clipped() -> None:

@@ -239,11 +239,12 @@ class SparusMSISEnv(gym.Env, EzPickle):
             self.vehicle.step(dt, u_ref, r_ref, self.nav.u, self.nav.r)
             v = self.vehicle
             cos, sin = math.cos(yaw), math.sin(yaw)
-            self.world.step(dt, cos * v.u - sin * v.v + cx, sin * v.u + cos * v.v + cy, v.r)
+            vx, vy = cos * v.u - sin * v.v + cx, sin * v.u + cos * v.v + cy
+            self.world.step(dt, vx, vy, v.r)
+            yaw_start = yaw
             x, y, yaw = self.world.pose
-            cos, sin = math.cos(yaw), math.sin(yaw)
-            # The DVL sees velocity over ground: the water-relative velocity plus the current.
-            self.nav.update(dt, yaw, v.u + cos * cx + sin * cy, v.v - sin * cx + cos * cy, v.r, n_u, n_v)
+            # The DVL sees the velocity over ground: relative to the water plus the current.
+            self.nav.update(dt, yaw_start, yaw, cos * vx + sin * vy, -sin * vx + cos * vy, v.r, n_u, n_v)
             self.time += dt
             times.append(self.time)
             true_poses.append((x, y, yaw))

@@ -1,0 +1,157 @@
+"""Vehicle, current, navigation and world physics against hand-computed values."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from sparus_gym.config import CurrentConfig, NavigationConfig, VehicleConfig, make_config
+from sparus_gym.current import OceanCurrent
+from sparus_gym.envs.sparus_msis import SparusMSISEnv
+from sparus_gym.maps import Circle, Current, Goal, Map, Start
+from sparus_gym.navigation import DeadReckoning
+from sparus_gym.vehicle import SparusII
+
+
+def run_vehicle(surge: float, yaw: float, seconds: float = 60.0, dt: float = 0.1) -> SparusII:
+    v = SparusII(VehicleConfig())
+    u_ref, r_ref = v.setpoints(surge, yaw)
+    for _ in range(round(seconds / dt)):
+        v.step(dt, u_ref, r_ref, v.u, v.r)
+    return v
+
+
+@pytest.mark.parametrize("action, speed", [(0.5, 0.5), (1.0, 1.0), (-1.0, -0.2)])
+def test_constant_surge_settles_at_the_requested_speed(action, speed):
+    v = run_vehicle(action, 0.0)
+    assert v.u == pytest.approx(speed, abs=0.005)
+    assert v.v == pytest.approx(0.0, abs=1e-9) and v.r == pytest.approx(0.0, abs=1e-9)
+
+
+def test_surge_response_shows_acceleration_limits():
+    # Two thrusters give at most 60 N against a 54.1 kg surge mass, with a 0.8 s lag: from rest the
+    # speed after 1 s can be at most 60 / 54.1 * (1 - 0.8 * (1 - exp(-1 / 0.8))) ≈ 0.35 m/s.
+    v = SparusII(VehicleConfig())
+    for _ in range(10):
+        v.step(0.1, 1.0, 0.0, v.u, v.r)
+    bound = 60 / 54.1 * (1 - 0.8 * (1 - math.exp(-1 / 0.8)))
+    assert 0.05 < v.u <= bound
+
+
+def test_set_points_beyond_the_top_speed_are_rejected():
+    # Two thrusters hold 2 * 30 N = 3 u + 36.4 u² at u = 1.2433 m/s.
+    VehicleConfig(max_surge=1.24)
+    with pytest.raises(ValueError, match="exceeds the top speed 1.24 m/s"):
+        VehicleConfig(max_surge=1.25)
+
+
+@pytest.mark.parametrize("surge, yaw, rate", [(0.5, 0.6, 0.3), (0.4, -1.0, -0.5), (0.2, 0.4, 0.2)])
+def test_yaw_rate_request_turns_at_that_rate(surge, yaw, rate):
+    v = run_vehicle(surge, yaw)
+    assert v.r == pytest.approx(rate, abs=0.005)
+    # Turning, the hull slips outwards: the centripetal coupling -m_u u r drives sway.
+    assert np.sign(v.v) == -np.sign(rate)
+
+
+def test_turn_in_place_is_limited_by_reverse_thrust():
+    # At zero surge both thrusters give ±12.6 N (reverse limit): N = 0.17 * 25.2 = 4.28 N m against
+    # 3 r + 19 r² plus the stern housings' drag, so the rate stays below 0.40 rad/s.
+    v = run_vehicle(0.0, 1.0)
+    assert 0.3 < v.r < 0.402
+    assert abs(v.u) < 0.05
+
+
+def make_env(obstacles=(), flow=None, **overrides) -> SparusMSISEnv:
+    world = Map(
+        name="test",
+        size=(200.0, 100.0),
+        altitude=4.0,
+        start=Start(20.0, 50.0, 0.0),
+        goal=Goal(190.0, 50.0, 2.0),
+        obstacles=tuple(obstacles),
+        current=flow,
+    )
+    env = SparusMSISEnv(navigation={"drift": 0.0, "velocity_noise": 0.0}, **overrides)
+    env.reset(seed=0, options={"map": world})
+    return env
+
+
+def test_cross_current_makes_the_vehicle_drift_sideways():
+    env = make_env(flow=Current(0.3, math.pi / 2), current={"speed_sigma": 0.0, "direction_sigma": 0.0})
+    for _ in range(60):  # 30 s heading +x at 0.5 m/s with a 0.3 m/s current towards +y
+        env.step(np.array([0.5, 0.0]))
+    x, y, yaw = env.world.pose
+    # Unactuated sway: the hull is carried with the water at 0.3 m/s towards +y (about 9 m in 30 s),
+    # while the yaw controller holds the heading.
+    assert y - 50.0 == pytest.approx(0.3 * 30, rel=0.1)
+    assert abs(math.remainder(yaw, 2 * math.pi)) < 0.05
+    assert x - 20.0 > 10.0
+
+
+def test_no_current_no_drift():
+    env = make_env(flow=Current(0.0, 0.0), current={"speed_sigma": 0.0})
+    for _ in range(40):
+        env.step(np.array([1.0, 0.0]))
+    x, y, _ = env.world.pose
+    assert y == pytest.approx(50.0, abs=1e-6)
+    assert x > 35.0
+
+
+def test_full_speed_into_a_thin_column_collides_and_never_passes_through():
+    # 0.5 m column on the track; full surge plus the strongest current pushing the same way.
+    column = Circle(40.0, 50.0, 0.25, 10.0)
+    env = make_env([column], flow=Current(0.8, 0.0), current={"speed_sigma": 0.0, "direction_sigma": 0.0})
+    for _ in range(200):
+        _, _, terminated, _, info = env.step(np.array([1.0, 0.0]))
+        x = env.world.pose[0]
+        assert x < 40.0, "the hull's centre got past the column"
+        if terminated:
+            break
+    assert info["collision"] and not info["is_success"]
+    assert info["rewards"]["collision"] == -50.0
+
+
+def test_low_rock_is_not_collidable():
+    rock = Circle(40.0, 50.0, 1.0, 2.0)  # 2 m tall under a vehicle at 4 m altitude
+    env = make_env([rock], flow=Current(0.0, 0.0), current={"speed_sigma": 0.0})
+    for _ in range(80):
+        _, _, terminated, _, info = env.step(np.array([1.0, 0.0]))
+        assert not terminated
+    assert env.world.pose[0] > 45.0 and not info["collision"]
+
+
+def test_gauss_markov_current_is_stationary():
+    rng = np.random.default_rng(1)
+    cfg = CurrentConfig(speed_sigma=0.05, direction_sigma=10.0, time_constant=20.0)
+    current = OceanCurrent(cfg, 0.3, 0.0, rng)
+    speeds = []
+    for n in rng.standard_normal((20000, 2)):
+        current.advance(1.0, float(n[0]), float(n[1]))
+        speeds.append(current.speed)
+    assert np.mean(speeds) == pytest.approx(0.3, abs=0.01)
+    assert np.std(speeds) == pytest.approx(0.05, rel=0.15)
+
+
+def test_dead_reckoning_drift_is_about_one_percent_of_distance():
+    errors = []
+    for seed in range(200):
+        rng = np.random.default_rng(seed)
+        nav = DeadReckoning(NavigationConfig(drift=0.01, velocity_noise=0.0), (0.0, 0.0, 0.0), rng)
+        for _ in range(1000):  # 100 m straight at 1 m/s
+            nav.update(0.1, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0)
+        errors.append(math.hypot(nav.x - 100.0, nav.y))
+    assert np.sqrt(np.mean(np.square(errors))) == pytest.approx(1.0, rel=0.2)
+
+
+def test_zero_drift_navigation_is_exact():
+    env = make_env(flow=Current(0.2, 1.0))
+    for _ in range(40):
+        env.step(np.array([0.7, 0.3]))
+    assert env.nav.pose == pytest.approx(env.world.pose, abs=1e-9)
+
+
+def test_physics_period_must_divide_control_period():
+    with pytest.raises(ValueError, match="whole multiple"):
+        make_config(control_period=0.5, physics_period=0.3)

@@ -1,0 +1,183 @@
+"""MSIS sonar and detectors against the geometry of hand-placed targets."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from sparus_gym.config import DetectorConfig, SonarConfig
+from sparus_gym.detector import ThesisDetector, ThresholdDetector
+from sparus_gym.envs.sparus_msis import SparusMSISEnv
+from sparus_gym.geometry import ObstacleSet
+from sparus_gym.maps import Circle, Current, Goal, Map, Start, make_polygon
+from sparus_gym.sonar import Sonar, SonarHead
+
+ALTITUDE = 4.0
+MODELS = ("thesis", "physical")
+
+
+def world(*obstacles, altitude=ALTITUDE) -> Map:
+    return Map(
+        name="sonar-test",
+        size=(200.0, 200.0),
+        altitude=altitude,
+        start=Start(100.0, 100.0, 0.0),
+        goal=Goal(190.0, 190.0, 2.0),
+        obstacles=tuple(obstacles),
+        current=Current(0.0, 0.0),
+    )
+
+
+def sonar_for(m: Map, model: str, **kw) -> Sonar:
+    return Sonar(SonarConfig(intensity_model=model, **kw), ObstacleSet(m), m.altitude)
+
+
+def ping(sonar: Sonar, bearing: float, origin=(100.0, 100.0), seed=0) -> np.ndarray:
+    return sonar.ping(np.array([origin]), np.array([bearing]), np.random.default_rng(seed))[0]
+
+
+def column_at(rng_m: float, bearing_deg: float, radius: float = 0.6, height: float = 10.0) -> Circle:
+    b = math.radians(bearing_deg)
+    d = rng_m + radius  # rng_m is the range to the column's face
+    return Circle(100.0 + d * math.cos(b), 100.0 + d * math.sin(b), radius, height)
+
+
+@pytest.mark.parametrize("model", MODELS)
+@pytest.mark.parametrize("face, bearing, radius", [(9.0, 19.8, 0.6), (15.0, -34.2, 0.6), (30.0, 5.4, 1.0)])
+def test_column_peak_in_the_right_bin_and_beam_with_a_shadow(model, face, bearing, radius):
+    # Columns at head positions of the default sector, wide enough to fill the 3° beam.
+    sonar = sonar_for(world(column_at(face, bearing, radius)), model)
+    bearings = np.radians(np.arange(-59.4, 59.41, 1.8))
+    image = sonar.ping(np.tile([100.0, 100.0], (len(bearings), 1)), bearings, np.random.default_rng(0))
+    brightest, bin_ = np.unravel_index(np.argmax(image), image.shape)
+    beam = int(np.argmin(np.abs(np.degrees(bearings) - bearing)))  # the head position nearest the column
+    assert abs(brightest - beam) <= 1
+    # The face at `face` m: the tall column returns from face to face / cos(20°) (the vertical fan).
+    assert abs(bin_ - int(face / sonar.config.bin_length)) <= 1
+    assert image[beam, bin_ - 1 : bin_ + 2].max() >= 110
+    # Shadow: the column fills the beam nearest it (0.5–1.6 m wide here), so the bins behind
+    # read nothing, where the open beams a few steps away show seabed at these ranges.
+    behind = slice(bin_ + 4, bin_ + 12)
+    assert image[beam, behind].max() <= (20 if model == "physical" else 0)
+    if face > 12.0:  # beyond the seabed onset at 11.7 m
+        margin = 3 if model == "physical" else 10  # physical seabed returns are weak at 30 m (grazing 7°)
+        assert image[beam + 5, behind].mean() > image[beam, behind].mean() + margin
+
+
+@pytest.mark.parametrize("altitude", [2.0, 4.0, 8.0])
+def test_first_seabed_return_where_the_geometry_says(altitude):
+    sonar = sonar_for(world(altitude=altitude), "thesis")
+    beam = ping(sonar, 0.3)
+    first = np.flatnonzero(beam)[0]
+    onset = altitude / math.sin(math.radians(20.0))  # lower edge of the 40° vertical aperture
+    assert first == int(onset / sonar.config.bin_length)
+    # Thesis intensity of the seabed is 255 sin(grazing) = 255 altitude / r: 87 at the onset.
+    r = sonar.centres[first + 4]
+    assert beam[first + 4] == pytest.approx(255 * altitude / r, abs=2)
+
+
+def test_physical_seabed_falls_with_range_and_noise_floor_grows():
+    sonar = sonar_for(world(), "physical")
+    image = sonar.ping(np.tile([100.0, 100.0], (400, 1)), np.zeros(400), np.random.default_rng(3)).astype(float)
+    mean = image.mean(axis=0)
+    first = int(ALTITUDE / math.sin(math.radians(20.0)) / 0.5)
+    assert mean[:first].max() == 0.0  # water column: no echo, the noise floor is below AD-low here
+    assert mean[first + 1] > mean[first + 20] > 0  # grazing-angle fall-off of the seabed
+    # Beyond the seabed band the noise floor, amplified by the time-varied gain, rises with range.
+    assert mean[-5:].mean() > mean[70:75].mean() > 0
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_low_rock_is_seen(model):
+    rock = make_polygon([(112.0, 98.0), (114.0, 98.0), (114.0, 102.0), (112.0, 102.0)], height=2.0)
+    m = world(rock)
+    assert not m.collidable(rock, 0.115)
+    beam = ping(sonar_for(m, model), 0.0)
+    face_bin = int(12.0 / 0.5)
+    assert beam[face_bin - 1 : face_bin + 2].max() >= 110
+    detector = ThesisDetector(DetectorConfig(), 0.5)
+    _, bins = detector.detect(beam[None])
+    assert np.any(np.abs(bins - face_bin) <= 1)
+
+
+def test_partial_shadow_hides_a_thin_column_from_the_thesis_rule_in_seabed_clutter():
+    # A 0.5 m column at 20 m fills half of a 1 m wide beam: the thesis model still sees seabed behind
+    # it through the open half, so the peak is not followed by a shadow — the rule's blind spot.
+    sonar = sonar_for(world(column_at(20.0, 0.0, radius=0.25)), "thesis")
+    beam = ping(sonar, 0.0)
+    assert beam[40] >= 110
+    assert len(ThesisDetector(DetectorConfig(), 0.5).detect(beam[None])[0]) == 0
+    assert len(ThresholdDetector(DetectorConfig(), 0.5).detect(beam[None])[0]) == 1
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_detectors_find_the_column_in_both_models(model):
+    face = 9.0
+    sonar = sonar_for(world(column_at(face, 0.0)), model)
+    beam = ping(sonar, 0.0)[None]
+    for detector in (ThesisDetector(DetectorConfig(), 0.5), ThresholdDetector(DetectorConfig(), 0.5)):
+        beams, bins = detector.detect(beam)
+        assert len(bins) == 1
+        assert abs(sonar.centres[bins[0]] - face) <= 0.75
+
+
+@pytest.mark.parametrize("model, altitude", [("thesis", 0.5), ("thesis", 4.0), ("thesis", 20.0), ("physical", 2.0),
+                                             ("physical", 4.0), ("physical", 10.0)])
+def test_open_water_gives_no_detections(model, altitude):
+    # Seabed clutter stays under the 110 threshold: in the thesis model it peaks at 255 sin(20°) = 87
+    # whatever the altitude; in the physical model it grows as the altitude shrinks (the onset comes
+    # closer and fills more of the beam) and stays below 110 from 2 m up — the documented rule.
+    sonar = sonar_for(world(altitude=altitude), model)
+    image = sonar.ping(np.tile([100.0, 100.0], (500, 1)), np.linspace(-3, 3, 500), np.random.default_rng(7))
+    for detector in (ThesisDetector(DetectorConfig(), 0.5), ThresholdDetector(DetectorConfig(), 0.5)):
+        assert len(detector.detect(image)[0]) == 0
+
+
+def test_thin_column_anywhere_in_the_beam_at_full_range_is_never_missed():
+    config = SonarConfig(intensity_model="thesis")
+    half = math.radians(config.beam_width) / 2
+    for offset in np.linspace(-half, half, 41):
+        d = 49.0
+        col = Circle(100.0 + d * math.cos(offset), 100.0 + d * math.sin(offset), 0.25, 10.0)
+        beam = ping(sonar_for(world(col), "thesis"), 0.0)
+        assert beam[96:99].max() > 0, f"column at {math.degrees(offset):.2f} deg missed"
+
+
+def test_ping_period_and_sweep_time_follow_the_range():
+    for rng_m in (30.0, 50.0):
+        config = SonarConfig(range=rng_m)
+        period = 1.1 * 2 * rng_m / 1500 + 0.00025
+        assert config.ping_period == pytest.approx(period)
+        head = SonarHead(config)
+        times, index = head.take(10.0)
+        assert len(times) == math.floor(10.0 / period) + 1
+        assert np.allclose(np.diff(times), period)
+        # Ping-pong over 67 head positions: one sweep from limit to limit takes 66 periods.
+        limits = np.flatnonzero((index == 0) | (index == len(head.angles) - 1))
+        assert np.all(np.diff(limits) == 66)
+    assert SonarConfig().ping_period * 66 == pytest.approx(4.856, abs=1e-3)
+
+
+def test_env_pings_on_the_sonar_clock_not_the_agent_clock():
+    env = SparusMSISEnv(map="breakwater")
+    env.reset(seed=0)
+    for _ in range(20):  # 10 s
+        env.step(np.zeros(2))
+    assert env.head.next_ping == math.floor(10.0 / env.config.sonar.ping_period) + 1
+    assert len(env.last_pings) in (6, 7)
+    assert np.all(np.diff(env.last_pings.time) > 0)
+
+
+def test_continuous_scan_and_step_validation():
+    config = SonarConfig(scan="continuous", step=0.9)
+    assert len(config.head_angles) == 400
+    head = SonarHead(config)
+    assert np.array_equal(head.index(np.arange(401))[[0, 399, 400]], [0, 399, 0])
+    with pytest.raises(ValueError, match="does not divide"):
+        SonarConfig(sector=(-60.0, 60.0), step=1.8)
+    with pytest.raises(ValueError, match="bins"):
+        SonarConfig(bins=0)
+    with pytest.raises(ValueError, match="range"):
+        SonarConfig(range=-5.0)
