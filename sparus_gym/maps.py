@@ -1032,7 +1032,9 @@ def _rock(rng: np.random.Generator, centre: np.ndarray, size: float, height: flo
         vertex = np.asarray(first[int(rng.integers(len(first)))])
         inner = centre + rng.uniform(*_BLOB_OFFSET) * (vertex - centre)
         blobs.append(_blob(rng, inner, radius * rng.uniform(*_BLOB_SCALE)))
-    return [make_polygon(b, height) for b in blobs]
+    # A strictly convex CCW hull is already what make_polygon would return; skipping its validation
+    # makes a rocks map several times cheaper to generate, which every training reset pays.
+    return [Polygon(tuple(b), float(height), (tuple(b),)) for b in blobs]
 
 
 def _rock_heights(rng: np.random.Generator, cfg: RocksParams, n: int) -> np.ndarray:

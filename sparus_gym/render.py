@@ -22,6 +22,7 @@ from .maps import Circle, Map
 
 if TYPE_CHECKING:
     from .envs.sparus_msis import SparusMSISEnv
+    from .sonar import Pings
 
 __all__ = ["COLOURS", "SIZE", "Renderer"]
 
@@ -128,12 +129,13 @@ class _Fan:
             runs.append((0, np.searchsorted(self.theta, high - 2 * math.pi), low - 2 * math.pi))
         self.bgra[:] = 0
         top, left, bottom, right = self.side, self.side, 0, 0
-        for a, b, start in runs:
-            if a == b:
+        for first, last, start in runs:
+            if first == last:
                 continue
-            head = np.minimum(((self.theta[a:b] - start) / self.step).astype(np.intp), self.n - 1)
-            self.bgra[self.pixels[a:b]] = lut[image[head, self.bins[a:b]]]
-            rows, cols = self.rows[a:b], self.cols[a:b]
+            run = slice(first, last)
+            head = np.minimum(((self.theta[run] - start) / self.step).astype(np.intp), self.n - 1)
+            self.bgra[self.pixels[run]] = lut[image[head, self.bins[run]]]
+            rows, cols = self.rows[run], self.cols[run]
             top, bottom = min(top, rows.min()), max(bottom, rows.max() + 1)
             left, right = min(left, cols.min()), max(right, cols.max() + 1)
         return self.bgra, (left, top, max(right - left, 0), max(bottom - top, 0))
@@ -155,11 +157,11 @@ class Renderer:
         self.human = human
         self.fps = fps
         self.canvas = pygame.Surface(SIZE)
-        self.fonts = {size: pygame.font.Font(None, size) for size in (17, 20, 24, 30)}
+        self.fonts = {size: pygame.font.Font(None, size) for size in (17, 20, 30)}
         self.lut = _sonar_lut()
         self.packed_lut = np.ascontiguousarray(self.lut[:, [2, 1, 0, 3]]).view(np.uint32).ravel()
         self.inset = _Fan(config.sonar, _INSET_RADIUS / config.sonar.range)
-        self.fan: _Fan | None = None
+        self.fan: _Fan  # built for the first map's scale
         self.inset_centre = (_VIEW[0] + (SIZE[0] - _VIEW[0]) // 2, 352)
         self.map: Map | None = None
         self.window: Any = None
@@ -182,11 +184,11 @@ class Renderer:
 
     def _set_map(self, world_map: Map) -> None:
         width, height = world_map.size
-        self.map = world_map
-        self.scale = min((_VIEW[0] - 2 * _MARGIN) / width, (_VIEW[1] - 2 * _MARGIN) / height)
-        self.origin = ((_VIEW[0] - self.scale * width) / 2, (_VIEW[1] + self.scale * height) / 2)
-        if self.fan is None or self.fan.px_per_m != self.scale:
-            self.fan = _Fan(self.config.sonar, self.scale)
+        scale = min((_VIEW[0] - 2 * _MARGIN) / width, (_VIEW[1] - 2 * _MARGIN) / height)
+        if self.map is None or self.fan.px_per_m != scale:
+            self.fan = _Fan(self.config.sonar, scale)
+        self.map, self.scale = world_map, scale
+        self.origin = ((_VIEW[0] - scale * width) / 2, (_VIEW[1] + scale * height) / 2)
         self.background = self._static_layer(world_map)
         self.outlines = self._outline_layer(world_map)
 
@@ -198,10 +200,11 @@ class Renderer:
             The picture as an ``(H, W, 3)`` uint8 array, or None in human mode (shown in the window).
         """
         pygame = self.pygame
-        if env.map is None:
+        world_map = env.map
+        if world_map is None:
             raise RuntimeError("call reset() before render()")
-        if env.map is not self.map:
-            self._set_map(env.map)
+        if world_map is not self.map:
+            self._set_map(world_map)
         canvas = self.canvas
         canvas.blit(self.background, (0, 0))
         canvas.set_clip(pygame.Rect(0, 0, *_VIEW))
@@ -213,12 +216,12 @@ class Renderer:
         if len(env.trail) > 1:
             pygame.draw.lines(canvas, COLOURS["trail"], False, self._pixels(env.trail).tolist(), 2)
         if env.last_pings is not None:
-            self._draw_beam(env)
+            self._draw_beam(env.last_pings)
         self._draw_detections(env.memory.xy, COLOURS["detection"], 2)
         self._draw_detections(env.last_detections, COLOURS["detection_new"], 3)
         self._draw_vehicle(x, y, yaw)
         canvas.set_clip(None)
-        self._draw_panel(env)
+        self._draw_panel(env, world_map)
         if not self.human:
             return np.transpose(pygame.surfarray.pixels3d(canvas), (1, 0, 2)).copy()
         if self.window is None:
@@ -254,13 +257,12 @@ class Renderer:
         pygame.draw.polygon(layer, colour, (points - low).tolist())
         self.canvas.blit(layer, (int(low[0]), int(low[1])))
 
-    def _draw_beam(self, env: SparusMSISEnv) -> None:
+    def _draw_beam(self, pings: Pings) -> None:
         """The last ping's beam, a wedge of the beam width from the sonar at the ping's pose."""
         sonar = self.config.sonar
-        pings = env.last_pings
-        px, py, pyaw = pings.pose_true[-1]  # type: ignore[union-attr]
+        px, py, pyaw = pings.pose_true[-1]
         mount = self.config.vehicle.sonar_mount
-        bearing = pyaw + float(pings.angle[-1])  # type: ignore[union-attr]
+        bearing = pyaw + float(pings.angle[-1])
         half = math.radians(sonar.beam_width) / 2
         edge = bearing + np.linspace(-half, half, 5)
         origin = np.array([px + mount * math.cos(pyaw), py + mount * math.sin(pyaw)])
@@ -280,12 +282,12 @@ class Renderer:
         half_w = max(vehicle.diameter * self.scale, 6) / 2
         outline = np.array(
             [
-                (-half_l, -half_w),
+                (-half_l + 0.6 * half_w, -half_w),
                 (half_l - 2 * half_w, -half_w),
                 (half_l, 0),
                 (half_l - 2 * half_w, half_w),
-                (-half_l, half_w),
-                (-half_l - 0.6 * half_w, 0),
+                (-half_l + 0.6 * half_w, half_w),
+                (-half_l, 0),
             ]
         )
         c, s = math.cos(yaw), math.sin(yaw)
@@ -298,16 +300,16 @@ class Renderer:
         pygame.draw.line(self.canvas, COLOURS["heading"], bow.tolist(), (bow + 22 * np.array([c, -s])).tolist(), 2)
 
     @staticmethod
-    def _status(env: SparusMSISEnv) -> str:
+    def _status(env: SparusMSISEnv, world_map: Map) -> str:
         x, y, _ = env.world.pose
-        width, height = env.map.size  # type: ignore[union-attr]
+        width, height = world_map.size
         if env.world.collided:
             return "collision"
         if not (0 <= x <= width and 0 <= y <= height):
             return "out of bounds"
-        return "goal reached" if env.goal_distance <= env.map.goal.radius else "under way"  # type: ignore[union-attr]
+        return "goal reached" if env.goal_distance <= world_map.goal.radius else "under way"
 
-    def _draw_panel(self, env: SparusMSISEnv) -> None:
+    def _draw_panel(self, env: SparusMSISEnv, world_map: Map) -> None:
         pygame = self.pygame
         canvas, font = self.canvas, self.fonts[20]
         lines = [
@@ -315,7 +317,7 @@ class Renderer:
             ("goal distance", f"{env.goal_distance:6.1f} m"),
             ("clearance", f"{env.clearance:6.1f} m"),
             ("current", f"{env.current.speed:6.2f} m/s"),
-            ("status", self._status(env)),
+            ("status", self._status(env, world_map)),
         ]
         left, right = _VIEW[0] + 20, SIZE[0] - 20
         for i, (label, value) in enumerate(lines):
@@ -332,11 +334,11 @@ class Renderer:
         self._blit_fan(self.inset, env.image, math.pi / 2, self.inset_centre)
         if env.last_pings is not None:
             angle = math.pi / 2 + float(env.last_pings.angle[-1])
-            tip = (
+            beam_end = (
                 self.inset_centre[0] + _INSET_RADIUS * math.cos(angle),
                 self.inset_centre[1] - _INSET_RADIUS * math.sin(angle),
             )
-            pygame.draw.aaline(canvas, COLOURS["beam"], self.inset_centre, tip)
+            pygame.draw.aaline(canvas, COLOURS["beam"], self.inset_centre, beam_end)
 
     # -- the static layer ----------------------------------------------------------------------
     def _static_layer(self, world_map: Map) -> Any:

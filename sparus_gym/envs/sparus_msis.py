@@ -14,7 +14,7 @@ from ..config import EnvConfig, make_config
 from ..current import OceanCurrent
 from ..detector import make_detector
 from ..geometry import ObstacleSet
-from ..maps import Map, generate_map, resolve_map
+from ..maps import FAMILIES, TRAIN_SEED_RANGE, Map, generate_map, resolve_map
 from ..memory import DetectionMemory
 from ..navigation import DeadReckoning
 from ..observation import Snapshot, make_observation
@@ -22,11 +22,8 @@ from ..sonar import Pings, Sonar, SonarHead
 from ..vehicle import SparusII
 from ..world import World
 
-__all__ = ["CLEARANCE_CAP", "TRAINING_MAP_SEEDS", "SparusMSISEnv"]
+__all__ = ["CLEARANCE_CAP", "SparusMSISEnv"]
 
-#: Map seeds drawn for training episodes; evaluation suites use seeds from 2e9 upwards.
-TRAINING_MAP_SEEDS = 1_000_000_000
-_FAMILIES = ("rocks", "columns")
 #: True clearance is measured up to this distance [m]; farther obstacles read as this value.
 CLEARANCE_CAP = 10.0
 
@@ -122,7 +119,7 @@ class SparusMSISEnv(gym.Env, EzPickle):
         self.render_mode = render_mode
         self.config = make_config(config, **overrides)
         c = self.config
-        self.fixed_map = None if c.map in (*_FAMILIES, "random") else resolve_map(c.map)
+        self.fixed_map = None if c.map in (*FAMILIES, "random") else resolve_map(c.map)
         self.head_angles = np.array(c.sonar.head_angles)
         self.max_beams = math.ceil(c.control_period / c.sonar.ping_period) + 1
         self.observation_type = make_observation(c, self.max_beams)
@@ -141,13 +138,13 @@ class SparusMSISEnv(gym.Env, EzPickle):
             return self.fixed_map
         family = self.config.map
         if family == "random":
-            family = _FAMILIES[int(self.np_random.integers(len(_FAMILIES)))]
+            family = FAMILIES[int(self.np_random.integers(len(FAMILIES)))]
         return self._generate(family, options)
 
     def _generate(self, family: str, options: dict[str, Any]) -> Map:
         seed = options.get("map_seed")
         if seed is None:
-            seed = int(self.np_random.integers(TRAINING_MAP_SEEDS))
+            seed = int(self.np_random.integers(*TRAIN_SEED_RANGE))
         params = self.config.map_params.get(family, {})
         return generate_map(family, int(seed), **params)
 

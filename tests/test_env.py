@@ -1,0 +1,267 @@
+"""Gymnasium and SB3 API conformance, determinism, pickling, vectorisation and bad input."""
+
+from __future__ import annotations
+
+import json
+import pickle
+import subprocess
+import sys
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env as gym_check_env
+from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+import sparus_gym
+from sparus_gym.config import ConfigError
+
+MODES = ("sectors", "image", "dict")
+
+# Warnings the checkers may raise that are expected for this env, each with its reason.
+ALLOWED_WARNINGS = (
+    # The dict mode's `detections` and `beams` are 2-D tables on purpose (rows of fields); SB3's
+    # MultiInputPolicy flattens them, which is what a user of that mode wants.
+    "has an unconventional shape (neither an image, nor a 1D vector)",
+)
+
+
+def _unexpected(caught: list[warnings.WarningMessage]) -> list[str]:
+    return [str(w.message) for w in caught if not any(a in str(w.message) for a in ALLOWED_WARNINGS)]
+
+
+@pytest.mark.parametrize("mode", MODES)
+def test_gymnasium_check_env(mode):
+    env = gym.make("SparusMSIS-v0", obs_mode=mode, map="columns", render_mode="rgb_array")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        gym_check_env(env.unwrapped)
+    assert _unexpected(caught) == []
+    env.close()
+
+
+@pytest.mark.parametrize("mode", MODES)
+def test_sb3_check_env(mode):
+    env = gym.make("SparusMSIS-v0", obs_mode=mode, map="rocks")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        sb3_check_env(env.unwrapped, warn=True)
+    assert _unexpected(caught) == []
+
+
+def rollout(env: gym.Env, seed: int, steps: int) -> list:
+    obs, info = env.reset(seed=seed)
+    trace = [(obs, info)]
+    rng = np.random.default_rng(seed)
+    for _ in range(steps):
+        action = rng.uniform(-1, 1, 2).astype(np.float32)
+        action[0] = 0.8
+        out = env.step(action)
+        trace.append(out)
+        if out[2] or out[3]:
+            trace.append(env.reset())
+    return trace
+
+
+def _equal(a, b) -> bool:
+    if isinstance(a, dict):
+        return a.keys() == b.keys() and all(_equal(a[k], b[k]) for k in a)
+    if isinstance(a, tuple | list):
+        return len(a) == len(b) and all(_equal(x, y) for x, y in zip(a, b, strict=True))
+    if isinstance(a, np.ndarray):
+        return np.array_equal(a, b)
+    return a == b
+
+
+@pytest.mark.parametrize("mode", MODES)
+def test_same_seed_same_actions_same_everything(mode):
+    a = rollout(gym.make("SparusMSIS-v0", obs_mode=mode), 3, 120)
+    b = rollout(gym.make("SparusMSIS-v0", obs_mode=mode), 3, 120)
+    assert _equal(a, b)
+    c = rollout(gym.make("SparusMSIS-v0", obs_mode=mode), 4, 120)
+    assert not _equal(a, c)
+
+
+_DIGEST = """
+import hashlib, numpy as np, gymnasium as gym
+env = gym.make("sparus_gym:SparusMSIS-v0")
+obs, info = env.reset(seed=11)
+h = hashlib.sha256(obs.tobytes())
+rng = np.random.default_rng(0)
+for _ in range(150):
+    obs, r, te, tr, info = env.step(rng.uniform(-1, 1, 2))
+    h.update(obs.tobytes()); h.update(np.float64(r).tobytes()); h.update(repr(sorted(info.items())).encode())
+    if te or tr:
+        obs, info = env.reset()
+print(h.hexdigest())
+"""
+
+
+def test_determinism_across_processes():
+    digests = {
+        subprocess.run([sys.executable, "-c", _DIGEST], capture_output=True, text=True, check=True).stdout
+        for _ in range(2)
+    }
+    assert len(digests) == 1
+
+
+def test_module_colon_id_makes_without_importing_first():
+    code = (
+        "import gymnasium as gym, json, sys\n"
+        "env = gym.make('sparus_gym:SparusMSIS-v0')\n"
+        "print(json.dumps([env.spec.max_episode_steps, 'sparus_gym' in sys.modules]))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert json.loads(out.stdout) == [sparus_gym.MAX_EPISODE_STEPS, True]
+
+
+def test_registration_is_idempotent():
+    import importlib
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        importlib.reload(sparus_gym)
+    assert gym.spec("SparusMSIS-v0").max_episode_steps == 1200
+
+
+def test_pickle_round_trip():
+    env = gym.make("SparusMSIS-v0", map="columns", sonar={"intensity_model": "thesis"})
+    clone = pickle.loads(pickle.dumps(env))
+    assert _equal(rollout(env, 5, 30), rollout(clone, 5, 30))
+
+
+def test_async_vector_env_with_module_id():
+    envs = gym.make_vec("sparus_gym:SparusMSIS-v0", num_envs=2, vectorization_mode="async")
+    obs, _ = envs.reset(seed=[1, 2])
+    assert obs.shape == (2, 34)
+    obs, reward, terminated, truncated, _ = envs.step(np.zeros((2, 2), dtype=np.float32))
+    assert obs.shape == (2, 34) and reward.shape == (2,)
+    envs.close()
+
+
+def test_sb3_subproc_vec_env():
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import SubprocVecEnv
+
+    venv = make_vec_env("sparus_gym:SparusMSIS-v0", n_envs=2, seed=0, vec_env_cls=SubprocVecEnv)
+    obs = venv.reset()
+    assert obs.shape == (2, 34)
+    obs, rewards, dones, infos = venv.step(np.zeros((2, 2), dtype=np.float32))
+    assert len(infos) == 2 and "is_success" in infos[0]
+    venv.close()
+
+
+@pytest.mark.parametrize("bad", [[np.nan, 0.0], [0.0, np.inf], [-np.inf, 1.0]])
+def test_non_finite_action_raises(bad):
+    env = gym.make("SparusMSIS-v0").unwrapped
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="NaN or infinity"):
+        env.step(np.array(bad))
+
+
+def test_out_of_range_actions_are_clipped():
+    a, b = gym.make("SparusMSIS-v0").unwrapped, gym.make("SparusMSIS-v0").unwrapped
+    a.reset(seed=1)
+    b.reset(seed=1)
+    for _ in range(10):
+        oa = a.step(np.array([5.0, -7.0]))[0]
+        ob = b.step(np.array([1.0, -1.0]))[0]
+    assert np.array_equal(oa, ob)
+    assert np.array_equal(a.prev_action, [1.0, -1.0])
+
+
+def test_wrong_action_shape_raises():
+    env = gym.make("SparusMSIS-v0").unwrapped
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="shape"):
+        env.step(np.zeros(3))
+
+
+def test_unknown_config_key_names_the_key_and_the_valid_ones():
+    with pytest.raises(ConfigError, match=r"unknown config key 'rnage' in sonar; valid keys: \[.*'range'"):
+        gym.make("SparusMSIS-v0", sonar={"rnage": 30.0})
+    with pytest.raises(ConfigError, match="unknown config key 'speed'"):
+        gym.make("SparusMSIS-v0", speed=3)
+
+
+@pytest.mark.parametrize(
+    "overrides, message",
+    [
+        ({"sonar": {"range": -5.0}}, "sonar.range must be a positive"),
+        ({"sonar": {"bins": 0}}, "sonar.bins must be an integer >= 2"),
+        ({"sonar": {"step": 1.7}}, "does not divide"),
+        ({"obs_mode": "pixels"}, "obs_mode must be one of"),
+        ({"detector": {"min_height": 300}}, r"detector.min_height must be an integer in \[0, 255\]"),
+        ({"sonar": {"range": "far"}}, "sonar.range must be a positive finite number"),
+        ({"vehicle": "fast"}, "vehicle must be a mapping"),
+    ],
+)
+def test_impossible_config_values_are_rejected(overrides, message):
+    with pytest.raises(ConfigError, match=message):
+        gym.make("SparusMSIS-v0", **overrides)
+
+
+def test_config_dict_and_keywords_merge_with_keywords_last():
+    env = gym.make("SparusMSIS-v0", config={"sonar": {"range": 30.0, "bins": 60}}, sonar={"bins": 120})
+    c = env.unwrapped.config
+    assert (c.sonar.range, c.sonar.bins) == (30.0, 120)
+    assert env.observation_space.shape == (34,)
+
+
+def test_info_carries_the_documented_fields():
+    env = gym.make("SparusMSIS-v0", map="breakwater")
+    _, info = env.reset(seed=0)
+    _, reward, _, _, info = env.step(np.array([1.0, 0.0]))
+    for key in ("is_success", "collision", "out_of_bounds", "distance_to_goal", "clearance", "cost", "rewards"):
+        assert key in info
+    assert set(info["rewards"]) == {"progress", "success", "collision", "time", "proximity"}
+    assert reward == pytest.approx(sum(info["rewards"].values()))
+    assert info["rewards"]["time"] == pytest.approx(-0.05)
+
+
+def test_reaching_the_goal_terminates_with_success():
+    from sparus_gym.maps import Current, Goal, Map, Start
+
+    m = Map("open", (60.0, 20.0), 4.0, Start(5.0, 10.0, 0.0), Goal(25.0, 10.0, 2.0), (), Current(0.0, 0.0))
+    env = gym.make("SparusMSIS-v0", navigation={"drift": 0.0})
+    env.reset(seed=0, options={"map": m})
+    total = 0.0
+    for step in range(200):
+        _, reward, terminated, truncated, info = env.step(np.array([1.0, 0.0]))
+        total += reward
+        if terminated:
+            break
+    assert info["is_success"] and not info["collision"]
+    assert info["rewards"]["success"] == 50.0
+    # Progress adds up to the distance covered: 20 m start-to-goal minus the 2 m radius, about.
+    assert 17.0 < total - 50.0 + 0.05 * (step + 1) < 19.5
+
+
+def test_leaving_the_map_ends_the_episode_as_a_failure():
+    from sparus_gym.maps import Current, Goal, Map, Start
+
+    m = Map("edge", (60.0, 20.0), 4.0, Start(5.0, 10.0, 3.1416), Goal(50.0, 10.0, 2.0), (), Current(0.0, 0.0))
+    env = gym.make("SparusMSIS-v0")
+    env.reset(seed=0, options={"map": m})
+    for _ in range(100):
+        _, _, terminated, _, info = env.step(np.array([1.0, 0.0]))
+        if terminated:
+            break
+    assert info["out_of_bounds"] and not info["is_success"]
+
+
+def test_reset_rejects_unknown_options():
+    env = gym.make("SparusMSIS-v0").unwrapped
+    with pytest.raises(ValueError, match="unknown reset option"):
+        env.reset(seed=0, options={"mapseed": 3})
+
+
+def test_map_seed_option_fixes_the_generated_map():
+    env = gym.make("SparusMSIS-v0", map="rocks").unwrapped
+    env.reset(seed=0, options={"map_seed": 2_000_000_005})
+    first = env.map
+    env.reset(seed=99, options={"map_seed": 2_000_000_005})
+    assert env.map == first
+    env.reset(seed=99)
+    assert env.map != first
