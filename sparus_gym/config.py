@@ -312,7 +312,7 @@ class EnvConfig:
     """Everything :class:`SparusMSISEnv` needs; see the env card for the meaning of each part."""
 
     map: str = "random"  # "random" (rocks or columns), "rocks", "columns", a shipped map name or a YAML path
-    map_params: dict[str, Any] = field(default_factory=dict)  # generator parameters for rocks/columns
+    map_params: dict[str, Any] = field(default_factory=dict)  # {"rocks": {...}, "columns": {...}} generator params
     obs_mode: str = "sectors"  # "sectors", "image" or "dict"
     control_period: float = 0.5  # time between agent actions [s]
     physics_period: float = 0.1  # vehicle controller and physics step [s] (COLA2 runs at 10 Hz)

@@ -57,6 +57,7 @@ __all__ = [
     "load_suite",
     "make_polygon",
     "map_from_dict",
+    "map_params",
     "map_to_dict",
     "rasterize",
     "resolve_map",
@@ -1140,7 +1141,8 @@ _FAMILIES: dict[str, tuple[type[RouteParams], Callable[..., tuple[Obstacle, ...]
 FAMILIES = tuple(_FAMILIES)
 
 
-def _make_params(family: str, params: dict[str, Any]) -> RouteParams:
+def map_params(family: str, params: dict[str, Any]) -> RouteParams:
+    """Validated generator parameters of ``family``; unknown families and keys raise ``ValueError``."""
     if family not in _FAMILIES:
         raise ValueError(f"unknown map family {family!r} (valid families: {', '.join(FAMILIES)})")
     cls = _FAMILIES[family][0]
@@ -1158,7 +1160,7 @@ def generate_map(family: str, seed: int, **params: Any) -> Map:
         ValueError: Unknown family, unknown or impossible parameter, bad seed.
         RuntimeError: No acceptable map in 50 draws.
     """
-    return _generate(family, seed, _make_params(family, params), _FAMILIES[family][1])
+    return _generate(family, seed, map_params(family, params), _FAMILIES[family][1])
 
 
 # -- shipped maps and suites ---------------------------------------------------------------------
@@ -1242,7 +1244,7 @@ def _parse_suite(d: dict[str, Any]) -> Suite:
     if not isinstance(params, dict):
         raise MapError(f"'params' must be a mapping, got {_show(params)}")
     try:
-        _make_params(family, params)
+        map_params(family, params)
     except ValueError as exc:
         raise MapError(f"params: {exc}") from None
     return Suite(name, family, tuple(range(start, start + count)), dict(params))

@@ -10,8 +10,8 @@ The masses include added mass, so the destabilising Munk moment ``(m_v − m_u) 
 thruster housings at ``x_t`` (aft) carry their own cross-flow drag ``Y_t = −2 Y_tvv |v_t| v_t`` at
 ``v_t = v + x_t r``; placed there rather than lumped at the centre, they act as the tail fins that keep
 the vehicle directionally stable. Sway has no actuator, so a cross current drifts the vehicle. Two horizontal thrusters at ``±arm`` give ``τ_u = T_l + T_r``
-and ``τ_r = arm (T_r − T_l)``; they saturate (reverse thrust is weaker) and follow their commands with
-a first-order lag. The controller turns surge-speed and yaw-rate set-points into thruster commands
+and ``τ_r = arm (T_r − T_l)``; they saturate (reverse thrust is weaker, and yaw takes priority over
+surge when both cannot be met) and follow their commands with a first-order lag. The controller turns surge-speed and yaw-rate set-points into thruster commands
 with feed-forward from the damping model plus PI feedback on the DVL and gyro readings.
 """
 
@@ -62,15 +62,11 @@ class SparusII:
         e_u, e_r = u_ref - u_meas, r_ref - r_meas
         tau_u = (xl + xq * abs(u_ref)) * u_ref + c.surge_gains[0] * e_u + c.surge_gains[1] * self._integral[0]
         tau_r = (nl + nq * abs(r_ref)) * r_ref + c.yaw_gains[0] * e_r + c.yaw_gains[1] * self._integral[1]
-        half_yaw = tau_r / (2 * c.thruster_arm)
-        cmd_l, cmd_r = 0.5 * tau_u - half_yaw, 0.5 * tau_u + half_yaw
-        # Saturation scales both commands by one factor, keeping the direction of the wrench: a
-        # turn in place stays in place, at the rate the weaker reverse thrust allows.
-        scale = min(1.0, _room(cmd_l, c), _room(cmd_r, c))
-        if scale == 1.0:  # conditional integration: no wind-up while the thrusters saturate
+        mean, diff, saturated = _allocate(0.5 * tau_u, tau_r / (2 * c.thruster_arm), c)
+        if not saturated:  # conditional integration: no wind-up while the thrusters saturate
             self._integral[0] += e_u * dt
             self._integral[1] += e_r * dt
-        cmd_l, cmd_r = scale * cmd_l, scale * cmd_r
+        cmd_l, cmd_r = mean - diff, mean + diff
         alpha = 1.0 - math.exp(-dt / c.thruster_time_constant)
         t_l = self.thrust[0] + alpha * (cmd_l - self.thrust[0])
         t_r = self.thrust[1] + alpha * (cmd_r - self.thrust[1])
@@ -87,7 +83,25 @@ class SparusII:
 
 
 
-def _room(command: float, c: VehicleConfig) -> float:
-    """Largest factor in (0, 1] that brings a thruster command within its limits."""
-    limit = c.thrust_forward if command > 0 else c.thrust_reverse
-    return limit / abs(command) if abs(command) > limit else 1.0
+def _allocate(mean: float, diff: float, c: VehicleConfig) -> tuple[float, float, bool]:
+    """Fit the mean and half-difference thrust into the thruster limits, yaw first.
+
+    Each thruster gives ``mean ± diff`` within ``[-reverse, forward]``. When both cannot be met, a fast
+    vehicle gives up surge thrust to keep yaw authority (down to the mean that leaves the most room),
+    while a slow one keeps its surge and turns only as fast as the remaining room allows — a turn in
+    place stays in place.
+
+    Returns:
+        The feasible mean and half-difference, and whether the request was cut.
+    """
+    fwd, rev = c.thrust_forward, c.thrust_reverse
+    room = min(fwd - mean, mean + rev)
+    if abs(diff) <= room:
+        return mean, diff, False
+    middle = 0.5 * (fwd - rev)  # the mean with the most room for a difference
+    if mean > middle:
+        mean = max(middle, fwd - abs(diff))
+    else:
+        mean = min(max(mean, -rev), fwd)
+    room = min(fwd - mean, mean + rev)
+    return mean, math.copysign(min(abs(diff), room), diff), True

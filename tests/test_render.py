@@ -59,7 +59,7 @@ def test_collidable_and_low_obstacles_look_different(env):
     assert not env.unwrapped.map.collidable(low, env.unwrapped.config.vehicle.hull_radius)
     solid_colour = tuple(frame[renderer.to_pixel(solid.x, solid.y)[::-1]])
     low_colour = tuple(frame[renderer.to_pixel(low.x, low.y)[::-1]])
-    seabed_colour = tuple(frame[renderer.to_pixel(10.0, 14.0)[::-1]])
+    seabed_colour = tuple(frame[renderer.to_pixel(12.5, 14.0)[::-1]])  # between the two, off the grid lines
     assert solid_colour == COLOURS["obstacle"]
     assert low_colour not in (solid_colour, seabed_colour)
 

@@ -10,11 +10,11 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.utils import EzPickle
 
-from ..config import EnvConfig, make_config
+from ..config import ConfigError, EnvConfig, make_config
 from ..current import OceanCurrent
 from ..detector import make_detector
 from ..geometry import ObstacleSet
-from ..maps import FAMILIES, TRAIN_SEED_RANGE, Map, generate_map, resolve_map
+from ..maps import FAMILIES, TRAIN_SEED_RANGE, Map, generate_map, map_params, resolve_map
 from ..memory import DetectionMemory
 from ..navigation import DeadReckoning
 from ..observation import Snapshot, make_observation
@@ -120,6 +120,11 @@ class SparusMSISEnv(gym.Env, EzPickle):
         self.config = make_config(config, **overrides)
         c = self.config
         self.fixed_map = None if c.map in (*FAMILIES, "random") else resolve_map(c.map)
+        for family, params in c.map_params.items():
+            try:
+                map_params(family, params)
+            except ValueError as exc:
+                raise ConfigError(f"map_params: {exc}") from exc
         self.head_angles = np.array(c.sonar.head_angles)
         self.max_beams = math.ceil(c.control_period / c.sonar.ping_period) + 1
         self.observation_type = make_observation(c, self.max_beams)

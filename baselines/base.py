@@ -1,0 +1,63 @@
+"""Common base of scripted policies: the stable-baselines3 predictor interface over single observations."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+__all__ = ["ScriptedPolicy"]
+
+
+class ScriptedPolicy:
+    """A policy written by hand, usable wherever SB3 expects ``model.predict``.
+
+    Subclasses implement :meth:`act` for one observation; :meth:`predict` accepts one observation or
+    a batch (a leading env axis, as a ``VecEnv`` gives) and returns actions shaped to match. The
+    ``state`` is passed through untouched; ``episode_start`` resets per-env memory via :meth:`reset`.
+    """
+
+    #: The ``obs_mode`` the policy reads.
+    obs_mode = "sectors"
+
+    def reset(self, index: int = 0) -> None:
+        """Forget what was learnt during the episode of env ``index`` (stateless policies: nothing)."""
+
+    def act(self, obs: Any, index: int) -> np.ndarray:
+        """Action in [-1, 1]² for the single observation ``obs`` of env ``index``."""
+        raise NotImplementedError
+
+    def predict(
+        self,
+        observation: Any,
+        state: tuple[np.ndarray, ...] | None = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = False,
+    ) -> tuple[np.ndarray, tuple[np.ndarray, ...] | None]:
+        """SB3-style prediction for one observation or a batch."""
+        batched = _is_batched(observation)
+        if not batched:
+            if episode_start is not None and bool(np.asarray(episode_start).ravel()[0]):
+                self.reset(0)
+            return self.act(observation, 0).astype(np.float32), state
+        n = _batch_size(observation)
+        starts = np.zeros(n, dtype=bool) if episode_start is None else np.asarray(episode_start, dtype=bool)
+        actions = np.empty((n, 2), dtype=np.float32)
+        for i in range(n):
+            if starts[i]:
+                self.reset(i)
+            single = {k: v[i] for k, v in observation.items()} if isinstance(observation, dict) else observation[i]
+            actions[i] = self.act(single, i)
+        return actions, state
+
+
+def _is_batched(observation: Any) -> bool:
+    if isinstance(observation, dict):
+        return np.asarray(observation["nav"]).ndim == 2
+    return np.asarray(observation).ndim == 2
+
+
+def _batch_size(observation: Any) -> int:
+    if isinstance(observation, dict):
+        return len(observation["nav"])
+    return len(observation)

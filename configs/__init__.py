@@ -1,0 +1,1 @@
+"""Shipped configuration data: maps, evaluation suites and env configs (YAML)."""
