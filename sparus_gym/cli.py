@@ -122,7 +122,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("rollout", help="run one episode per map with a scripted policy and record it")
     p.add_argument("--map", action="append", help="map: shipped name, YAML path, 'rocks' or 'columns' (repeatable;"
                    " default: the thesis's stone-field and breakwater)")
-    p.add_argument("--policy", default="reactive", choices=sorted(BASELINES), help="scripted policy (default: reactive)")
+    p.add_argument("--policy", default="reactive", choices=sorted(BASELINES), help="scripted policy")
     p.add_argument("--seed", type=int, default=0, help="episode seed (default: 0)")
     p.add_argument("--env-config", help="YAML file of env config overrides")
     p.add_argument("--out", default="results", help="folder for GIFs, pictures and JSON ('' to skip; default: results)")

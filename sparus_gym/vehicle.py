@@ -9,10 +9,13 @@ Relative to the water, with ``ν = (u, v, r)`` in the body frame (x forward, y t
 The masses include added mass, so the destabilising Munk moment ``(m_v − m_u) u v`` appears. The two
 thruster housings at ``x_t`` (aft) carry their own cross-flow drag ``Y_t = −2 Y_tvv |v_t| v_t`` at
 ``v_t = v + x_t r``; placed there rather than lumped at the centre, they act as the tail fins that keep
-the vehicle directionally stable. Sway has no actuator, so a cross current drifts the vehicle. Two horizontal thrusters at ``±arm`` give ``τ_u = T_l + T_r``
-and ``τ_r = arm (T_r − T_l)``; they saturate (reverse thrust is weaker, and yaw takes priority over
-surge when both cannot be met) and follow their commands with a first-order lag. The controller turns surge-speed and yaw-rate set-points into thruster commands
-with feed-forward from the damping model plus PI feedback on the DVL and gyro readings.
+the vehicle directionally stable. Sway has no actuator, so a cross current drifts the vehicle.
+
+Two horizontal thrusters at ``±arm`` give ``τ_u = T_l + T_r`` and ``τ_r = arm (T_r − T_l)``; they
+saturate (reverse thrust is weaker, and yaw takes priority over surge when both cannot be met) and
+follow their commands with a first-order lag. The controller turns surge-speed and yaw-rate
+set-points into thruster commands with feed-forward from the damping model plus PI feedback on the
+DVL and gyro readings.
 """
 
 from __future__ import annotations

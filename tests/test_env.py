@@ -135,7 +135,7 @@ def test_async_vector_env_with_module_id():
     envs = gym.make_vec("sparus_gym:SparusMSIS-v0", num_envs=2, vectorization_mode="async")
     obs, _ = envs.reset(seed=[1, 2])
     assert obs.shape == (2, 34)
-    obs, reward, terminated, truncated, _ = envs.step(np.zeros((2, 2), dtype=np.float32))
+    obs, reward, _terminated, _truncated, _ = envs.step(np.zeros((2, 2), dtype=np.float32))
     assert obs.shape == (2, 34) and reward.shape == (2,)
     envs.close()
 
@@ -147,7 +147,7 @@ def test_sb3_subproc_vec_env():
     venv = make_vec_env("sparus_gym:SparusMSIS-v0", n_envs=2, seed=0, vec_env_cls=SubprocVecEnv)
     obs = venv.reset()
     assert obs.shape == (2, 34)
-    obs, rewards, dones, infos = venv.step(np.zeros((2, 2), dtype=np.float32))
+    obs, _rewards, _dones, infos = venv.step(np.zeros((2, 2), dtype=np.float32))
     assert len(infos) == 2 and "is_success" in infos[0]
     venv.close()
 
@@ -227,8 +227,8 @@ def test_reaching_the_goal_terminates_with_success():
     env = gym.make("SparusMSIS-v0", navigation={"drift": 0.0})
     env.reset(seed=0, options={"map": m})
     total = 0.0
-    for step in range(200):
-        _, reward, terminated, truncated, info = env.step(np.array([1.0, 0.0]))
+    for step in range(200):  # noqa: B007 (used after the loop)
+        _, reward, terminated, _truncated, info = env.step(np.array([1.0, 0.0]))
         total += reward
         if terminated:
             break

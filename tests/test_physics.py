@@ -43,7 +43,7 @@ def test_surge_response_shows_acceleration_limits():
 def test_set_points_beyond_the_top_speed_are_rejected():
     # Two thrusters hold 2 * 30 N = 3 u + 36.4 u² at u = 1.2433 m/s.
     VehicleConfig(max_surge=1.24)
-    with pytest.raises(ValueError, match="exceeds the top speed 1.24 m/s"):
+    with pytest.raises(ValueError, match=r"exceeds the top speed 1\.24 m/s"):
         VehicleConfig(max_surge=1.25)
 
 

@@ -118,7 +118,7 @@ def test_detectors_find_the_column_in_both_models(model):
     sonar = sonar_for(world(column_at(face, 0.0)), model)
     beam = ping(sonar, 0.0)[None]
     for detector in (ThesisDetector(DetectorConfig(), 0.5), ThresholdDetector(DetectorConfig(), 0.5)):
-        beams, bins = detector.detect(beam)
+        _beams, bins = detector.detect(beam)
         assert len(bins) == 1
         assert abs(sonar.centres[bins[0]] - face) <= 0.75
 

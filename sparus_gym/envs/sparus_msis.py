@@ -100,8 +100,9 @@ class SparusMSISEnv(gym.Env, EzPickle):
     use seeds from 2e9 upwards; training draws below 1e9). See `sparus_gym.config` for every field.
 
     `info` carries `is_success`, `collision`, `out_of_bounds`, `distance_to_goal` (true),
-    `clearance` (true distance from the hull to the nearest collidable obstacle, capped at 10 m), `cost` (1 when the clearance is under the 1 m safety distance), `rewards`, `pose`,
-    `pose_est`, `time` and `map_name`.
+    `clearance` (true distance from the hull to the nearest collidable obstacle, capped at 10 m),
+    `cost` (1 when the clearance is under the 1 m safety distance), `rewards`, `pose`, `pose_est`,
+    `time` and `map_name`.
 
     ## Version History
 
