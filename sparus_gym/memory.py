@@ -13,7 +13,8 @@ class DetectionMemory:
     """Detections in the navigation (dead-reckoned) frame, forgotten after ``lifetime`` seconds.
 
     Each detection is placed with the estimated pose of its own ping (motion compensation), so a
-    sweep taken while the vehicle moves still lines up — up to the navigation drift.
+    sweep taken while the vehicle moves still lines up — up to the navigation drift. A ring buffer of
+    ``capacity`` entries: when full, the oldest detections are overwritten first.
 
     Args:
         config: Lifetime and capacity.
@@ -22,23 +23,27 @@ class DetectionMemory:
     def __init__(self, config: MemoryConfig) -> None:
         self.lifetime = config.lifetime
         self.capacity = config.capacity
-        self.xy = np.zeros((0, 2))
-        self.time = np.zeros(0)
-        self.intensity = np.zeros(0, dtype=np.uint8)
-
-    def __len__(self) -> int:
-        return len(self.time)
+        self._xy = np.zeros((config.capacity, 2))
+        self._time = np.full(config.capacity, -np.inf)
+        self._intensity = np.zeros(config.capacity, dtype=np.uint8)
+        self._next = 0
+        self._stored = 0
 
     def add(self, xy: np.ndarray, time: np.ndarray, intensity: np.ndarray) -> None:
         """Store new detections (navigation-frame positions [m], ping times [s], intensities)."""
-        if len(time) == 0:
+        n = len(time)
+        if n == 0:
             return
-        self.xy = np.concatenate([self.xy, xy])[-self.capacity :]
-        self.time = np.concatenate([self.time, time])[-self.capacity :]
-        self.intensity = np.concatenate([self.intensity, intensity])[-self.capacity :]
+        if n > self.capacity:
+            xy, time, intensity, n = xy[-self.capacity :], time[-self.capacity :], intensity[-self.capacity :], self.capacity
+        slots = (self._next + np.arange(n)) % self.capacity
+        self._xy[slots], self._time[slots], self._intensity[slots] = xy, time, intensity
+        self._next = (self._next + n) % self.capacity
+        self._stored = min(self._stored + n, self.capacity)
 
-    def forget(self, now: float) -> None:
-        """Drop detections older than the lifetime."""
-        keep = self.time > now - self.lifetime
-        if not keep.all():
-            self.xy, self.time, self.intensity = self.xy[keep], self.time[keep], self.intensity[keep]
+    def recent(self, now: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Positions, times and intensities of the detections younger than the lifetime at ``now``."""
+        if self._stored == 0:
+            return self._xy[:0], self._time[:0], self._intensity[:0]
+        keep = self._time > now - self.lifetime
+        return self._xy[keep], self._time[keep], self._intensity[keep]

@@ -15,7 +15,7 @@ import numpy as np
 from gymnasium import spaces
 
 from .config import EnvConfig
-from .memory import DetectionMemory
+from .sonar import Pings
 
 __all__ = [
     "NAV_FIELDS",
@@ -56,10 +56,10 @@ class Snapshot:
     goal: tuple[float, float, float]  # goal x, y, radius [m] (known mission target)
     head_angle: float  # sonar head angle relative to the bow [rad]
     prev_action: np.ndarray  # (2,) last clipped action
-    memory: DetectionMemory
     time: float  # [s]
     image: np.ndarray  # (head positions, bins) uint8, latest beam at each head position
-    beams: np.ndarray  # (n, 5) pings of the last step: sonar x, y, world bearing, free range, 1
+    detections: tuple[np.ndarray, np.ndarray, np.ndarray]  # remembered xy (n, 2), ping time, intensity
+    pings: Pings | None  # the pings of the last step and their detections
 
 
 class Observation(Protocol):
@@ -110,7 +110,7 @@ class _Nav:
 def _relative(snap: Snapshot) -> np.ndarray:
     """Remembered detections in the body frame of the estimated pose (x forward, y to port)."""
     x, y, yaw = snap.pose_est
-    d = snap.memory.xy - (x, y)
+    d = snap.detections[0] - (x, y)
     c, s = math.cos(yaw), math.sin(yaw)
     return np.stack([c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1]], axis=1)
 
@@ -132,7 +132,7 @@ class SectorsObservation:
 
     def sectors(self, snap: Snapshot) -> np.ndarray:
         out = np.ones(self.n, dtype=np.float32)
-        if len(snap.memory):
+        if len(snap.detections[0]):
             rel = _relative(snap)
             dist = np.hypot(rel[:, 0], rel[:, 1]) / self.range
             width = 2 * math.pi / self.n
@@ -172,8 +172,9 @@ class DictObservation:
         self.image = ImageObservation(config)
         self.max_det = config.observation.max_detections
         self.max_beams = max_beams
-        self.lifetime = config.memory.lifetime
+        self.mount = config.vehicle.sonar_mount
         self.range = config.sonar.range
+        self.bin_length = config.sonar.bin_length
 
     def space(self) -> spaces.Dict:
         big = 1e5
@@ -192,17 +193,15 @@ class DictObservation:
 
     def observe(self, snap: Snapshot) -> dict[str, np.ndarray]:
         det = np.zeros((self.max_det, len(DETECTION_FIELDS)), dtype=np.float32)
-        n = min(len(snap.memory), self.max_det)
+        _, times, intensity = snap.detections
+        n = min(len(times), self.max_det)
         if n:
             rel = _relative(snap)
             # The nearest detections matter most when the list must be cut.
             keep = np.argsort(np.hypot(rel[:, 0], rel[:, 1]), kind="stable")[:n]
             det[:n, :2] = rel[keep]
-            det[:n, 2] = snap.time - snap.memory.time[keep]
-            det[:n, 3] = snap.memory.intensity[keep] / 255.0
-        beams = np.zeros((self.max_beams, len(BEAM_FIELDS)), dtype=np.float32)
-        m = min(len(snap.beams), self.max_beams)
-        beams[:m] = snap.beams[:m]
+            det[:n, 2] = snap.time - times[keep]
+            det[:n, 3] = intensity[keep] / 255.0
         x, y, yaw = snap.pose_est
         return {
             "sectors": self.sectors.sectors(snap),
@@ -210,10 +209,28 @@ class DictObservation:
             "image": snap.image[None].copy(),
             "detections": det,
             "detections_count": np.array([n], dtype=np.float32),
-            "beams": beams,
+            "beams": self._beams(snap.pings),
             "pose": np.array([x, y, math.remainder(yaw, 2 * math.pi)], dtype=np.float32),
             "goal": np.array(snap.goal, dtype=np.float32),
         }
+
+
+    def _beams(self, pings: Pings | None) -> np.ndarray:
+        """The last step's pings in the navigation frame: sonar x, y, bearing, free range, valid."""
+        out = np.zeros((self.max_beams, len(BEAM_FIELDS)), dtype=np.float32)
+        if pings is None:
+            return out
+        m = min(len(pings.time), self.max_beams)
+        pose = pings.pose_est[:m]
+        out[:m, 0] = pose[:, 0] + self.mount * np.cos(pose[:, 2])
+        out[:m, 1] = pose[:, 1] + self.mount * np.sin(pose[:, 2])
+        out[:m, 2] = pose[:, 2] + pings.angle[:m]
+        # Free up to the nearest detection of the beam, else out to the full range.
+        free = np.full(len(pings.time), self.range)
+        np.minimum.at(free, pings.beam, (pings.bin + 0.5) * self.bin_length)
+        out[:m, 3] = free[:m]
+        out[:m, 4] = 1.0
+        return out
 
 
 def make_observation(config: EnvConfig, max_beams: int) -> Observation:

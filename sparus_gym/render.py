@@ -217,7 +217,7 @@ class Renderer:
             pygame.draw.lines(canvas, COLOURS["trail"], False, self._pixels(env.trail).tolist(), 2)
         if env.last_pings is not None:
             self._draw_beam(env.last_pings)
-        self._draw_detections(env.memory.xy, COLOURS["detection"], 2)
+        self._draw_detections(env.memory.recent(env.time)[0], COLOURS["detection"], 2)
         self._draw_detections(env.last_detections, COLOURS["detection_new"], 3)
         self._draw_vehicle(x, y, yaw)
         canvas.set_clip(None)

@@ -55,12 +55,14 @@ class SonarHead:
         self.start_index = start_index % self.cycle
         self.next_ping = 0
 
-    def index(self, k: np.ndarray) -> np.ndarray:
-        """Head position index of pings ``k``."""
+    def index(self, k: np.ndarray | int) -> np.ndarray | int:
+        """Head position index of pings ``k`` (an array, or one ping number)."""
         m = (k + self.start_index) % self.cycle
         if self.continuous:
             return m
         n = len(self.angles)
+        if isinstance(m, int):
+            return m if m < n else self.cycle - m
         return np.where(m < n, m, self.cycle - m)
 
     def take(self, until: float) -> tuple[np.ndarray, np.ndarray]:
@@ -71,9 +73,9 @@ class SonarHead:
         return k * self.period, self.index(k)
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class Pings:
-    """One batch of pings (beams). Arrays have a leading axis of length ``P``."""
+    """One batch of pings (beams) and their detections. Arrays have a leading axis of length ``P``."""
 
     time: np.ndarray  # [s]
     head: np.ndarray  # head position index into ``SonarHead.angles``
@@ -81,6 +83,8 @@ class Pings:
     pose_true: np.ndarray  # (P, 3) true vehicle pose x, y, yaw at the ping
     pose_est: np.ndarray  # (P, 3) dead-reckoned pose at the ping
     intensity: np.ndarray  # (P, bins) uint8 echo intensities
+    beam: np.ndarray  # (D,) ping index of each detection
+    bin: np.ndarray  # (D,) range bin of each detection
 
     def __len__(self) -> int:
         return len(self.time)
@@ -119,8 +123,11 @@ class Sonar:
         two_way_absorption = 2 * config.absorption * r
         # Spreading of an extended surface sampled per unit solid angle is 1/r² (20 log r) two-way.
         self.loss = 10 ** (-(20 * np.log10(r) + two_way_absorption) / 10)
-        self.tvg_db = config.tvg_spreading * np.log10(r) + two_way_absorption
         self.noise = 10 ** (config.noise_level / 10)
+        # byte = 255 (10 log10(received) + TVG - AD_low) / AD_span, folded into a slope and an offset.
+        self.byte_slope = 2550.0 / config.ad_span
+        tvg_db = config.tvg_spreading * np.log10(r) + two_way_absorption
+        self.byte_offset = (tvg_db - config.ad_low) * (255.0 / config.ad_span)
         self._seabed = self._seabed_terms()
         self._open_echo = self._seabed[2] * self._seabed[3]
         self._open_area = self._seabed[2]
@@ -152,9 +159,8 @@ class Sonar:
         Returns:
             ``(P, bins)`` uint8 intensities.
         """
-        p, k = len(origins), len(self.offsets)
-        angles = (bearings[:, None] + self.offsets[None, :]).ravel()
-        hits = self.obstacles.cast(np.repeat(origins, k, axis=0), angles, self.config.range)
+        p = len(origins)
+        hits = self.obstacles.cast(origins, bearings, self.offsets, self.config.range)
         # Open seabed everywhere, then what the obstacles hide and what they return themselves.
         echo, area = self._open_echo, self._open_area
         if hits is not None:
@@ -172,66 +178,101 @@ class Sonar:
         return out
 
     def _obstacle_terms(self, hits: RayHits, n_pings: int) -> tuple[np.ndarray, np.ndarray]:
-        """Change to each ping's Σ weight·cos(incidence) and Σ weight caused by the obstacles."""
+        """Change to each ping's Σ weight·cos(incidence) and Σ weight caused by the obstacles.
+
+        Works on the flat list of (ray, obstacle) crossings, sorted by ray then range, so the cost
+        follows the number of crossings rather than rays × obstacles.
+        """
         h, a = self.altitude, self.half_aperture
         seabed_e, seabed_d, seabed_w, seabed_cos = self._seabed
-        k = len(self.offsets)
-        d_in, d_out, height = hits.t_in, hits.t_out, hits.height
-        hit = np.isfinite(d_in)
-        d_in_safe = np.where(hit, d_in, 1.0)
-        rise = height - h
+        k, n_bins = len(self.offsets), self.config.bins
+        ray, d_in, d_out = hits.ray, hits.t_in, hits.t_out
+        rise = hits.height - h
         low = rise < 0
-        top_far = np.arctan2(rise, np.where(hit, d_out, 1.0))  # elevation grazing the far edge of a low top
-        top_near = np.arctan2(rise, d_in_safe)  # elevation grazing the near edge of the top
+        top_far = np.arctan2(rise, d_out)  # elevation grazing the far edge of a low top
+        top_near = np.arctan2(rise, d_in)  # elevation grazing the near edge of the top
         # Elevations at or below `block` are stopped by this obstacle for everything behind it.
-        block = np.where(hit, np.where(low, top_far, top_near), -a)
-        prev = np.maximum.accumulate(np.concatenate([np.full((len(block), 1), -a), block[:, :-1]], axis=1), axis=1)
+        block = np.where(low, top_far, top_near)
+        # Lowest elevation still open in front of each crossing: the running maximum of the blocks of
+        # the crossings before it on the same ray. Offsetting each ray by 10 rad keeps the running
+        # maximum from leaking across rays (elevations stay within ±π/2).
+        first = np.ones(len(ray), dtype=bool)
+        first[1:] = ray[1:] != ray[:-1]
+        lift = 10.0 * np.cumsum(first)
+        prev = np.empty(len(ray))
+        prev[1:] = np.maximum.accumulate(block + lift)[:-1] - lift[1:]
+        prev[first] = -a
+        prev = np.maximum(prev, -a)
 
         # Vertical face at the entry point, between the seabed, the top and what blocks in front.
-        f_lo = np.maximum(prev, np.arctan2(-h, d_in_safe))
+        f_lo = np.maximum(prev, np.arctan2(-h, d_in))
         f_hi = np.minimum(top_near, a)
-        f_w = np.where(hit, np.maximum(f_hi - f_lo, 0.0), 0.0)
         f_mid = 0.5 * (f_lo + f_hi)
-        f_near = d_in_safe / np.cos(np.clip(0.0, f_lo, f_hi))
-        f_far = d_in_safe / np.cos(np.maximum(np.abs(f_lo), np.abs(f_hi)))
-        f_cos = np.cos(f_mid) * hits.cos_incidence
+        f_near = d_in / np.cos(np.clip(0.0, f_lo, f_hi))
+        f_far = d_in / np.cos(np.maximum(np.abs(f_lo), np.abs(f_hi)))
         # Flat top of a low obstacle, seen from above.
         t_lo = np.maximum(prev, top_near)
-        t_hi = np.minimum(top_far, a)
-        t_w = np.where(hit & low, np.maximum(t_hi - t_lo, 0.0), 0.0)
+        t_hi = np.where(low, np.minimum(top_far, a), t_lo)
         t_mid = 0.5 * (t_lo + t_hi)
         drop = np.maximum(-rise, 1e-9)
         t_near = drop / np.maximum(np.sin(-t_lo), 1e-9)
         t_far = drop / np.maximum(np.sin(-t_hi), 1e-9)
-        t_cos = np.sin(np.maximum(-t_mid, 0.0))
 
-        # Only patches that return something are spread over their slant-range interval.
-        weight = np.concatenate([f_w * self._vertical_weight(f_mid), t_w * self._vertical_weight(t_mid)], axis=1)
-        row, col = np.nonzero(weight > 0)
-        r_a = np.concatenate([f_near, t_near], axis=1)[row, col]
-        r_b = np.concatenate([f_far, t_far], axis=1)[row, col]
-        w = weight[row, col] * self.mu_obstacle * self.h_weight[hits.ray[row] % k]
-        c = np.concatenate([f_cos, t_cos], axis=1)[row, col]
-        cum = np.minimum(np.maximum((self.edges - r_a[:, None]) / (r_b - r_a + 1e-9)[:, None], 0.0), 1.0)
-        frac = np.diff(cum, axis=1)
-        to_ping = np.zeros((n_pings, len(row)))
-        to_ping[hits.ray[row] // k, np.arange(len(row))] = 1.0
-        echo = to_ping @ (frac * (w * c)[:, None])
-        area = to_ping @ (frac * w[:, None])
+        mid = np.concatenate([f_mid, t_mid])
+        width = np.concatenate([f_hi - f_lo, t_hi - t_lo])
+        keep = width > 0
+        patch_ray = np.concatenate([ray, ray])[keep]
+        r_a = np.concatenate([f_near, t_near])[keep]
+        r_b = np.concatenate([f_far, t_far])[keep]
+        cos_inc = np.concatenate([np.cos(f_mid) * hits.cos_incidence, np.sin(np.maximum(-t_mid, 0.0))])[keep]
+        mid = mid[keep]
+        weight = width[keep] * self._vertical_weight(mid) * (self.mu_obstacle * self.h_weight[patch_ray % k])
+        echo, area = self._splat(patch_ray // k, r_a, r_b, weight, cos_inc, n_pings)
 
-        # Seabed hidden under an obstacle or in its shadow, removed from the open-seabed returns.
-        hidden = ((d_in[:, :, None] <= seabed_d) & (seabed_e <= block[:, :, None])).any(axis=1)
-        ray_to_ping = np.zeros((n_pings, len(hits.ray)))
-        ray_to_ping[hits.ray // k, np.arange(len(hits.ray))] = self.h_weight[hits.ray % k]
-        lost = ray_to_ping @ hidden.astype(float) * seabed_w
+        # Seabed hidden under an obstacle or in its shadow: for each crossing a run of bins, from the
+        # obstacle's range up to where the seabed rises above its block elevation; unions per ray.
+        start = np.searchsorted(seabed_d, d_in)
+        stop = np.searchsorted(seabed_e, block, side="right")
+        rays, rank = np.unique(ray, return_inverse=True)
+        row = n_bins + 1
+        marks = np.bincount(rank * row + np.minimum(start, stop), minlength=len(rays) * row)
+        marks -= np.bincount(rank * row + stop, minlength=len(rays) * row)
+        hidden = np.cumsum(marks.reshape(len(rays), row), axis=1)[:, :n_bins] > 0
+        to_ping = np.zeros((n_pings, len(rays)))
+        to_ping[rays // k, np.arange(len(rays))] = self.h_weight[rays % k]
+        lost = (to_ping @ hidden) * seabed_w
         return echo - lost * seabed_cos, area - lost
+
+    def _splat(
+        self, ping: np.ndarray, r_a: np.ndarray, r_b: np.ndarray, weight: np.ndarray, cos_inc: np.ndarray, n: int
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Spread each patch's weight uniformly over its slant-range interval ``[r_a, r_b]``, into bins.
+
+        Returns per ping and bin ``Σ weight·cos`` and ``Σ weight``. A patch covers few bins, so its
+        bins are enumerated explicitly and summed with ``bincount``.
+        """
+        length, n_bins = self.config.bin_length, self.config.bins
+        b0 = np.floor(r_a / length).astype(int)
+        b1 = np.minimum(np.floor(r_b / length).astype(int), n_bins - 1)
+        count = np.maximum(b1 - b0 + 1, 0)
+        rep = np.repeat(np.arange(len(b0)), count)
+        bins = b0[rep] + np.arange(len(rep)) - np.repeat(np.cumsum(count) - count, count)
+        lo, hi = r_a[rep], r_b[rep]
+        overlap = np.minimum(self.edges[bins + 1], hi) - np.maximum(self.edges[bins], lo)
+        span = hi - lo
+        # A patch of no extent (a face hit at one range) puts all its weight in its bin.
+        frac = np.where(span > 1e-9, np.maximum(overlap, 0.0) / np.maximum(span, 1e-9), 1.0)
+        where = ping[rep] * n_bins + bins
+        w = weight[rep] * frac
+        size = n * n_bins
+        echo = np.bincount(where, w * cos_inc[rep], minlength=size).reshape(n, n_bins)
+        area = np.bincount(where, w, minlength=size).reshape(n, n_bins)
+        return echo, area
 
     def _physical(self, echo: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         looks = self.config.speckle_looks
-        speckle = rng.standard_gamma(looks, size=echo.shape, dtype=np.float32) * (1.0 / looks)
-        received = echo * speckle * self.loss + self.noise * rng.standard_exponential(size=echo.shape)
-        level = 10 * np.log10(received + 1e-30) + self.tvg_db
-        out = (level - self.config.ad_low).clip(0.0, self.config.ad_span) * (255 / self.config.ad_span)
-        out = out.astype(np.uint8)
+        speckle = rng.standard_gamma(looks, size=echo.shape)
+        received = (echo * self.loss) * speckle * (1.0 / looks) + self.noise * rng.standard_exponential(size=echo.shape)
+        out = (self.byte_slope * np.log10(received + 1e-30) + self.byte_offset).clip(0.0, 255.0).astype(np.uint8)
         out[:, self.blanked] = 0
         return out

@@ -61,9 +61,10 @@ def test_column_peak_in_the_right_bin_and_beam_with_a_shadow(model, face, bearin
     # read nothing, where the open beams a few steps away show seabed at these ranges.
     behind = slice(bin_ + 4, bin_ + 12)
     assert image[beam, behind].max() <= (20 if model == "physical" else 0)
-    if face > 12.0:  # beyond the seabed onset at 11.7 m
-        margin = 3 if model == "physical" else 10  # physical seabed returns are weak at 30 m (grazing 7°)
-        assert image[beam + 5, behind].mean() > image[beam, behind].mean() + margin
+    # Beyond the seabed onset (11.7 m) the open beams nearby show seabed where this one is in shadow;
+    # at 30 m the physical model's seabed (7.6° grazing) is too faint to tell from the noise floor.
+    if face > 12.0 and (model == "thesis" or face < 25.0):
+        assert image[beam + 5, behind].mean() > image[beam, behind].mean() + 10
 
 
 @pytest.mark.parametrize("altitude", [2.0, 4.0, 8.0])
@@ -181,3 +182,37 @@ def test_continuous_scan_and_step_validation():
         SonarConfig(bins=0)
     with pytest.raises(ValueError, match="range"):
         SonarConfig(range=-5.0)
+
+
+@pytest.mark.parametrize("family", ["rocks", "columns"])
+def test_ray_casting_matches_pymunk_segment_queries(family):
+    import pymunk
+
+    from sparus_gym.maps import generate_map
+
+    m = generate_map(family, 12)
+    space = pymunk.Space()
+    for ob in m.obstacles:
+        parts = [ob] if isinstance(ob, Circle) else ob.parts
+        for p in parts:
+            shape = pymunk.Circle(space.static_body, p.radius, (p.x, p.y)) if isinstance(p, Circle) else None
+            space.add(shape if shape is not None else pymunk.Poly(space.static_body, p))
+    obstacles = ObstacleSet(m)
+    offsets = np.radians(np.linspace(-1.5, 1.5, 7))
+    rng = np.random.default_rng(0)
+    checked = 0
+    for _ in range(60):
+        origin = np.array([rng.uniform(5, 115), rng.uniform(5, 55)])
+        origins = origin + np.cumsum(rng.normal(0, 0.07, (7, 2)), axis=0)
+        bearings = rng.uniform(-np.pi, np.pi) + 0.0314 * np.arange(7)
+        hits = obstacles.cast(origins, bearings, offsets, 50.0)
+        for ray in range(49):
+            p, k = divmod(ray, 7)
+            a = bearings[p] + offsets[k]
+            end = origins[p] + 50.0 * np.array([math.cos(a), math.sin(a)])
+            expected = sorted(h.alpha * 50.0 for h in space.segment_query(tuple(origins[p]), tuple(end), 0.0,
+                                                                          pymunk.ShapeFilter()))
+            got = [] if hits is None else hits.t_in[hits.ray == ray].tolist()
+            assert got == pytest.approx(expected, abs=1e-6)
+            checked += len(expected)
+    assert checked > 100

@@ -128,6 +128,7 @@ class SparusMSISEnv(gym.Env, EzPickle):
                 raise ConfigError(f"map_params: {exc}") from exc
         self.head_angles = np.array(c.sonar.head_angles)
         self.max_beams = math.ceil(c.control_period / c.sonar.ping_period) + 1
+        self.mount = c.vehicle.sonar_mount
         self.observation_type = make_observation(c, self.max_beams)
         self.observation_space = self.observation_type.space()
         self.action_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
@@ -174,13 +175,13 @@ class SparusMSISEnv(gym.Env, EzPickle):
         self.memory = DetectionMemory(c.memory)
         self.image = np.zeros((len(self.head_angles), c.sonar.bins), dtype=np.uint8)
         self.time = 0.0
+        self.ticks = 0
         self.prev_action = np.zeros(2, dtype=np.float32)
         self.last_pings: Pings | None = None
-        self.last_detections = np.zeros((0, 2))
+        self.last_detections = _NO_POINTS
         self.trail = [start[:2]]
         self.goal_distance = self._goal_distance()
-        self.head_angle = float(self.head_angles[self.head.index(np.array([0]))[0]])
-        self.beams = np.zeros((0, 5), dtype=np.float32)
+        self.head_angle = float(self.head_angles[self.head.index(0)])
         self.clearance = self.world.clearance(CLEARANCE_CAP)
         obs = self.observation_type.observe(self._snapshot())
         info = self._info(False, False, False, {})
@@ -230,67 +231,59 @@ class SparusMSISEnv(gym.Env, EzPickle):
         dt = c.physics_period
         u_ref, r_ref = self.vehicle.setpoints(float(act[0]), float(act[1]))
         width, height = self.map.size  # type: ignore[union-attr]
-        times = [self.time]
+        t0 = self.time
         x, y, yaw = self.world.pose
-        true_poses = [(x, y, yaw)]
-        est_poses = [self.nav.pose]
+        poses = [(x, y, yaw, *self.nav.pose)]
         outside = False
-        noise = self.np_random.standard_normal((c.substeps, 4)).tolist()
-        for n_speed, n_dir, n_u, n_v in noise:
-            self.current.advance(dt, n_speed, n_dir)
-            cx, cy = self.current.velocity
-            self.vehicle.step(dt, u_ref, r_ref, self.nav.u, self.nav.r)
+        # The current varies over minutes: one Gauss–Markov step per control period is exact enough.
+        noise = self.np_random.standard_normal(2 + 2 * c.substeps).tolist()
+        self.current.advance(c.control_period, noise[0], noise[1])
+        cx, cy = self.current.velocity
+        for i in range(c.substeps):
             v = self.vehicle
+            v.step(dt, u_ref, r_ref, self.nav.u, self.nav.r)
             cos, sin = math.cos(yaw), math.sin(yaw)
             vx, vy = cos * v.u - sin * v.v + cx, sin * v.u + cos * v.v + cy
             self.world.step(dt, vx, vy, v.r)
             yaw_start = yaw
             x, y, yaw = self.world.pose
             # The DVL sees the velocity over ground: relative to the water plus the current.
-            self.nav.update(dt, yaw_start, yaw, cos * vx + sin * vy, -sin * vx + cos * vy, v.r, n_u, n_v)
-            self.time += dt
-            times.append(self.time)
-            true_poses.append((x, y, yaw))
-            est_poses.append(self.nav.pose)
+            u_g, v_g = cos * vx + sin * vy, cos * vy - sin * vx
+            self.nav.update(dt, yaw_start, yaw, u_g, v_g, v.r, noise[2 + 2 * i], noise[3 + 2 * i])
+            self.ticks += 1
+            poses.append((x, y, yaw, self.nav.x, self.nav.y, self.nav.yaw))
             outside = not (0.0 <= x <= width and 0.0 <= y <= height)
             if self.world.collided or outside:
                 break
+        # Time counts physics ticks, so ping times stay exact however long the episode.
+        self.time = self.ticks * dt
         self.trail.append((x, y))
-        self._history = (times[0], dt, np.hstack([np.array(true_poses), np.array(est_poses)]))
+        self._history = (t0, dt, np.array(poses))
         return self.world.collided, outside
 
     def _scan(self) -> None:
         """Fire the pings due in the last control period, detect, and remember."""
-        c = self.config.sonar
         ping_t, head = self.head.take(self.time)
-        self.head_angle = float(self.head_angles[self.head.index(np.array([self.head.next_ping]))[0]])
+        self.head_angle = float(self.head_angles[self.head.index(self.head.next_ping)])
+        self.last_detections = _NO_POINTS
         if len(ping_t) == 0:
-            self.beams = np.zeros((0, 5), dtype=np.float32)
-            self.last_detections = np.zeros((0, 2))
+            self.last_pings = None
             return
         poses = _interpolate(ping_t, *self._history)
         pose_true, pose_est = poses[:, :3], poses[:, 3:]
         angle = self.head_angles[head]
-        mount = self.config.vehicle.sonar_mount
-        origin = pose_true[:, :2] + mount * np.stack([np.cos(pose_true[:, 2]), np.sin(pose_true[:, 2])], axis=1)
-        intensity = self.sonar.ping(origin, pose_true[:, 2] + angle, self.np_random)
+        intensity = self.sonar.ping(_sonar_origins(pose_true, self.mount), pose_true[:, 2] + angle, self.np_random)
         self.image[head] = intensity
-        pings = Pings(ping_t, head, angle, pose_true, pose_est, intensity)
-        self.last_pings = pings
-
         beam, bins = self.detector.detect(intensity)
-        est_origin = pose_est[:, :2] + mount * np.stack([np.cos(pose_est[:, 2]), np.sin(pose_est[:, 2])], axis=1)
-        est_bearing = pose_est[:, 2] + angle
-        ranges = self.sonar.centres[bins]
-        direction = np.stack([np.cos(est_bearing[beam]), np.sin(est_bearing[beam])], axis=1)
-        xy = est_origin[beam] + ranges[:, None] * direction
-        self.memory.add(xy, ping_t[beam], intensity[beam, bins])
-        self.memory.forget(self.time)
-        self.last_detections = xy
-        # Free range of each beam: up to its nearest detection, else the full range.
-        free = np.full(len(pings), c.range)
-        np.minimum.at(free, beam, ranges)
-        self.beams = np.column_stack([est_origin, est_bearing, free, np.ones(len(pings))]).astype(np.float32)
+        self.last_pings = Pings(ping_t, head, angle, pose_true, pose_est, intensity, beam, bins)
+        if len(beam):
+            # Each detection is placed with the estimated pose of its own ping: motion compensation.
+            origin = _sonar_origins(pose_est[beam], self.mount)
+            bearing = pose_est[beam, 2] + angle[beam]
+            ranges = self.sonar.centres[bins]
+            xy = origin + ranges[:, None] * np.stack([np.cos(bearing), np.sin(bearing)], axis=1)
+            self.memory.add(xy, ping_t[beam], intensity[beam, bins])
+            self.last_detections = xy
 
     def _goal_distance(self) -> float:
         x, y, _ = self.world.pose
@@ -316,10 +309,10 @@ class SparusMSISEnv(gym.Env, EzPickle):
             goal=(g.x, g.y, g.radius),
             head_angle=self.head_angle,
             prev_action=self.prev_action,
-            memory=self.memory,
             time=self.time,
             image=self.image,
-            beams=self.beams,
+            detections=self.memory.recent(self.time),
+            pings=self.last_pings,
         )
 
     def _info(self, success: bool, collided: bool, outside: bool, rewards: dict[str, float]) -> dict[str, Any]:
@@ -354,6 +347,14 @@ class SparusMSISEnv(gym.Env, EzPickle):
         if self.renderer is not None:
             self.renderer.close()
             self.renderer = None
+
+
+_NO_POINTS = np.zeros((0, 2))
+
+
+def _sonar_origins(poses: np.ndarray, mount: float) -> np.ndarray:
+    """Positions of the sonar head, ``mount`` metres ahead of the vehicle poses ``(n, 3)``."""
+    return poses[:, :2] + mount * np.stack([np.cos(poses[:, 2]), np.sin(poses[:, 2])], axis=1)
 
 
 def _interpolate(t: np.ndarray, t0: float, dt: float, poses: np.ndarray) -> np.ndarray:
