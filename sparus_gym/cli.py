@@ -42,7 +42,7 @@ def rollout(
     env = gym.make("SparusMSIS-v0", render_mode="rgb_array" if out else None, config=env_config, map=map_spec)
     policy = make_baseline(policy_name)
     obs, info = env.reset(seed=seed)
-    frames = [env.render()] if out else []
+    frames: list[np.ndarray] = [env.render()] if out else []  # type: ignore[list-item]
     path, prev = 0.0, info["pose"]
     min_clearance, total_reward, steps = info["clearance"], 0.0, 0
     terminated = truncated = False
@@ -55,7 +55,7 @@ def rollout(
         prev = info["pose"]
         min_clearance = min(min_clearance, info["clearance"])
         if out and (steps % frame_every == 0 or terminated or truncated):
-            frames.append(env.render())
+            frames.append(env.render())  # type: ignore[arg-type]
     record = {
         "map": info["map_name"],
         "policy": policy_name,

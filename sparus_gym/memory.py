@@ -35,7 +35,8 @@ class DetectionMemory:
         if n == 0:
             return
         if n > self.capacity:
-            xy, time, intensity, n = xy[-self.capacity :], time[-self.capacity :], intensity[-self.capacity :], self.capacity
+            keep = slice(n - self.capacity, n)
+            xy, time, intensity, n = xy[keep], time[keep], intensity[keep], self.capacity
         slots = (self._next + np.arange(n)) % self.capacity
         self._xy[slots], self._time[slots], self._intensity[slots] = xy, time, intensity
         self._next = (self._next + n) % self.capacity

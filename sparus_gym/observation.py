@@ -47,7 +47,7 @@ BEAM_FIELDS = ("x", "y", "bearing", "free_range", "valid")
 DETECTION_FIELDS = ("x", "y", "age", "intensity")
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class Snapshot:
     """What the vehicle knows after a step, in its navigation frame."""
 
@@ -132,12 +132,14 @@ class SectorsObservation:
 
     def sectors(self, snap: Snapshot) -> np.ndarray:
         out = np.ones(self.n, dtype=np.float32)
-        if len(snap.detections[0]):
-            rel = _relative(snap)
-            dist = np.hypot(rel[:, 0], rel[:, 1]) / self.range
+        xy = snap.detections[0]
+        if len(xy):
+            x, y, yaw = snap.pose_est
+            dx, dy = xy[:, 0] - x, xy[:, 1] - y
+            # Sector of the bearing relative to the heading, sector 0 centred dead ahead.
             width = 2 * math.pi / self.n
-            index = (np.floor((np.arctan2(rel[:, 1], rel[:, 0]) + width / 2) / width).astype(int)) % self.n
-            np.minimum.at(out, index, np.minimum(dist, 1.0).astype(np.float32))
+            index = np.floor((np.arctan2(dy, dx) - (yaw - width / 2)) / width).astype(int) % self.n
+            np.minimum.at(out, index, np.minimum(np.hypot(dx, dy) / self.range, 1.0))
         return out
 
     def observe(self, snap: Snapshot) -> np.ndarray:

@@ -38,39 +38,42 @@ _FOUR_LN2 = 4.0 * math.log(2.0)
 class SonarHead:
     """Schedule of pings: when each happens and where the head points, on the sonar's own clock.
 
-    Pings are numbered from the episode start; ping ``k`` happens at ``(k + phase) * ping_period``.
-    In ``sector`` mode the head ping-pongs between the limits; in ``continuous`` mode it wraps.
+    Pings are numbered from the episode start; ping ``k`` happens at ``k * ping_period``. In ``sector``
+    mode the head ping-pongs between the limits; in ``continuous`` mode it wraps.
 
     Args:
         config: Sonar configuration.
-        start_index: Head position of ping 0 within one sweep cycle (see :attr:`cycle`).
+        start_index: Position of ping 0 within one sweep cycle (see :attr:`cycle`).
+        max_batch: Most pings one :meth:`take` may return.
     """
 
-    def __init__(self, config: SonarConfig, start_index: int = 0) -> None:
+    def __init__(self, config: SonarConfig, start_index: int = 0, max_batch: int = 64) -> None:
         self.angles = np.array(config.head_angles)
         self.period = config.ping_period
         n = len(self.angles)
-        self.continuous = config.scan == "continuous"
-        self.cycle = n if self.continuous or n == 1 else 2 * (n - 1)
+        self.cycle = n if config.scan == "continuous" or n == 1 else 2 * (n - 1)
         self.start_index = start_index % self.cycle
         self.next_ping = 0
+        position = np.arange(self.cycle)
+        one_cycle = position if config.scan == "continuous" else np.where(position < n, position, self.cycle - position)
+        # Head positions of consecutive pings are slices of the cycle repeated past any batch length.
+        self._sequence = np.tile(one_cycle, 2 + max_batch // self.cycle)
+        self._batch = len(self._sequence) - self.cycle
 
-    def index(self, k: np.ndarray | int) -> np.ndarray | int:
-        """Head position index of pings ``k`` (an array, or one ping number)."""
-        m = (k + self.start_index) % self.cycle
-        if self.continuous:
-            return m
-        n = len(self.angles)
-        if isinstance(m, int):
-            return m if m < n else self.cycle - m
-        return np.where(m < n, m, self.cycle - m)
+    def index(self, k: int) -> int:
+        """Head position index of ping ``k``."""
+        return int(self._sequence[(k + self.start_index) % self.cycle])
 
     def take(self, until: float) -> tuple[np.ndarray, np.ndarray]:
         """Pings due up to time ``until`` [s] not yet taken: their times and head position indices."""
-        last = math.floor(until / self.period + 1e-9)
-        k = np.arange(self.next_ping, last + 1)
-        self.next_ping = max(self.next_ping, last + 1)
-        return k * self.period, self.index(k)
+        first = self.next_ping
+        last = max(math.floor(until / self.period + 1e-9), first - 1)
+        count = last - first + 1
+        if count > self._batch:
+            raise ValueError(f"{count} pings in one step; at most {self._batch} are supported")
+        self.next_ping = last + 1
+        at = (first + self.start_index) % self.cycle
+        return np.arange(first, last + 1) * self.period, self._sequence[at : at + count]
 
 
 @dataclass(slots=True)

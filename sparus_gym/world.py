@@ -34,6 +34,7 @@ class World:
         for obstacle in world_map.obstacles:
             if not world_map.collidable(obstacle, vehicle.hull_radius):
                 continue
+            shapes: list[pymunk.Shape]
             if isinstance(obstacle, Circle):
                 shapes = [pymunk.Circle(static, obstacle.radius, (obstacle.x, obstacle.y))]
             else:
@@ -55,6 +56,9 @@ class World:
         self.space.on_collision(_VEHICLE, _OBSTACLE, begin=self._touch)
         self._axis = [(-half + 2 * half * i / 4, 0.0) for i in range(5)]
         self._radius = radius
+        self._reach = vehicle.length / 2  # farthest hull point from the centre, for rotation sweeps
+        self.x, self.y, self.yaw = pose
+        self._free = 0.0  # distance the hull may still sweep without possibly touching anything
 
     def _touch(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data: object) -> None:
         self.collided = True
@@ -62,14 +66,28 @@ class World:
     @property
     def pose(self) -> tuple[float, float, float]:
         """True pose ``(x, y, yaw)``."""
-        x, y = self.body.position
-        return x, y, self.body.angle
+        return self.x, self.y, self.yaw
 
     def step(self, dt: float, vx: float, vy: float, yaw_rate: float) -> None:
-        """Move the hull for ``dt`` seconds at world velocity ``(vx, vy)`` and ``yaw_rate``."""
-        self.body.velocity = vx, vy
-        self.body.angular_velocity = yaw_rate
+        """Move the hull for ``dt`` seconds at world velocity ``(vx, vy)`` and ``yaw_rate``.
+
+        Far from every obstacle (the sweep since the last :meth:`clearance` stays under it) the pose
+        is integrated here exactly as pymunk would (``p += v dt``, no forces act) and the space is not
+        stepped; near obstacles pymunk steps and detects contacts.
+        """
+        self._free -= (abs(vx) + abs(vy) + self._reach * abs(yaw_rate)) * dt
+        if self._free > 0.0:
+            self.x += vx * dt
+            self.y += vy * dt
+            self.yaw += yaw_rate * dt
+            return
+        body = self.body
+        body.position = self.x, self.y
+        body.angle = self.yaw
+        body.velocity = vx, vy
+        body.angular_velocity = yaw_rate
         self.space.step(dt)
+        (self.x, self.y), self.yaw = body.position, body.angle
 
     def clearance(self, max_distance: float) -> float:
         """Distance from the hull surface to the nearest collidable obstacle, capped at ``max_distance``.
@@ -77,13 +95,21 @@ class World:
         Measured from five points along the hull axis minus the hull radius: exact for the nearest
         point of the axis within 2 cm for obstacles at least 0.5 m across.
         """
+        body = self.body
+        body.position = self.x, self.y
+        body.angle = self.yaw
         best = max_distance + self._radius
         # One query from the centre rules out the common case of nothing within reach of the hull.
         half = self._axis[-1][0]
-        if self.space.point_query_nearest(self.body.position, best + half, _OBSTACLES_ONLY) is None:
-            return max_distance
-        for local in self._axis:
-            hit = self.space.point_query_nearest(self.body.local_to_world(local), best, _OBSTACLES_ONLY)
-            if hit is not None:
-                best = min(best, hit.distance)
-        return max(best - self._radius, 0.0)
+        if self.space.point_query_nearest(body.position, best + half, _OBSTACLES_ONLY) is None:
+            best = max_distance
+        else:
+            for local in self._axis:
+                hit = self.space.point_query_nearest(body.local_to_world(local), best, _OBSTACLES_ONLY)
+                if hit is not None:
+                    best = min(best, hit.distance)
+            best = max(best - self._radius, 0.0)
+        # Sampling the axis every 0.34 m overestimates the distance to a sharp corner between two
+        # samples by up to 0.17 m: the sweep budget keeps that margin.
+        self._free = best - 0.2
+        return best

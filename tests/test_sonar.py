@@ -151,7 +151,7 @@ def test_ping_period_and_sweep_time_follow_the_range():
         config = SonarConfig(range=rng_m)
         period = 1.1 * 2 * rng_m / 1500 + 0.00025
         assert config.ping_period == pytest.approx(period)
-        head = SonarHead(config)
+        head = SonarHead(config, max_batch=1000)
         times, index = head.take(10.0)
         assert len(times) == math.floor(10.0 / period) + 1
         assert np.allclose(np.diff(times), period)
@@ -174,8 +174,12 @@ def test_env_pings_on_the_sonar_clock_not_the_agent_clock():
 def test_continuous_scan_and_step_validation():
     config = SonarConfig(scan="continuous", step=0.9)
     assert len(config.head_angles) == 400
-    head = SonarHead(config)
-    assert np.array_equal(head.index(np.arange(401))[[0, 399, 400]], [0, 399, 0])
+    head = SonarHead(config, max_batch=400)
+    assert [head.index(k) for k in (0, 399, 400)] == [0, 399, 0]
+    _, index = head.take(399.5 * config.ping_period)
+    assert len(index) == 400 and index[0] == 0 and index[-1] == 399
+    _, index = head.take(400.5 * config.ping_period)
+    assert index.tolist() == [0]
     with pytest.raises(ValueError, match="does not divide"):
         SonarConfig(sector=(-60.0, 60.0), step=1.8)
     with pytest.raises(ValueError, match="bins"):

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from typing import Any, ClassVar
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -109,7 +109,7 @@ class SparusMSISEnv(gym.Env, EzPickle):
     - v0: initial release.
     """
 
-    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["human", "rgb_array"], "render_fps": 10}
+    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 10}
 
     def __init__(
         self, render_mode: str | None = None, config: EnvConfig | dict[str, Any] | None = None, **overrides: Any
@@ -171,7 +171,7 @@ class SparusMSISEnv(gym.Env, EzPickle):
         self.current = self._make_current(world_map, rng)
         self.obstacles = ObstacleSet(world_map)
         self.sonar = Sonar(c.sonar, self.obstacles, world_map.altitude)
-        self.head = SonarHead(c.sonar, int(rng.integers(1 << 30)))
+        self.head = SonarHead(c.sonar, int(rng.integers(1 << 30)), self.max_beams)
         self.memory = DetectionMemory(c.memory)
         self.image = np.zeros((len(self.head_angles), c.sonar.bins), dtype=np.uint8)
         self.time = 0.0
