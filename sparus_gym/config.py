@@ -15,6 +15,8 @@ from typing import Any, TypeVar, get_type_hints
 
 import yaml
 
+from .resources import shipped_file, shipped_names
+
 __all__ = [
     "ConfigError",
     "CurrentConfig",
@@ -413,14 +415,22 @@ def make_config(config: EnvConfig | dict[str, Any] | None = None, **overrides: A
     return _build(EnvConfig, _merge(base, overrides), "")
 
 
-def load_config(path: str | Path) -> EnvConfig:
-    """Load an env config from a YAML file of (partial) overrides."""
-    path = Path(path)
+def load_config(spec: str | Path) -> EnvConfig:
+    """Load an env config from a YAML file of (partial) overrides, or a shipped one by name.
+
+    Shipped configs live in ``configs/env/`` (e.g. ``thesis``, ``stress-current``).
+    """
+    shipped = shipped_file("env", str(spec)) if not Path(spec).suffix and not Path(spec).exists() else None
+    source = f"configs/env/{spec}.yaml" if shipped is not None else str(spec)
     try:
-        data = yaml.safe_load(path.read_text()) or {}
-    except (OSError, yaml.YAMLError) as exc:
-        raise ConfigError(f"{path}: cannot read env config: {exc}") from exc
+        text = shipped.read_text() if shipped is not None else Path(spec).read_text()
+    except OSError as exc:
+        raise ConfigError(f"{source}: cannot read env config ({exc.strerror}); shipped: {shipped_names('env')}") from exc
+    try:
+        data = yaml.safe_load(text) or {}
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"{source}: not valid YAML: {exc}") from exc
     try:
         return make_config(data)
     except ConfigError as exc:
-        raise ConfigError(f"{path}: {exc}") from exc
+        raise ConfigError(f"{source}: {exc}") from exc

@@ -17,7 +17,6 @@ import math
 import os
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass
-from importlib import resources
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -26,6 +25,8 @@ import yaml
 from scipy import ndimage
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
+
+from .resources import shipped_file, shipped_names
 
 if TYPE_CHECKING:
     from importlib.abc import Traversable
@@ -1166,23 +1167,11 @@ def generate_map(family: str, seed: int, **params: Any) -> Map:
 # -- shipped maps and suites ---------------------------------------------------------------------
 
 
-def _resource(*parts: str) -> Traversable:
-    """A file shipped in ``sparus_gym.configs``, or in the source tree's ``configs/`` when not installed."""
-    try:
-        root: Traversable = resources.files("sparus_gym.configs")
-    except ModuleNotFoundError:
-        root = Path(__file__).resolve().parent.parent / "configs"
-    for part in parts:
-        root = root / part
-    return root
-
-
 def _shipped(kind: str, name: str) -> tuple[Traversable, str]:
-    file = _resource(kind, f"{name}.yaml")
-    if not file.is_file():
-        folder = _resource(kind)
-        names = sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".yaml")) if folder.is_dir() else []
-        raise MapError(f"unknown shipped {kind[:-1]} {name!r} (shipped: {', '.join(names) or 'none'})")
+    file = shipped_file(kind, name)
+    if file is None:
+        shipped = ", ".join(shipped_names(kind)) or "none"
+        raise MapError(f"unknown shipped {kind[:-1]} {name!r} (shipped: {shipped})")
     return file, f"{kind}/{name}.yaml"
 
 

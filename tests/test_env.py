@@ -265,3 +265,32 @@ def test_map_seed_option_fixes_the_generated_map():
     assert env.map == first
     env.reset(seed=99)
     assert env.map != first
+
+
+def test_shipped_env_configs_load_by_name_and_make_an_env():
+    from sparus_gym.config import load_config
+    from sparus_gym.resources import shipped_names
+
+    names = shipped_names("env")
+    assert {"thesis", "stress-current", "threshold-detector", "continuous-scan", "image-observation"} <= set(names)
+    for name in names:
+        config = load_config(name)
+        env = gym.make("SparusMSIS-v0", config=config, map="columns")
+        env.reset(seed=0)
+        env.step(env.action_space.sample())
+    assert load_config("thesis").sonar.intensity_model == "thesis"
+    assert load_config("stress-current").current.speed == 0.6
+
+
+def test_bad_env_config_files_name_the_file_and_the_problem(tmp_path):
+    from sparus_gym.config import load_config
+
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("sonar:\n  range: [1, 2\n")
+    with pytest.raises(ConfigError, match="bad.yaml: not valid YAML"):
+        load_config(bad)
+    bad.write_text("sonar:\n  bins: 0\n")
+    with pytest.raises(ConfigError, match="bad.yaml: sonar.bins must be an integer"):
+        load_config(bad)
+    with pytest.raises(ConfigError, match="no-such-config.*cannot read env config"):
+        load_config("no-such-config")
