@@ -172,9 +172,8 @@ class ObstacleSet:
         num = self.poly_offset[part] - (nx * ox[:, None] + ny * oy[:, None])  # n·a - n·o
         # A ray parallel to an edge gets a tiny positive n·d: outside that edge (num < 0) it then
         # "exits" at a large negative t and misses, inside it exits at a large positive t, as it should.
-        denom[denom == 0.0] = 1e-300
-        with np.errstate(over="ignore"):
-            t = num / denom
+        denom[denom == 0.0] = 1e-30
+        t = num / denom
         entering = denom < 0
         t_enter = np.where(entering, t, -np.inf)
         k_enter = t_enter.argmax(axis=1)

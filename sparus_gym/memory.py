@@ -24,21 +24,24 @@ class DetectionMemory:
         self.lifetime = config.lifetime
         self.capacity = config.capacity
         self._xy = np.zeros((config.capacity, 2))
+        self._origin = np.zeros((config.capacity, 2))
         self._time = np.full(config.capacity, -np.inf)
         self._intensity = np.zeros(config.capacity, dtype=np.uint8)
         self._next = 0
         self._stored = 0
 
-    def add(self, xy: np.ndarray, time: np.ndarray, intensity: np.ndarray) -> None:
-        """Store new detections (navigation-frame positions [m], ping times [s], intensities)."""
+    def add(self, xy: np.ndarray, origin: np.ndarray, time: np.ndarray, intensity: np.ndarray) -> None:
+        """Store new detections: navigation-frame positions and the sonar positions they were seen
+        from [m], ping times [s], intensities."""
         n = len(time)
         if n == 0:
             return
         if n > self.capacity:
             keep = slice(n - self.capacity, n)
-            xy, time, intensity, n = xy[keep], time[keep], intensity[keep], self.capacity
+            xy, origin, time, intensity, n = xy[keep], origin[keep], time[keep], intensity[keep], self.capacity
         slots = (self._next + np.arange(n)) % self.capacity
-        self._xy[slots], self._time[slots], self._intensity[slots] = xy, time, intensity
+        self._xy[slots], self._origin[slots] = xy, origin
+        self._time[slots], self._intensity[slots] = time, intensity
         self._next = (self._next + n) % self.capacity
         self._stored = min(self._stored + n, self.capacity)
 
@@ -48,3 +51,7 @@ class DetectionMemory:
             return self._xy[:0], self._time[:0], self._intensity[:0]
         keep = self._time > now - self.lifetime
         return self._xy[keep], self._time[keep], self._intensity[keep]
+
+    def origins(self, now: float) -> np.ndarray:
+        """Where the sonar was when it saw each of :meth:`recent`'s detections, in the same order."""
+        return self._origin[self._time > now - self.lifetime] if self._stored else self._origin[:0]

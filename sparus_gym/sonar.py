@@ -192,58 +192,57 @@ class Sonar:
         ray, d_in, d_out = hits.ray, hits.t_in, hits.t_out
         rise = hits.height - h
         low = rise < 0
-        top_far = np.arctan2(rise, d_out)  # elevation grazing the far edge of a low top
+        any_low = bool(low.any())
         top_near = np.arctan2(rise, d_in)  # elevation grazing the near edge of the top
         # Elevations at or below `block` are stopped by this obstacle for everything behind it.
-        block = np.where(low, top_far, top_near)
-        # Lowest elevation still open in front of each crossing: the running maximum of the blocks of
-        # the crossings before it on the same ray. Offsetting each ray by 10 rad keeps the running
-        # maximum from leaking across rays (elevations stay within ±π/2).
+        if any_low:
+            top_far = np.arctan2(rise, d_out)  # elevation grazing the far edge of a low top
+            block = np.where(low, top_far, top_near)
+        else:
+            block = top_near
+        # Lowest elevation still open in front of each crossing: -a for the first crossing of a ray,
+        # else the running maximum of the blocks before it on the same ray.
         first = np.ones(len(ray), dtype=bool)
         first[1:] = ray[1:] != ray[:-1]
-        lift = 10.0 * np.cumsum(first)
-        prev = np.empty(len(ray))
-        prev[1:] = np.maximum.accumulate(block + lift)[:-1] - lift[1:]
-        prev[first] = -a
-        prev = np.maximum(prev, -a)
+        single = bool(first.all())
+        prev = np.full(len(ray), -a) if single else np.maximum(_exclusive_running_max(block, first), -a)
 
         # Vertical face at the entry point, between the seabed, the top and what blocks in front.
         f_lo = np.maximum(prev, np.arctan2(-h, d_in))
         f_hi = np.minimum(top_near, a)
         f_mid = 0.5 * (f_lo + f_hi)
-        f_near = d_in / np.cos(np.clip(0.0, f_lo, f_hi))
-        f_far = d_in / np.cos(np.maximum(np.abs(f_lo), np.abs(f_hi)))
-        # Flat top of a low obstacle, seen from above.
-        t_lo = np.maximum(prev, top_near)
-        t_hi = np.where(low, np.minimum(top_far, a), t_lo)
-        t_mid = 0.5 * (t_lo + t_hi)
-        drop = np.maximum(-rise, 1e-9)
-        t_near = drop / np.maximum(np.sin(-t_lo), 1e-9)
-        t_far = drop / np.maximum(np.sin(-t_hi), 1e-9)
-
-        mid = np.concatenate([f_mid, t_mid])
-        width = np.concatenate([f_hi - f_lo, t_hi - t_lo])
+        width, mid, patch_ray = f_hi - f_lo, f_mid, ray
+        r_a = d_in / np.cos(np.clip(0.0, f_lo, f_hi))
+        r_b = d_in / np.cos(np.maximum(np.abs(f_lo), np.abs(f_hi)))
+        cos_inc = np.cos(f_mid) * hits.cos_incidence
+        if any_low:  # the flat top of a low obstacle, seen from above
+            t_lo = np.maximum(prev[low], top_near[low])
+            t_hi = np.minimum(top_far[low], a)
+            t_mid = 0.5 * (t_lo + t_hi)
+            drop = -rise[low]
+            width, mid = np.concatenate([width, t_hi - t_lo]), np.concatenate([mid, t_mid])
+            patch_ray = np.concatenate([ray, ray[low]])
+            r_a = np.concatenate([r_a, drop / np.maximum(np.sin(-t_lo), 1e-9)])
+            r_b = np.concatenate([r_b, drop / np.maximum(np.sin(-t_hi), 1e-9)])
+            cos_inc = np.concatenate([cos_inc, np.sin(np.maximum(-t_mid, 0.0))])
         keep = width > 0
-        patch_ray = np.concatenate([ray, ray])[keep]
-        r_a = np.concatenate([f_near, t_near])[keep]
-        r_b = np.concatenate([f_far, t_far])[keep]
-        cos_inc = np.concatenate([np.cos(f_mid) * hits.cos_incidence, np.sin(np.maximum(-t_mid, 0.0))])[keep]
-        mid = mid[keep]
-        weight = width[keep] * self._vertical_weight(mid) * (self.mu_obstacle * self.h_weight[patch_ray % k])
-        echo, area = self._splat(patch_ray // k, r_a, r_b, weight, cos_inc, n_pings)
+        patch_ray = patch_ray[keep]
+        weight = width[keep] * self._vertical_weight(mid[keep]) * (self.mu_obstacle * self.h_weight[patch_ray % k])
+        echo, area = self._splat(patch_ray // k, r_a[keep], r_b[keep], weight, cos_inc[keep], n_pings)
 
         # Seabed hidden under an obstacle or in its shadow: for each crossing a run of bins, from the
-        # obstacle's range up to where the seabed rises above its block elevation; unions per ray.
+        # obstacle's range up to where the seabed rises above its block elevation.
         start = np.searchsorted(seabed_d, d_in)
         stop = np.searchsorted(seabed_e, block, side="right")
-        rays, rank = np.unique(ray, return_inverse=True)
+        if not single:  # runs of one ray may overlap: cut each to what the runs before it leave
+            start = np.maximum(start, np.maximum(_exclusive_running_max(stop.astype(float), first), 0).astype(int))
+        start = np.minimum(start, stop)
         row = n_bins + 1
-        marks = np.bincount(rank * row + np.minimum(start, stop), minlength=len(rays) * row)
-        marks -= np.bincount(rank * row + stop, minlength=len(rays) * row)
-        hidden = np.cumsum(marks.reshape(len(rays), row), axis=1)[:, :n_bins] > 0
-        to_ping = np.zeros((n_pings, len(rays)))
-        to_ping[rays // k, np.arange(len(rays))] = self.h_weight[rays % k]
-        lost = (to_ping @ hidden) * seabed_w
+        where = (ray // k) * row
+        ray_weight = self.h_weight[ray % k]
+        marks = np.bincount(where + start, ray_weight, minlength=n_pings * row)
+        marks -= np.bincount(where + stop, ray_weight, minlength=n_pings * row)
+        lost = np.cumsum(marks.reshape(n_pings, row), axis=1)[:, :n_bins] * seabed_w
         return echo - lost * seabed_cos, area - lost
 
     def _splat(
@@ -279,3 +278,16 @@ class Sonar:
         out = (self.byte_slope * np.log10(received + 1e-30) + self.byte_offset).clip(0.0, 255.0).astype(np.uint8)
         out[:, self.blanked] = 0
         return out
+
+
+def _exclusive_running_max(values: np.ndarray, first: np.ndarray) -> np.ndarray:
+    """For each entry, the maximum of the earlier entries of its run (``first`` marks run starts).
+
+    Entries of a run start get -inf. Each run is lifted by 1e6 above the previous so one global
+    running maximum never leaks across runs (values must stay well within ±1e5).
+    """
+    lift = 1e6 * np.cumsum(first)
+    out = np.empty(len(values))
+    out[1:] = np.maximum.accumulate(values + lift)[:-1] - lift[1:]
+    out[first] = -np.inf
+    return out

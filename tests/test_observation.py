@@ -92,8 +92,10 @@ def test_dict_mode_lists_detections_in_the_body_frame_nearest_first_and_the_beam
 
 def test_memory_forgets_after_its_lifetime_and_keeps_the_newest_when_full():
     memory = DetectionMemory(MemoryConfig(lifetime=10.0, capacity=4))
-    memory.add(np.array([[0.0, 0.0], [1.0, 1.0]]), np.array([0.0, 5.0]), np.array([100, 120], dtype=np.uint8))
+    memory.add(np.array([[0.0, 0.0], [1.0, 1.0]]), np.array([[5.0, 0.0], [5.0, 1.0]]), np.array([0.0, 5.0]),
+               np.array([100, 120], dtype=np.uint8))
     assert len(memory.recent(9.0)[0]) == 2
     assert memory.recent(12.0)[1].tolist() == [5.0]
-    memory.add(np.arange(8.0).reshape(4, 2), np.array([6.0, 7.0, 8.0, 9.0]), np.full(4, 200, dtype=np.uint8))
+    assert memory.origins(12.0).tolist() == [[5.0, 1.0]]
+    memory.add(np.arange(8.0).reshape(4, 2), np.zeros((4, 2)), np.array([6.0, 7.0, 8.0, 9.0]), np.full(4, 200, np.uint8))
     assert sorted(memory.recent(9.5)[1].tolist()) == [6.0, 7.0, 8.0, 9.0]

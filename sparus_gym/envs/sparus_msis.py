@@ -282,7 +282,7 @@ class SparusMSISEnv(gym.Env, EzPickle):
             bearing = pose_est[beam, 2] + angle[beam]
             ranges = self.sonar.centres[bins]
             xy = origin + ranges[:, None] * np.stack([np.cos(bearing), np.sin(bearing)], axis=1)
-            self.memory.add(xy, ping_t[beam], intensity[beam, bins])
+            self.memory.add(xy, origin, ping_t[beam], intensity[beam, bins])
             self.last_detections = xy
 
     def _goal_distance(self) -> float:
@@ -354,7 +354,10 @@ _NO_POINTS = np.zeros((0, 2))
 
 def _sonar_origins(poses: np.ndarray, mount: float) -> np.ndarray:
     """Positions of the sonar head, ``mount`` metres ahead of the vehicle poses ``(n, 3)``."""
-    return poses[:, :2] + mount * np.stack([np.cos(poses[:, 2]), np.sin(poses[:, 2])], axis=1)
+    out = poses[:, :2].copy()
+    out[:, 0] += mount * np.cos(poses[:, 2])
+    out[:, 1] += mount * np.sin(poses[:, 2])
+    return out
 
 
 def _interpolate(t: np.ndarray, t0: float, dt: float, poses: np.ndarray) -> np.ndarray:
