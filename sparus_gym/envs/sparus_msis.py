@@ -361,14 +361,12 @@ def _sonar_origins(poses: np.ndarray, mount: float) -> np.ndarray:
 
 
 def _interpolate(t: np.ndarray, t0: float, dt: float, poses: np.ndarray) -> np.ndarray:
-    """Rows of ``poses`` (x, y, yaw, ...) sampled every ``dt`` from ``t0``, interpolated at times ``t``.
+    """Rows of ``poses`` sampled every ``dt`` from ``t0``, linearly interpolated at times ``t``.
 
-    Yaw columns (2 and 5) are interpolated along the shorter arc.
+    Headings are continuous (never wrapped) along an episode, so they interpolate like positions.
     """
-    s = np.clip((t - t0) / dt, 0.0, len(poses) - 1.0)
-    i = np.minimum(s.astype(int), len(poses) - 2) if len(poses) > 1 else np.zeros(len(t), dtype=int)
+    s = (t - t0) * (1.0 / dt)
+    i = np.minimum(s.astype(np.intp), len(poses) - 2) if len(poses) > 1 else np.zeros(len(t), dtype=np.intp)
     w = (s - i)[:, None]
-    a, b = poses[i], poses[np.minimum(i + 1, len(poses) - 1)]
-    delta = b - a
-    delta[:, 2::3] = np.remainder(delta[:, 2::3] + np.pi, 2 * np.pi) - np.pi
-    return a + w * delta
+    a = poses[i]
+    return a + w * (poses[np.minimum(i + 1, len(poses) - 1)] - a)
