@@ -9,9 +9,9 @@ import sys
 
 import gymnasium as gym
 from PIL import Image
+from sparus_gym.baselines import make_baseline
 
 import sparus_gym  # noqa: F401 (registers the env)
-from sparus_gym.baselines import make_baseline
 
 
 def main(path: str, steps: int = 150) -> None:

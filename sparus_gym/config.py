@@ -425,7 +425,8 @@ def load_config(spec: str | Path) -> EnvConfig:
     try:
         text = shipped.read_text() if shipped is not None else Path(spec).read_text()
     except OSError as exc:
-        raise ConfigError(f"{source}: cannot read env config ({exc.strerror}); shipped: {shipped_names('env')}") from exc
+        names = shipped_names("env")
+        raise ConfigError(f"{source}: cannot read env config ({exc.strerror}); shipped: {names}") from exc
     try:
         data = yaml.safe_load(text) or {}
     except yaml.YAMLError as exc:

@@ -38,7 +38,24 @@ class _Flattened:
         return np.divmod(index, self.row)
 
 
-class ThesisDetector:
+_NONE = (np.zeros(0, dtype=int), np.zeros(0, dtype=int))
+
+
+class _BeamDetector:
+    """Shared set-up: the detector parameters and the ring-down bins to ignore."""
+
+    def __init__(self, config: DetectorConfig, bin_length: float) -> None:
+        self.config = config
+        self.first_bin = int(np.ceil(config.min_range / bin_length - 0.5))
+
+    def _beams(self, intensity: np.ndarray, weakest: int) -> np.ndarray | None:
+        """A copy of the beams with the ring-down zeroed, or None if no bin reaches ``weakest``."""
+        beams = intensity.copy()
+        beams[:, : self.first_bin] = 0
+        return beams if beams.max(initial=0) >= weakest else None
+
+
+class ThesisDetector(_BeamDetector):
     """Peaks of at least ``min_height``, ``min_distance`` bins apart, followed by a shadow.
 
     As in the thesis (its chapter 4.3, ``detect_peaks(mph=110, mpd=2)`` then the zero-run check), a
@@ -51,23 +68,18 @@ class ThesisDetector:
         bin_length: Range-bin length [m], to apply ``min_range``.
     """
 
-    def __init__(self, config: DetectorConfig, bin_length: float) -> None:
-        self.config = config
-        self.first_bin = int(np.ceil(config.min_range / bin_length - 0.5))
-
     def detect(self, intensity: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         c = self.config
-        beams = intensity.copy()
-        beams[:, : self.first_bin] = 0
-        if beams.max(initial=0) < c.min_height:
-            return np.zeros(0, dtype=int), np.zeros(0, dtype=int)
+        beams = self._beams(intensity, c.min_height)
+        if beams is None:
+            return _NONE
         data = _Flattened(beams, c.min_distance)
         # Two local maxima are never adjacent, so a distance of 2 or less constrains nothing; leaving
         # it out halves the cost of find_peaks.
         distance = c.min_distance if c.min_distance > 2 else None
         peaks, _ = find_peaks(data.flat, height=c.min_height, distance=distance)
         if len(peaks) == 0:
-            return np.zeros(0, dtype=int), np.zeros(0, dtype=int)
+            return _NONE
         shadow = data.flat <= c.shadow_level
         # The padding is no shadow: past the range the sonar knows nothing.
         shadow.reshape(-1, data.row)[:, intensity.shape[1] :] = False
@@ -85,7 +97,7 @@ class ThesisDetector:
         return data.split(peaks[keep])
 
 
-class ThresholdDetector:
+class ThresholdDetector(_BeamDetector):
     """Bins above ``threshold`` grouped along the beam; one detection per group, at its strongest bin.
 
     The extraction used on real Miniking/Micron data (Mallios et al.): a group ends after ``gap_bins``
@@ -96,20 +108,13 @@ class ThresholdDetector:
         bin_length: Range-bin length [m], to apply ``min_range``.
     """
 
-    def __init__(self, config: DetectorConfig, bin_length: float) -> None:
-        self.config = config
-        self.first_bin = int(np.ceil(config.min_range / bin_length - 0.5))
-
     def detect(self, intensity: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         c = self.config
-        beams = intensity.copy()
-        beams[:, : self.first_bin] = 0
-        if beams.max(initial=0) <= c.threshold:
-            return np.zeros(0, dtype=int), np.zeros(0, dtype=int)
+        beams = self._beams(intensity, c.threshold + 1)
+        if beams is None:
+            return _NONE
         data = _Flattened(beams, c.gap_bins + 1)
         above = np.flatnonzero(data.flat > c.threshold)
-        if len(above) == 0:
-            return np.zeros(0, dtype=int), np.zeros(0, dtype=int)
         starts = np.concatenate([[0], np.flatnonzero(np.diff(above) > c.gap_bins) + 1])
         values = data.flat[above]
         group = np.repeat(np.arange(len(starts)), np.diff(np.append(starts, len(above))))
@@ -120,5 +125,6 @@ class ThresholdDetector:
 
 def make_detector(config: DetectorConfig, bin_length: float) -> Detector:
     """The detector named by ``config.type``."""
-    cls = ThesisDetector if config.type == "thesis" else ThresholdDetector
-    return cls(config, bin_length)
+    if config.type == "thesis":
+        return ThesisDetector(config, bin_length)
+    return ThresholdDetector(config, bin_length)

@@ -287,10 +287,10 @@ def test_bad_env_config_files_name_the_file_and_the_problem(tmp_path):
 
     bad = tmp_path / "bad.yaml"
     bad.write_text("sonar:\n  range: [1, 2\n")
-    with pytest.raises(ConfigError, match="bad.yaml: not valid YAML"):
+    with pytest.raises(ConfigError, match=r"bad\.yaml: not valid YAML"):
         load_config(bad)
     bad.write_text("sonar:\n  bins: 0\n")
-    with pytest.raises(ConfigError, match="bad.yaml: sonar.bins must be an integer"):
+    with pytest.raises(ConfigError, match=r"bad\.yaml: sonar\.bins must be an integer"):
         load_config(bad)
-    with pytest.raises(ConfigError, match="no-such-config.*cannot read env config"):
+    with pytest.raises(ConfigError, match=r"no-such-config.*cannot read env config"):
         load_config("no-such-config")

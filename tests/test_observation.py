@@ -97,5 +97,6 @@ def test_memory_forgets_after_its_lifetime_and_keeps_the_newest_when_full():
     assert len(memory.recent(9.0)[0]) == 2
     assert memory.recent(12.0)[1].tolist() == [5.0]
     assert memory.origins(12.0).tolist() == [[5.0, 1.0]]
-    memory.add(np.arange(8.0).reshape(4, 2), np.zeros((4, 2)), np.array([6.0, 7.0, 8.0, 9.0]), np.full(4, 200, np.uint8))
+    later = np.array([6.0, 7.0, 8.0, 9.0])
+    memory.add(np.arange(8.0).reshape(4, 2), np.zeros((4, 2)), later, np.full(4, 200, np.uint8))
     assert sorted(memory.recent(9.5)[1].tolist()) == [6.0, 7.0, 8.0, 9.0]
