@@ -19,6 +19,8 @@ class ScriptedPolicy:
 
     #: The ``obs_mode`` the policy reads.
     obs_mode = "sectors"
+    #: Set by a policy that has given up on reaching the goal; the evaluation then ends the episode.
+    gave_up = False
 
     def reset(self, index: int = 0) -> None:
         """Forget what was learnt during the episode of env ``index`` (stateless policies: nothing)."""

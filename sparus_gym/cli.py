@@ -7,6 +7,7 @@ an animated GIF and the last frame of each episode, with the resolved env config
 from __future__ import annotations
 
 import argparse
+import csv
 import json
 import math
 import sys
@@ -113,6 +114,54 @@ def cmd_rollout(args: argparse.Namespace) -> int:
     return 0
 
 
+def _progress(results, total):  # type: ignore[no-untyped-def]
+    try:
+        from tqdm import tqdm
+    except ImportError:  # tqdm comes with the train extra; without it, no bar
+        return results
+    return tqdm(results, total=total, unit="episode", leave=False)
+
+
+def cmd_evaluate(args: argparse.Namespace) -> int:
+    """Evaluate policies on suites and maps; write results.json, episodes.csv and figures."""
+    from .evaluation import Target, evaluate, summarize
+
+    env_config = _env_config(args.env_config)
+    targets = [Target("suite", s) for s in args.suite or []] + [Target("map", m) for m in args.map or []]
+    if not targets:
+        raise ValueError("give at least one --suite or --map")
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    summaries, episodes = [], []
+    for policy in args.policy:
+        for target in targets:
+            results = evaluate(policy, target, args.episodes, args.seed, env_config, args.workers,
+                               trace_episodes=set(range(args.plot)), progress=_progress)
+            summaries.append(summarize(results))
+            episodes.extend(results)
+    _print_table(
+        [_rounded(s) for s in summaries],
+        ["policy", "suite", "episodes", "success_rate", "collision_rate", "timeout_rate", "spl",
+         "mean_path_length", "mean_min_clearance", "decision_ms_median"],
+    )
+    resolved = config_to_dict(make_config(env_config))
+    (out / "results.json").write_text(
+        json.dumps({"command": sys.argv, "env_config": resolved, "results": summaries}, indent=2)
+    )
+    rows = [e.row() for e in episodes]
+    with open(out / "episodes.csv", "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    (out / "env-config.yaml").write_text(yaml.safe_dump(resolved, sort_keys=False))
+    print(f"wrote {out / 'results.json'} and {out / 'episodes.csv'}")
+    return 0
+
+
+def _rounded(summary: dict[str, Any]) -> dict[str, Any]:
+    return {k: round(v, 3) if isinstance(v, float) else v for k, v in summary.items()}
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``sparus-gym``."""
     from .baselines import BASELINES
@@ -128,13 +177,25 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="results", help="folder for GIFs, pictures and JSON ('' to skip; default: results)")
     p.add_argument("--frame-every", type=int, default=8, help="record every N-th step in the GIF (default: 8)")
     p.set_defaults(func=cmd_rollout)
+
+    e = sub.add_parser("evaluate", help="evaluate policies on suites and maps")
+    e.add_argument("--policy", action="append", required=True, help="baseline name (repeatable)")
+    e.add_argument("--suite", action="append", help="shipped suite (rocks-eval, columns-eval) or suite YAML")
+    e.add_argument("--map", action="append", help="map YAML path or shipped map name (repeatable)")
+    e.add_argument("--episodes", type=int, default=100, help="episodes per (policy, suite or map) (default: 100)")
+    e.add_argument("--seed", type=int, default=0, help="episode i is reset with seed + i (default: 0)")
+    e.add_argument("--workers", type=int, default=1, help="parallel processes (default: 1)")
+    e.add_argument("--env-config", help="YAML file (or shipped name) of env config overrides")
+    e.add_argument("--plot", type=int, default=0, help="draw figures of the first N episodes (default: 0)")
+    e.add_argument("--out", default="results", help="output folder (default: results)")
+    e.set_defaults(func=cmd_evaluate)
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``sparus-gym`` console script."""
     args = build_parser().parse_args(argv)
-    if getattr(args, "map", None) is None:
+    if args.command == "rollout" and args.map is None:
         args.map = ["stone-field", "breakwater"]
     try:
         return int(args.func(args))

@@ -1,0 +1,213 @@
+"""One evaluation loop for scripted and learned policies: episodes on suites or maps, and their summary.
+
+Every episode is fixed by its index: the env is reset with ``seed + i`` and, on a suite, with the
+suite's ``i``-th map seed, so results do not depend on the number of worker processes.
+"""
+
+from __future__ import annotations
+
+import math
+import multiprocessing
+import statistics
+import time
+from collections.abc import Callable, Iterator
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from .config import make_config
+from .maps import Map, load_suite, resolve_map, shortest_path_length
+from .metrics import OUTCOMES, classify, spl, wilson_interval
+
+__all__ = ["EpisodeResult", "Target", "evaluate", "make_policy", "run_episode", "summarize"]
+
+
+@dataclass(frozen=True)
+class Target:
+    """What to evaluate on: a shipped suite (``kind="suite"``) or one map (``kind="map"``)."""
+
+    kind: str  # "suite" or "map"
+    name: str  # suite name or path, or map name or path
+
+    def map_seed(self, episode: int) -> int | None:
+        """Map seed of an episode on a suite (None on a fixed map)."""
+        if self.kind != "suite":
+            return None
+        seeds = load_suite(self.name).seeds
+        if episode >= len(seeds):
+            raise ValueError(f"suite {self.name!r} has {len(seeds)} maps; episode {episode} asked for")
+        return seeds[episode]
+
+    def env_kwargs(self) -> dict[str, Any]:
+        """``gym.make`` keywords that select this target's maps."""
+        if self.kind != "suite":
+            return {"map": self.name}
+        suite = load_suite(self.name)
+        return {"map": suite.family, "map_params": {suite.family: dict(suite.params)}}
+
+
+@dataclass
+class EpisodeResult:
+    """One episode's outcome and measurements."""
+
+    policy: str
+    target: str
+    episode: int
+    seed: int
+    map_seed: int | None
+    map_name: str
+    outcome: str
+    steps: int
+    time_s: float
+    path_length: float  # true distance driven [m]
+    shortest_path: float  # shortest collision-free path for the hull on the true map [m]
+    min_clearance: float  # [m], capped at the env's clearance cap
+    total_reward: float
+    total_cost: float
+    decision_ms_median: float
+    decision_ms: list[float] = field(default_factory=list, repr=False)
+    trace: dict[str, Any] | None = field(default=None, repr=False)
+
+    def row(self) -> dict[str, Any]:
+        """The CSV row: everything but the per-step lists."""
+        d = asdict(self)
+        d.pop("decision_ms")
+        d.pop("trace")
+        return d
+
+
+def make_policy(spec: str, obs_mode: str | None = None) -> tuple[Any, str]:
+    """The policy named ``spec`` and the observation mode it reads.
+
+    ``spec`` is a scripted baseline name (see ``sparus_gym.baselines.BASELINES``).
+    """
+    from .baselines import BASELINES, make_baseline
+
+    if spec in BASELINES:
+        policy = make_baseline(spec)
+        return policy, policy.obs_mode
+    raise ValueError(f"unknown policy {spec!r}: not a baseline ({', '.join(sorted(BASELINES))})")
+
+
+def run_episode(
+    policy: Any,
+    env: gym.Env,
+    policy_name: str,
+    target: Target,
+    episode: int,
+    seed: int,
+    keep_trace: bool = False,
+) -> EpisodeResult:
+    """Run one episode of ``policy`` in ``env`` and measure it."""
+    map_seed = target.map_seed(episode)
+    options = {"map_seed": map_seed} if map_seed is not None else None
+    obs, info = env.reset(seed=seed, options=options)
+    world_map: Map = env.unwrapped.map  # type: ignore[attr-defined]
+    hull = env.unwrapped.config.vehicle.hull_radius  # type: ignore[attr-defined]
+    trace: dict[str, list] = {"t": [0.0], "pose": [info["pose"]], "pose_est": [info["pose_est"]]}
+    state, start = None, np.ones(1, dtype=bool)
+    path, prev = 0.0, info["pose"]
+    min_clearance, total_reward, total_cost = info["clearance"], 0.0, 0.0
+    decisions: list[float] = []
+    terminated = truncated = aborted = False
+    while not (terminated or truncated or aborted):
+        tick = time.perf_counter()
+        action, state = policy.predict(obs, state=state, episode_start=start, deterministic=True)
+        decisions.append((time.perf_counter() - tick) * 1e3)
+        start = np.zeros(1, dtype=bool)
+        obs, reward, terminated, truncated, info = env.step(action)
+        aborted = bool(getattr(policy, "gave_up", False))
+        total_reward += float(reward)
+        total_cost += float(info["cost"])
+        path += math.dist(prev[:2], info["pose"][:2])
+        prev = info["pose"]
+        min_clearance = min(min_clearance, info["clearance"])
+        if keep_trace:
+            trace["t"].append(info["time"])
+            trace["pose"].append(info["pose"])
+            trace["pose_est"].append(info["pose_est"])
+    if keep_trace:
+        plan = getattr(policy, "plan_history", None)
+        trace["plan"] = plan() if callable(plan) else None
+        trace["map"] = world_map
+        occupancy = getattr(policy, "occupancy", None)
+        trace["occupancy"] = occupancy() if callable(occupancy) else None
+    return EpisodeResult(
+        policy=policy_name,
+        target=target.name,
+        episode=episode,
+        seed=seed,
+        map_seed=map_seed,
+        map_name=world_map.name,
+        outcome=classify(info, truncated, aborted),
+        steps=len(decisions),
+        time_s=float(info["time"]),
+        path_length=path,
+        shortest_path=shortest_path_length(world_map, clearance=hull),
+        min_clearance=float(min_clearance),
+        total_reward=total_reward,
+        total_cost=total_cost,
+        decision_ms_median=statistics.median(decisions),
+        decision_ms=decisions,
+        trace=trace if keep_trace else None,
+    )
+
+
+def _job(args: tuple[str, Target, int, int, dict[str, Any], bool]) -> EpisodeResult:
+    policy_name, target, episode, seed, env_config, keep_trace = args
+    import sparus_gym  # noqa: F401 (registers the env in worker processes)
+
+    policy, obs_mode = make_policy(policy_name)
+    env = gym.make("SparusMSIS-v0", config=env_config, obs_mode=obs_mode, **target.env_kwargs())
+    try:
+        return run_episode(policy, env, policy_name, target, episode, seed, keep_trace)
+    finally:
+        env.close()
+
+
+def evaluate(
+    policy_name: str,
+    target: Target,
+    episodes: int,
+    seed: int = 0,
+    env_config: dict[str, Any] | None = None,
+    workers: int = 1,
+    trace_episodes: set[int] | None = None,
+    progress: Callable[[Iterator[EpisodeResult], int], Iterator[EpisodeResult]] | None = None,
+) -> list[EpisodeResult]:
+    """Evaluate ``policy_name`` on ``episodes`` episodes of ``target``; results in episode order."""
+    if episodes < 1:
+        raise ValueError(f"episodes must be at least 1, got {episodes}")
+    make_config(env_config)  # bad configs fail here, before any worker starts
+    if target.kind == "suite":
+        target.map_seed(episodes - 1)
+    elif resolve_map(target.name) is None:
+        raise ValueError(f"--map needs a map file or a shipped map name, got {target.name!r}")
+    traced = trace_episodes or set()
+    jobs = [(policy_name, target, i, seed + i, env_config or {}, i in traced) for i in range(episodes)]
+    if workers > 1:
+        with multiprocessing.get_context("spawn").Pool(workers) as pool:
+            results = pool.imap(_job, jobs)
+            return list(progress(results, len(jobs)) if progress else results)
+    results = map(_job, jobs)
+    return list(progress(results, len(jobs)) if progress else results)
+
+
+def summarize(results: list[EpisodeResult]) -> dict[str, Any]:
+    """The summary row of one (policy, target) evaluation."""
+    n = len(results)
+    out: dict[str, Any] = {"policy": results[0].policy, "suite": results[0].target, "episodes": n}
+    for outcome in OUTCOMES:
+        k = sum(r.outcome == outcome for r in results)
+        out[f"{outcome}_rate"] = k / n
+        out[f"{outcome}_rate_ci95"] = list(wilson_interval(k, n))
+    success = [r.outcome == "success" for r in results]
+    out["spl"] = spl(success, [r.shortest_path for r in results], [r.path_length for r in results])
+    out["mean_path_length"] = statistics.fmean(r.path_length for r in results)
+    reached = [r.time_s for r in results if r.outcome == "success"]
+    out["mean_time_to_goal"] = statistics.fmean(reached) if reached else None
+    out["mean_min_clearance"] = statistics.fmean(r.min_clearance for r in results)
+    out["decision_ms_median"] = statistics.median(t for r in results for t in r.decision_ms)
+    return out

@@ -1,0 +1,71 @@
+"""Benchmark metrics against hand-computed cases, and the evaluation CLI end to end."""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+
+import pytest
+
+from sparus_gym.cli import main
+from sparus_gym.metrics import classify, spl, wilson_interval
+
+INFO = {"is_success": False, "collision": False, "out_of_bounds": False}
+
+
+def test_outcome_classification():
+    assert classify({**INFO, "is_success": True}, truncated=False) == "success"
+    assert classify({**INFO, "collision": True}, truncated=False) == "collision"
+    assert classify({**INFO, "out_of_bounds": True}, truncated=False) == "out_of_bounds"
+    assert classify(INFO, truncated=True) == "timeout"
+    assert classify(INFO, truncated=False, aborted=True) == "aborted"
+    with pytest.raises(ValueError, match="has not ended"):
+        classify(INFO, truncated=False)
+
+
+def test_spl_on_a_hand_computed_case():
+    # Two successes: one on the shortest path (1), one 25 % longer (0.8); a failure counts 0.
+    assert spl([True, True, False], [100.0, 80.0, 90.0], [100.0, 100.0, 30.0]) == pytest.approx(1.8 / 3)
+    # A path "shorter" than the grid's shortest path (grid metric) is capped at 1.
+    assert spl([True], [100.0], [99.0]) == 1.0
+
+
+def test_wilson_interval_on_known_counts():
+    # 8 of 10 at 95 %: centre (0.8 + 1.92/10) / 1.384 = 0.7168, half-width 0.2263 (Wilson 1927).
+    lo, hi = wilson_interval(8, 10)
+    assert (lo, hi) == pytest.approx((0.4902, 0.9433), abs=1e-4)
+    assert wilson_interval(0, 100)[0] == 0.0 and wilson_interval(0, 100)[1] == pytest.approx(0.0370, abs=1e-4)
+    assert wilson_interval(100, 100)[1] == pytest.approx(1.0)
+    with pytest.raises(ValueError):
+        wilson_interval(3, 0)
+
+
+def test_evaluate_cli_writes_results_and_reproduces_them(tmp_path):
+    args = ["evaluate", "--policy", "reactive", "--policy", "straight", "--suite", "columns-eval",
+            "--map", "breakwater", "--episodes", "2", "--seed", "3"]
+    assert main([*args, "--out", str(tmp_path / "a")]) == 0
+    assert main([*args, "--out", str(tmp_path / "b"), "--workers", "2"]) == 0
+    a = json.loads((tmp_path / "a" / "results.json").read_text())
+    b = json.loads((tmp_path / "b" / "results.json").read_text())
+    assert len(a["results"]) == 4
+    keys = {"policy", "suite", "episodes", "success_rate", "collision_rate", "timeout_rate", "success_rate_ci95",
+            "collision_rate_ci95", "timeout_rate_ci95", "spl", "mean_path_length", "mean_time_to_goal",
+            "mean_min_clearance", "decision_ms_median"}
+    assert keys <= set(a["results"][0])
+    strip = [{k: v for k, v in r.items() if k != "decision_ms_median"} for r in a["results"]]
+    assert strip == [{k: v for k, v in r.items() if k != "decision_ms_median"} for r in b["results"]]
+    with open(tmp_path / "a" / "episodes.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == 8 and rows[0]["seed"] == "3" and rows[1]["seed"] == "4"
+    assert {"outcome", "path_length", "time_s", "min_clearance", "total_reward", "total_cost"} <= set(rows[0])
+    assert all(math.isfinite(float(r["shortest_path"])) for r in rows)
+
+
+def test_evaluate_cli_rejects_bad_input(tmp_path, capsys):
+    assert main(["evaluate", "--policy", "teleport", "--map", "breakwater", "--episodes", "1",
+                 "--out", str(tmp_path)]) == 2
+    assert "unknown policy 'teleport'" in capsys.readouterr().err
+    assert main(["evaluate", "--policy", "straight", "--suite", "rocks-eval", "--episodes", "101",
+                 "--out", str(tmp_path)]) == 2
+    assert "has 100 maps" in capsys.readouterr().err
