@@ -114,7 +114,7 @@ def cmd_rollout(args: argparse.Namespace) -> int:
     return 0
 
 
-def _progress(results, total):  # type: ignore[no-untyped-def]
+def _progress(results: Any, total: int) -> Any:
     try:
         from tqdm import tqdm
     except ImportError:  # tqdm comes with the train extra; without it, no bar

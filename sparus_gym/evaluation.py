@@ -106,7 +106,7 @@ def run_episode(
     obs, info = env.reset(seed=seed, options=options)
     world_map: Map = env.unwrapped.map  # type: ignore[attr-defined]
     hull = env.unwrapped.config.vehicle.hull_radius  # type: ignore[attr-defined]
-    trace: dict[str, list] = {"t": [0.0], "pose": [info["pose"]], "pose_est": [info["pose_est"]]}
+    trace: dict[str, Any] = {"t": [0.0], "pose": [info["pose"]], "pose_est": [info["pose_est"]]}
     state, start = None, np.ones(1, dtype=bool)
     path, prev = 0.0, info["pose"]
     min_clearance, total_reward, total_cost = info["clearance"], 0.0, 0.0
@@ -189,10 +189,10 @@ def evaluate(
     jobs = [(policy_name, target, i, seed + i, env_config or {}, i in traced) for i in range(episodes)]
     if workers > 1:
         with multiprocessing.get_context("spawn").Pool(workers) as pool:
-            results = pool.imap(_job, jobs)
-            return list(progress(results, len(jobs)) if progress else results)
-    results = map(_job, jobs)
-    return list(progress(results, len(jobs)) if progress else results)
+            done: Iterator[EpisodeResult] = pool.imap(_job, jobs)
+            return list(progress(done, len(jobs)) if progress else done)
+    done = map(_job, jobs)
+    return list(progress(done, len(jobs)) if progress else done)
 
 
 def summarize(results: list[EpisodeResult]) -> dict[str, Any]:
