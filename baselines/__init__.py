@@ -1,25 +1,61 @@
-"""Scripted policies with the stable-baselines3 predictor interface, selected by name."""
+"""Scripted policies with the stable-baselines3 predictor interface, selected by name.
+
+Parameters come from ``configs/baselines/<name>.yaml`` where one is shipped; keyword arguments to
+:func:`make_baseline` override them.
+"""
 
 from __future__ import annotations
 
 from typing import Any
 
+import yaml
+
+from sparus_gym.resources import shipped_file
+
 from .base import ScriptedPolicy
+from .dwa import DWAOraclePolicy, DWAParams, DWAPolicy
 from .reactive import ReactivePolicy
 from .simple import RandomPolicy, StraightPolicy
 
-__all__ = ["BASELINES", "RandomPolicy", "ReactivePolicy", "ScriptedPolicy", "StraightPolicy", "make_baseline"]
+__all__ = [
+    "BASELINES",
+    "DWAOraclePolicy",
+    "DWAParams",
+    "DWAPolicy",
+    "RandomPolicy",
+    "ReactivePolicy",
+    "ScriptedPolicy",
+    "StraightPolicy",
+    "baseline_params",
+    "make_baseline",
+]
 
 #: Name → class of every shipped scripted policy.
 BASELINES: dict[str, type[ScriptedPolicy]] = {
+    "dwa": DWAPolicy,
+    "dwa-oracle": DWAOraclePolicy,
     "reactive": ReactivePolicy,
     "straight": StraightPolicy,
     "random": RandomPolicy,
 }
 
+#: Baselines that share another's parameter file.
+_PARAMS_OF = {"dwa-oracle": "dwa"}
 
-def make_baseline(name: str, **kwargs: Any) -> ScriptedPolicy:
-    """The scripted policy called ``name``, built with ``kwargs``."""
+
+def baseline_params(name: str) -> dict[str, Any]:
+    """The shipped parameters of baseline ``name`` (empty if it has no YAML file)."""
+    file = shipped_file("baselines", _PARAMS_OF.get(name, name))
+    if file is None:
+        return {}
+    data = yaml.safe_load(file.read_text()) or {}
+    if not isinstance(data, dict):
+        raise ValueError(f"configs/baselines/{name}.yaml must be a mapping of parameters")
+    return data
+
+
+def make_baseline(name: str, **overrides: Any) -> ScriptedPolicy:
+    """The scripted policy called ``name``, with its shipped parameters and ``overrides`` on top."""
     if name not in BASELINES:
         raise ValueError(f"unknown baseline {name!r}; available: {sorted(BASELINES)}")
-    return BASELINES[name](**kwargs)
+    return BASELINES[name](**{**baseline_params(name), **overrides})

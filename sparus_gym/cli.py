@@ -154,7 +154,13 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
         writer.writeheader()
         writer.writerows(rows)
     (out / "env-config.yaml").write_text(yaml.safe_dump(resolved, sort_keys=False))
-    print(f"wrote {out / 'results.json'} and {out / 'episodes.csv'}")
+    from .plots import plot_episode, plot_rates
+
+    plot_rates(summaries, out / "rates.png")
+    for e in episodes:
+        if e.trace is not None:
+            plot_episode(e, out / f"episode-{e.policy}-{Path(e.target).stem}-{e.episode}.png")
+    print(f"wrote {out / 'results.json'}, {out / 'episodes.csv'} and figures in {out}")
     return 0
 
 

@@ -75,7 +75,9 @@ class VehicleConfig:
     max_reverse: float = 0.2  # surge set-point for action -1 [m/s] (backwards)
     max_yaw_rate: float = 0.5  # yaw-rate set-point for action ±1 [rad/s]
     surge_gains: tuple[float, float] = (60.0, 10.0)  # PI gains of the surge-velocity loop [N/(m/s)], [N/m]
-    yaw_gains: tuple[float, float] = (30.0, 5.0)  # PI gains of the yaw-rate loop [N m/(rad/s)], [N m/rad]
+    # PI gains of the yaw-rate loop [N m/(rad/s)], [N m/rad]: stiff enough to hold the heading against
+    # the Munk moment at full speed (with (30, 5) a 0.08 rad/s disturbance at 1 m/s grew into a 0.18 rad/s turn)
+    yaw_gains: tuple[float, float] = (100.0, 20.0)
     sonar_mount: float = 0.7  # sonar head ahead of the vehicle centre [m] (thesis URDF)
 
     def __post_init__(self) -> None:

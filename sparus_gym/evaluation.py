@@ -106,6 +106,8 @@ def run_episode(
     obs, info = env.reset(seed=seed, options=options)
     world_map: Map = env.unwrapped.map  # type: ignore[attr-defined]
     hull = env.unwrapped.config.vehicle.hull_radius  # type: ignore[attr-defined]
+    if hasattr(policy, "use_true_map"):  # dwa-oracle, the one baseline allowed the true map
+        policy.use_true_map(world_map, hull)
     trace: dict[str, Any] = {"t": [0.0], "pose": [info["pose"]], "pose_est": [info["pose_est"]]}
     state, start = None, np.ones(1, dtype=bool)
     path, prev = 0.0, info["pose"]

@@ -155,3 +155,13 @@ def test_zero_drift_navigation_is_exact():
 def test_physics_period_must_divide_control_period():
     with pytest.raises(ValueError, match="whole multiple"):
         make_config(control_period=0.5, physics_period=0.3)
+
+
+@pytest.mark.parametrize("speed", [0.5, 1.0])
+def test_heading_holds_against_a_yaw_disturbance_at_speed(speed):
+    # The Munk moment (m_v - m_u) u v destabilises a finless hull; the yaw loop must win at full speed.
+    v = run_vehicle(speed, 0.0)
+    v.r = -0.08
+    for _ in range(100):  # 10 s
+        v.step(0.1, speed, 0.0, v.u, v.r)
+    assert abs(v.r) < 0.01 and v.u == pytest.approx(speed, abs=0.02)

@@ -1,0 +1,123 @@
+"""A move_base-style costmap built from the sonar: mark detections, clear along beams, inflate.
+
+The grid lives in the navigation frame and covers the start–goal box plus a margin. Each step, as
+costmap_2d's obstacle layer does, the beams of the last step first clear the cells they passed
+through (up to their first detection, or the full range when they saw nothing) and then mark the
+cell of their detection as lethal. Inflation follows costmap_2d's ``computeCost``: lethal at the
+obstacle, inscribed within the footprint's inscribed radius, then ``252 exp(-k (d - r_inscribed))``
+out to the inflation radius.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy import ndimage
+
+__all__ = ["FREE", "LETHAL", "UNKNOWN", "SonarCostmap"]
+
+FREE, UNKNOWN, LETHAL = 0, 1, 2
+
+
+class SonarCostmap:
+    """Occupancy grid in the navigation frame with ray-cast clearing.
+
+    Args:
+        lower: Lower-left corner of the grid [m].
+        upper: Upper-right corner [m].
+        resolution: Cell size [m].
+    """
+
+    def __init__(self, lower: tuple[float, float], upper: tuple[float, float], resolution: float) -> None:
+        self.resolution = resolution
+        self.origin = np.asarray(lower, dtype=float)
+        self.shape = (int(np.ceil((upper[1] - lower[1]) / resolution)), int(np.ceil((upper[0] - lower[0]) / resolution)))
+        self.state = np.full(self.shape, UNKNOWN, dtype=np.uint8)
+        self.version = 0  # bumped whenever a lethal cell appears or disappears
+
+    def cell(self, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Row and column of points ``xy`` (n, 2), and whether they fall inside the grid."""
+        ij = np.floor((np.asarray(xy, dtype=float) - self.origin) / self.resolution).astype(int)
+        inside = (ij[:, 0] >= 0) & (ij[:, 0] < self.shape[1]) & (ij[:, 1] >= 0) & (ij[:, 1] < self.shape[0])
+        return ij[:, 1], ij[:, 0], inside
+
+    def centre(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+        """Navigation-frame centres of cells."""
+        return self.origin + (np.stack([cols, rows], axis=1) + 0.5) * self.resolution
+
+    def update(self, beams: np.ndarray, sonar_range: float) -> None:
+        """Clear along each beam, then mark its detection.
+
+        Args:
+            beams: Rows of ``[x, y, bearing, free_range, valid]`` (the ``dict`` observation's ``beams``).
+            sonar_range: The sonar's range: a beam with ``free_range`` at it saw nothing.
+        """
+        beams = beams[beams[:, 4] > 0]
+        if len(beams) == 0:
+            return
+        before = self.state == LETHAL
+        step = 0.5 * self.resolution
+        # Sample every beam from its origin to just short of its detection (bresenham2D stops one
+        # cell short of the end point, so the detection cell itself is not cleared).
+        n = int(np.ceil(sonar_range / step))
+        t = np.arange(n) * step
+        along = t[None, :] < (beams[:, 3:4] - self.resolution)
+        d = np.stack([np.cos(beams[:, 2]), np.sin(beams[:, 2])], axis=1)
+        points = beams[:, None, :2] + t[None, :, None] * d[:, None, :]
+        r, c, inside = self.cell(points[along])
+        self.state[r[inside], c[inside]] = FREE
+        hit = beams[:, 3] < sonar_range - 1e-6
+        if hit.any():
+            ends = beams[hit, :2] + beams[hit, 3:4] * d[hit]
+            r, c, inside = self.cell(ends)
+            self.state[r[inside], c[inside]] = LETHAL
+        if not np.array_equal(before, self.state == LETHAL):
+            self.version += 1
+
+    def clear_footprint(self, xy: tuple[float, float], radius: float) -> None:
+        """Mark the cells under the vehicle free (it is there, so nothing else is)."""
+        self._set_disc(xy, radius, FREE, keep_inside=True)
+
+    def reset_outside(self, xy: tuple[float, float], half_size: float) -> None:
+        """move_base's ClearCostmapRecovery: forget lethal cells outside a square around ``xy``."""
+        r, c = np.nonzero(self.state == LETHAL)
+        if len(r) == 0:
+            return
+        centres = self.centre(r, c)
+        far = np.abs(centres - np.asarray(xy)).max(axis=1) > half_size
+        if far.any():
+            self.state[r[far], c[far]] = UNKNOWN
+            self.version += 1
+
+    def _set_disc(self, xy: tuple[float, float], radius: float, value: int, keep_inside: bool) -> None:
+        span = int(np.ceil(radius / self.resolution))
+        r0, c0, inside = self.cell(np.array([xy]))
+        if not inside[0]:
+            return
+        rr, cc = np.mgrid[-span : span + 1, -span : span + 1]
+        disc = rr**2 + cc**2 <= span**2
+        rows, cols = rr[disc] + r0[0], cc[disc] + c0[0]
+        ok = (rows >= 0) & (rows < self.shape[0]) & (cols >= 0) & (cols < self.shape[1])
+        was = self.state[rows[ok], cols[ok]] == LETHAL
+        self.state[rows[ok], cols[ok]] = value
+        if was.any() and value != LETHAL:
+            self.version += 1
+
+    def lethal_points(self) -> np.ndarray:
+        """Centres of the lethal cells (n, 2)."""
+        r, c = np.nonzero(self.state == LETHAL)
+        return self.centre(r, c)
+
+    def obstacle_distance(self) -> np.ndarray:
+        """Distance from every cell centre to the nearest lethal cell [m] (inf when there is none)."""
+        lethal = self.state == LETHAL
+        if not lethal.any():
+            return np.full(self.shape, np.inf)
+        return ndimage.distance_transform_edt(~lethal) * self.resolution
+
+    def inflated_cost(self, inscribed: float, inflation_radius: float, scaling: float) -> np.ndarray:
+        """costmap_2d's inflation: 254 lethal, 253 inscribed, ``252 exp(-k (d - r))`` out to the radius."""
+        d = self.obstacle_distance()
+        cost = np.where(d <= inflation_radius, np.floor(252 * np.exp(-scaling * (d - inscribed))), 0.0)
+        cost[d <= inscribed] = 253
+        cost[d == 0] = 254
+        return cost

@@ -1,0 +1,135 @@
+"""Figures in the manner of the thesis's chapter 5: the map with the sonar-built occupancy grid, the
+planner's path and the driven trajectory (its Figs. 5.1 and 5.5), x(t) and y(t) of planned versus
+driven (Figs. 5.2–5.3 and 5.6–5.7), and a comparison of the policies' outcome rates."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .evaluation import EpisodeResult
+from .maps import Circle, Map
+
+__all__ = ["plot_episode", "plot_rates"]
+
+
+def _pyplot() -> Any:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _draw_map(ax: Any, world_map: Map, hull_radius: float) -> None:
+    from matplotlib.patches import Circle as Disc
+    from matplotlib.patches import Polygon as Poly
+
+    for o in world_map.obstacles:
+        solid = world_map.collidable(o, hull_radius)
+        style = {"facecolor": "#b59a72" if solid else "none", "edgecolor": "#6b5a42" if solid else "#5a8fb0",
+                 "hatch": None if solid else "////", "linewidth": 0.8, "zorder": 3}
+        if isinstance(o, Circle):
+            ax.add_patch(Disc((o.x, o.y), o.radius, **style))
+        else:
+            for part in o.parts:
+                ax.add_patch(Poly(part, closed=True, **style))
+    g = world_map.goal
+    ax.add_patch(Disc((g.x, g.y), g.radius, fill=False, edgecolor="#1f9d55", linewidth=1.5, zorder=4))
+    ax.plot([world_map.start.x], [world_map.start.y], "o", color="#1f9d55", zorder=4)
+    ax.set_xlim(0, world_map.size[0])
+    ax.set_ylim(0, world_map.size[1])
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+
+
+def _planned_along(trace: dict[str, Any]) -> np.ndarray | None:
+    """For each traced time, the point of the then-current global plan nearest the vehicle."""
+    plans = trace.get("plan")
+    if not plans:
+        return None
+    times = np.array([t for t, _ in plans])
+    pose = np.asarray(trace["pose"])[:, :2]
+    out = np.full((len(trace["t"]), 2), np.nan)
+    for i, t in enumerate(trace["t"]):
+        k = int(np.searchsorted(times, t, side="right")) - 1
+        if k < 0 or len(plans[k][1]) == 0:
+            continue
+        plan = plans[k][1]
+        out[i] = plan[int(np.argmin(np.hypot(*(plan - pose[i]).T)))]
+    return out
+
+
+def plot_episode(result: EpisodeResult, path: Path, hull_radius: float = 0.115) -> None:
+    """Map, occupancy grid, plan and trajectory of one traced episode, and its x(t), y(t)."""
+    plt = _pyplot()
+    trace = result.trace
+    if trace is None:
+        raise ValueError("the episode was not traced: evaluate it with trace_episodes")
+    world_map: Map = trace["map"]
+    pose = np.asarray(trace["pose"])
+    est = np.asarray(trace["pose_est"])
+    t = np.asarray(trace["t"])
+    planned = _planned_along(trace)
+    fig = plt.figure(figsize=(12, 8.5), constrained_layout=True)
+    grid = fig.add_gridspec(3, 2, height_ratios=[2.2, 1, 1])
+    ax = fig.add_subplot(grid[0, :])
+    occupancy = trace.get("occupancy")
+    if occupancy is not None:
+        state, origin, res = occupancy
+        extent = (origin[0], origin[0] + state.shape[1] * res, origin[1], origin[1] + state.shape[0] * res)
+        shade = np.where(state == 2, 0.0, np.where(state == 0, 1.0, 0.82))  # lethal, free, unknown
+        ax.imshow(shade, origin="lower", extent=extent, cmap="gray", vmin=0, vmax=1, zorder=1,
+                  interpolation="nearest")
+    _draw_map(ax, world_map, hull_radius)
+    if trace.get("plan"):
+        for _, plan in trace["plan"][:-1]:
+            if len(plan):
+                ax.plot(plan[:, 0], plan[:, 1], color="#e0a100", alpha=0.15, linewidth=0.8, zorder=5)
+        last = trace["plan"][-1][1]
+        if len(last):
+            ax.plot(last[:, 0], last[:, 1], "--", color="#e08e00", linewidth=1.4, label="last global plan", zorder=6)
+    ax.plot(pose[:, 0], pose[:, 1], color="#1565c0", linewidth=1.6, label="driven (true)", zorder=7)
+    ax.plot(est[:, 0], est[:, 1], ":", color="#c62828", linewidth=1.2, label="navigation estimate", zorder=7)
+    ax.set_title(f"{result.policy} on {result.map_name} (seed {result.seed}): {result.outcome}, "
+                 f"{result.path_length:.1f} m in {result.time_s:.0f} s")
+    ax.legend(loc="upper left", fontsize=8)
+    for k, (name, column) in enumerate((("x", 0), ("y", 1))):
+        sub = fig.add_subplot(grid[1 + k, :])
+        sub.plot(t, pose[:, column], color="#1565c0", label="driven (true)")
+        sub.plot(t, est[:, column], ":", color="#c62828", label="navigation estimate")
+        if planned is not None:
+            sub.plot(t, planned[:, column], "--", color="#e08e00", label="planned (nearest plan point)")
+        sub.set_ylabel(f"{name} [m]")
+        sub.grid(alpha=0.3)
+        if k == 1:
+            sub.set_xlabel("t [s]")
+        sub.legend(loc="best", fontsize=8)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_rates(summaries: list[dict[str, Any]], path: Path) -> None:
+    """Bar chart of success, collision and timeout rates (95 % Wilson intervals) per policy and suite."""
+    plt = _pyplot()
+    groups = [f"{s['policy']}\n{s['suite']}" for s in summaries]
+    kinds = (("success", "#2e7d32"), ("collision", "#c62828"), ("timeout", "#f9a825"))
+    x = np.arange(len(summaries))
+    width = 0.26
+    fig, ax = plt.subplots(figsize=(max(6.0, 1.3 * len(summaries) + 2), 4.2), constrained_layout=True)
+    for k, (kind, colour) in enumerate(kinds):
+        rate = np.array([s[f"{kind}_rate"] for s in summaries])
+        ci = np.array([s[f"{kind}_rate_ci95"] for s in summaries])
+        err = np.stack([rate - ci[:, 0], ci[:, 1] - rate])
+        ax.bar(x + (k - 1) * width, rate, width, yerr=err, capsize=3, color=colour, label=kind)
+    ax.set_xticks(x, groups, fontsize=8)
+    ax.set_ylim(0, 1.05)
+    ax.set_ylabel("rate (95 % Wilson interval)")
+    ax.legend(ncols=3, fontsize=8, loc="upper right")
+    ax.grid(axis="y", alpha=0.3)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
