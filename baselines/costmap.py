@@ -30,7 +30,8 @@ class SonarCostmap:
     def __init__(self, lower: tuple[float, float], upper: tuple[float, float], resolution: float) -> None:
         self.resolution = resolution
         self.origin = np.asarray(lower, dtype=float)
-        self.shape = (int(np.ceil((upper[1] - lower[1]) / resolution)), int(np.ceil((upper[0] - lower[0]) / resolution)))
+        width, height = upper[0] - lower[0], upper[1] - lower[1]
+        self.shape = (int(np.ceil(height / resolution)), int(np.ceil(width / resolution)))
         self.state = np.full(self.shape, UNKNOWN, dtype=np.uint8)
         self.version = 0  # bumped whenever a lethal cell appears or disappears
 
@@ -74,8 +75,18 @@ class SonarCostmap:
             self.version += 1
 
     def clear_footprint(self, xy: tuple[float, float], radius: float) -> None:
-        """Mark the cells under the vehicle free (it is there, so nothing else is)."""
-        self._set_disc(xy, radius, FREE, keep_inside=True)
+        """Mark the cells within ``radius`` of the vehicle free (it is there, so nothing else is)."""
+        span = int(np.ceil(radius / self.resolution))
+        r0, c0, inside = self.cell(np.array([xy]))
+        if not inside[0]:
+            return
+        rr, cc = np.mgrid[-span : span + 1, -span : span + 1]
+        disc = rr**2 + cc**2 <= span**2
+        rows, cols = rr[disc] + r0[0], cc[disc] + c0[0]
+        ok = (rows >= 0) & (rows < self.shape[0]) & (cols >= 0) & (cols < self.shape[1])
+        if (self.state[rows[ok], cols[ok]] == LETHAL).any():
+            self.version += 1
+        self.state[rows[ok], cols[ok]] = FREE
 
     def reset_outside(self, xy: tuple[float, float], half_size: float) -> None:
         """move_base's ClearCostmapRecovery: forget lethal cells outside a square around ``xy``."""
@@ -86,20 +97,6 @@ class SonarCostmap:
         far = np.abs(centres - np.asarray(xy)).max(axis=1) > half_size
         if far.any():
             self.state[r[far], c[far]] = UNKNOWN
-            self.version += 1
-
-    def _set_disc(self, xy: tuple[float, float], radius: float, value: int, keep_inside: bool) -> None:
-        span = int(np.ceil(radius / self.resolution))
-        r0, c0, inside = self.cell(np.array([xy]))
-        if not inside[0]:
-            return
-        rr, cc = np.mgrid[-span : span + 1, -span : span + 1]
-        disc = rr**2 + cc**2 <= span**2
-        rows, cols = rr[disc] + r0[0], cc[disc] + c0[0]
-        ok = (rows >= 0) & (rows < self.shape[0]) & (cols >= 0) & (cols < self.shape[1])
-        was = self.state[rows[ok], cols[ok]] == LETHAL
-        self.state[rows[ok], cols[ok]] = value
-        if was.any() and value != LETHAL:
             self.version += 1
 
     def lethal_points(self) -> np.ndarray:

@@ -163,7 +163,7 @@ class DWAPolicy(ScriptedPolicy):
         p = self.params
         lower = np.minimum(xy, goal) - p.margin
         upper = np.maximum(xy, goal) + p.margin
-        self.costmap = SonarCostmap((float(lower[0]), float(lower[1])), (float(upper[0]), float(upper[1])), p.resolution)
+        self.costmap = SonarCostmap((lower[0], lower[1]), (upper[0], upper[1]), p.resolution)
         if self.oracle is not None:
             self.oracle(self.costmap)
 

@@ -30,6 +30,7 @@ class Target:
 
     kind: str  # "suite" or "map"
     name: str  # suite name or path, or map name or path
+    world: Map | None = None  # a map object to use instead of loading ``name`` (tests, notebooks)
 
     def map_seed(self, episode: int) -> int | None:
         """Map seed of an episode on a suite (None on a fixed map)."""
@@ -43,7 +44,7 @@ class Target:
     def env_kwargs(self) -> dict[str, Any]:
         """``gym.make`` keywords that select this target's maps."""
         if self.kind != "suite":
-            return {"map": self.name}
+            return {} if self.world is not None else {"map": self.name}
         suite = load_suite(self.name)
         return {"map": suite.family, "map_params": {suite.family: dict(suite.params)}}
 
@@ -102,7 +103,9 @@ def run_episode(
 ) -> EpisodeResult:
     """Run one episode of ``policy`` in ``env`` and measure it."""
     map_seed = target.map_seed(episode)
-    options = {"map_seed": map_seed} if map_seed is not None else None
+    options: dict[str, Any] | None = {"map_seed": map_seed} if map_seed is not None else None
+    if target.world is not None:
+        options = {"map": target.world}
     obs, info = env.reset(seed=seed, options=options)
     world_map: Map = env.unwrapped.map  # type: ignore[attr-defined]
     hull = env.unwrapped.config.vehicle.hull_radius  # type: ignore[attr-defined]
