@@ -12,6 +12,7 @@ import yaml
 
 from sparus_gym.resources import shipped_file
 
+from .apf import APFPolicy
 from .base import ScriptedPolicy
 from .dwa import DWAOraclePolicy, DWAParams, DWAPolicy
 from .reactive import ReactivePolicy
@@ -19,6 +20,7 @@ from .simple import RandomPolicy, StraightPolicy
 
 __all__ = [
     "BASELINES",
+    "APFPolicy",
     "DWAOraclePolicy",
     "DWAParams",
     "DWAPolicy",
@@ -34,6 +36,7 @@ __all__ = [
 BASELINES: dict[str, type[ScriptedPolicy]] = {
     "dwa": DWAPolicy,
     "dwa-oracle": DWAOraclePolicy,
+    "apf": APFPolicy,
     "reactive": ReactivePolicy,
     "straight": StraightPolicy,
     "random": RandomPolicy,

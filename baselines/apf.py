@@ -1,0 +1,86 @@
+"""Artificial potential fields (Khatib 1986; the virtual force field of Koren & Borenstein 1991).
+
+The goal attracts with a constant-magnitude force, each remembered detection within the influence
+distance ``d0`` repels with ``k_rep (1/d - 1/d0) / d²``; the vehicle steers along the resultant and
+slows when it points away from the heading. Its classic failure modes stay visible on purpose: local
+minima in front of obstacles symmetric about the goal line, no way between closely spaced columns
+when their repulsion closes the gap, and oscillation in narrow passages.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+from typing import Any
+
+import numpy as np
+
+from sparus_gym.observation import NAV_FIELDS
+
+from .base import ScriptedPolicy
+from .simple import goal_bearing
+
+__all__ = ["APFParams", "APFPolicy"]
+
+_YAW_RATE = NAV_FIELDS.index("yaw_rate")
+
+
+@dataclass(frozen=True)
+class APFParams:
+    """Potential-field parameters; values in ``configs/baselines/apf.yaml``."""
+
+    k_att: float  # attractive force towards the goal (constant magnitude)
+    k_rep: float  # repulsive gain [m²]
+    influence: float  # d0: detections farther than this do not repel [m]
+    min_distance: float  # repulsion is evaluated no closer than this, to keep it finite [m]
+    cell: float  # detections are merged into cells of this size before repelling [m]
+    heading_gain: float  # yaw-rate command per radian between the heading and the force
+    damping: float  # yaw-rate command removed per unit of normalised measured yaw rate
+    max_surge: float  # surge command when the force points straight ahead (fraction of full)
+
+    @classmethod
+    def from_dict(cls, values: dict[str, Any]) -> APFParams:
+        valid = {f.name for f in fields(cls)}
+        unknown, missing = sorted(set(values) - valid), sorted(valid - set(values))
+        if unknown or missing:
+            raise ValueError(f"apf parameters: unknown {unknown}, missing {missing}; valid: {sorted(valid)}")
+        for name, v in values.items():
+            if not isinstance(v, int | float) or not math.isfinite(v) or v < 0:
+                raise ValueError(f"apf.{name} must be a finite non-negative number, got {v!r}")
+        return cls(**values)
+
+
+class APFPolicy(ScriptedPolicy):
+    """Steer along the sum of goal attraction and obstacle repulsion (``dict`` observations)."""
+
+    obs_mode = "dict"
+
+    def __init__(self, **params: Any) -> None:
+        self.params = APFParams.from_dict(params)
+
+    def force(self, obs: dict[str, np.ndarray]) -> np.ndarray:
+        """Resultant force in the body frame (x forward, y to port)."""
+        p = self.params
+        bearing = goal_bearing(obs["nav"])
+        total = p.k_att * np.array([math.cos(bearing), math.sin(bearing)])
+        n = int(obs["detections_count"][0])
+        if n:
+            rel = obs["detections"][:n, :2].astype(float)
+            # One repelling point per occupied cell, as in the VFF's certainty grid: repeated pings
+            # of one obstacle must not multiply its repulsion.
+            cells = np.unique(np.floor(rel / p.cell).astype(np.int64), axis=0)
+            rel = (cells + 0.5) * p.cell
+            d = np.maximum(np.hypot(rel[:, 0], rel[:, 1]), p.min_distance)
+            near = d < p.influence
+            if near.any():
+                magnitude = p.k_rep * (1.0 / d[near] - 1.0 / p.influence) / d[near] ** 2
+                total -= (magnitude[:, None] * rel[near] / d[near, None]).sum(axis=0)
+        return total
+
+    def act(self, obs: dict[str, np.ndarray], index: int) -> np.ndarray:
+        p = self.params
+        fx, fy = self.force(obs)
+        error = math.atan2(fy, fx)
+        yaw = p.heading_gain * error - p.damping * float(obs["nav"][_YAW_RATE])
+        surge = p.max_surge * max(0.0, math.cos(error))
+        return np.clip(np.array([surge, yaw]), -1.0, 1.0)
