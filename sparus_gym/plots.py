@@ -124,7 +124,7 @@ def plot_rates(summaries: list[dict[str, Any]], path: Path) -> None:
     for k, (kind, colour) in enumerate(kinds):
         rate = np.array([s[f"{kind}_rate"] for s in summaries])
         ci = np.array([s[f"{kind}_rate_ci95"] for s in summaries])
-        err = np.stack([rate - ci[:, 0], ci[:, 1] - rate])
+        err = np.maximum(np.stack([rate - ci[:, 0], ci[:, 1] - rate]), 0.0)  # rounding can cross the rate
         ax.bar(x + (k - 1) * width, rate, width, yerr=err, capsize=3, color=colour, label=kind)
     ax.set_xticks(x, groups, fontsize=8)
     ax.set_ylim(0, 1.05)

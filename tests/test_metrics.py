@@ -69,3 +69,10 @@ def test_evaluate_cli_rejects_bad_input(tmp_path, capsys):
     assert main(["evaluate", "--policy", "straight", "--suite", "rocks-eval", "--episodes", "101",
                  "--out", str(tmp_path)]) == 2
     assert "has 100 maps" in capsys.readouterr().err
+
+
+def test_evaluate_cli_draws_the_figures(tmp_path):
+    assert main(["evaluate", "--policy", "dwa", "--map", "breakwater", "--episodes", "1", "--plot", "1",
+                 "--out", str(tmp_path)]) == 0
+    for name in ("rates.png", "episode-dwa-breakwater-0.png"):
+        assert (tmp_path / name).stat().st_size > 10_000
