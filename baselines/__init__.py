@@ -17,6 +17,7 @@ from .base import ScriptedPolicy
 from .dwa import DWAOraclePolicy, DWAParams, DWAPolicy
 from .reactive import ReactivePolicy
 from .simple import RandomPolicy, StraightPolicy
+from .vfh import VFHPolicy
 
 __all__ = [
     "BASELINES",
@@ -28,6 +29,7 @@ __all__ = [
     "ReactivePolicy",
     "ScriptedPolicy",
     "StraightPolicy",
+    "VFHPolicy",
     "baseline_params",
     "make_baseline",
 ]
@@ -37,6 +39,7 @@ BASELINES: dict[str, type[ScriptedPolicy]] = {
     "dwa": DWAPolicy,
     "dwa-oracle": DWAOraclePolicy,
     "apf": APFPolicy,
+    "vfh": VFHPolicy,
     "reactive": ReactivePolicy,
     "straight": StraightPolicy,
     "random": RandomPolicy,
