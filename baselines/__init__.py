@@ -14,6 +14,7 @@ from sparus_gym.resources import shipped_file
 
 from .apf import APFPolicy
 from .base import ScriptedPolicy
+from .bug2 import Bug2Policy
 from .dwa import DWAOraclePolicy, DWAParams, DWAPolicy
 from .reactive import ReactivePolicy
 from .simple import RandomPolicy, StraightPolicy
@@ -22,6 +23,7 @@ from .vfh import VFHPolicy
 __all__ = [
     "BASELINES",
     "APFPolicy",
+    "Bug2Policy",
     "DWAOraclePolicy",
     "DWAParams",
     "DWAPolicy",
@@ -40,6 +42,7 @@ BASELINES: dict[str, type[ScriptedPolicy]] = {
     "dwa-oracle": DWAOraclePolicy,
     "apf": APFPolicy,
     "vfh": VFHPolicy,
+    "bug2": Bug2Policy,
     "reactive": ReactivePolicy,
     "straight": StraightPolicy,
     "random": RandomPolicy,
