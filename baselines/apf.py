@@ -10,14 +10,14 @@ when their repulsion closes the gap, and oscillation in narrow passages.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from sparus_gym.observation import NAV_FIELDS
 
-from .base import ScriptedPolicy
+from .base import ScriptedPolicy, parameters
 from .simple import goal_bearing
 
 __all__ = ["APFParams", "APFPolicy"]
@@ -38,17 +38,6 @@ class APFParams:
     damping: float  # yaw-rate command removed per unit of normalised measured yaw rate
     max_surge: float  # surge command when the force points straight ahead (fraction of full)
 
-    @classmethod
-    def from_dict(cls, values: dict[str, Any]) -> APFParams:
-        valid = {f.name for f in fields(cls)}
-        unknown, missing = sorted(set(values) - valid), sorted(valid - set(values))
-        if unknown or missing:
-            raise ValueError(f"apf parameters: unknown {unknown}, missing {missing}; valid: {sorted(valid)}")
-        for name, v in values.items():
-            if not isinstance(v, int | float) or not math.isfinite(v) or v < 0:
-                raise ValueError(f"apf.{name} must be a finite non-negative number, got {v!r}")
-        return cls(**values)
-
 
 class APFPolicy(ScriptedPolicy):
     """Steer along the sum of goal attraction and obstacle repulsion (``dict`` observations)."""
@@ -56,7 +45,7 @@ class APFPolicy(ScriptedPolicy):
     obs_mode = "dict"
 
     def __init__(self, **params: Any) -> None:
-        self.params = APFParams.from_dict(params)
+        self.params = parameters(APFParams, "apf", params)
 
     def force(self, obs: dict[str, np.ndarray]) -> np.ndarray:
         """Resultant force in the body frame (x forward, y to port)."""

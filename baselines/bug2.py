@@ -11,14 +11,14 @@ long detours.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from sparus_gym.observation import NAV_FIELDS
 
-from .base import ScriptedPolicy
+from .base import ScriptedPolicy, parameters
 
 __all__ = ["Bug2Params", "Bug2Policy"]
 
@@ -42,17 +42,6 @@ class Bug2Params:
     heading_gain: float  # yaw-rate command per radian of heading error
     damping: float  # yaw-rate command removed per unit of normalised measured yaw rate
 
-    @classmethod
-    def from_dict(cls, values: dict[str, Any]) -> Bug2Params:
-        valid = {f.name for f in fields(cls)}
-        unknown, missing = sorted(set(values) - valid), sorted(valid - set(values))
-        if unknown or missing:
-            raise ValueError(f"bug2 parameters: unknown {unknown}, missing {missing}; valid: {sorted(valid)}")
-        for name, v in values.items():
-            if not isinstance(v, int | float) or not math.isfinite(v) or v < 0:
-                raise ValueError(f"bug2.{name} must be a finite non-negative number, got {v!r}")
-        return cls(**values)
-
 
 class Bug2Policy(ScriptedPolicy):
     """Bug2 with a starboard-hand boundary following (``dict`` observations)."""
@@ -60,7 +49,7 @@ class Bug2Policy(ScriptedPolicy):
     obs_mode = "dict"
 
     def __init__(self, **params: Any) -> None:
-        self.params = Bug2Params.from_dict(params)
+        self.params = parameters(Bug2Params, "bug2", params)
         self.reset()
 
     def reset(self, index: int = 0) -> None:

@@ -14,12 +14,12 @@ and gives up honestly when they are exhausted.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from .base import ScriptedPolicy
+from .base import ScriptedPolicy, parameters
 from .costmap import LETHAL, UNKNOWN, SonarCostmap
 from .planner import grid_path
 
@@ -67,21 +67,6 @@ class DWAParams:
             raise ValueError(f"dwa.window_from must be 'measured' or 'command', got {self.window_from!r}")
         if self.unknown not in ("free", "forbidden"):
             raise ValueError(f"dwa.unknown must be 'free' or 'forbidden', got {self.unknown!r}")
-        for f in fields(self):
-            v = getattr(self, f.name)
-            if isinstance(v, int | float) and not isinstance(v, bool) and (not math.isfinite(v) or v < 0):
-                raise ValueError(f"dwa.{f.name} must be a finite non-negative number, got {v!r}")
-
-    @classmethod
-    def from_dict(cls, values: dict[str, Any]) -> DWAParams:
-        valid = {f.name for f in fields(cls)}
-        unknown = sorted(set(values) - valid)
-        if unknown:
-            raise ValueError(f"unknown dwa parameter {unknown[0]!r}; valid: {sorted(valid)}")
-        missing = sorted(valid - set(values))
-        if missing:
-            raise ValueError(f"missing dwa parameter(s) {missing}")
-        return cls(**values)
 
 
 _RECOVERIES = ("conservative_reset", "rotate", "aggressive_reset", "rotate")
@@ -98,7 +83,7 @@ class DWAPolicy(ScriptedPolicy):
     obs_mode = "dict"
 
     def __init__(self, **params: Any) -> None:
-        self.params = DWAParams.from_dict(params)
+        self.params = parameters(DWAParams, "dwa", params)
         p = self.params
         self._n_steps = max(1, round(p.sim_time / p.sim_step))
         self.oracle: Any = None

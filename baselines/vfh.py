@@ -13,14 +13,14 @@ hesitation between similar valleys.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from sparus_gym.observation import NAV_FIELDS
 
-from .base import ScriptedPolicy
+from .base import ScriptedPolicy, parameters
 from .simple import goal_bearing
 
 __all__ = ["VFHParams", "VFHPolicy"]
@@ -51,18 +51,9 @@ class VFHParams:
     heading_gain: float  # yaw-rate command per radian of heading error
     damping: float  # yaw-rate command removed per unit of normalised measured yaw rate
 
-    @classmethod
-    def from_dict(cls, values: dict[str, Any]) -> VFHParams:
-        valid = {f.name for f in fields(cls)}
-        unknown, missing = sorted(set(values) - valid), sorted(valid - set(values))
-        if unknown or missing:
-            raise ValueError(f"vfh parameters: unknown {unknown}, missing {missing}; valid: {sorted(valid)}")
-        for name, v in values.items():
-            if not isinstance(v, int | float) or not math.isfinite(v) or v < 0:
-                raise ValueError(f"vfh.{name} must be a finite non-negative number, got {v!r}")
-        if values["threshold_low"] > values["threshold_high"]:
+    def __post_init__(self) -> None:
+        if self.threshold_low > self.threshold_high:
             raise ValueError("vfh.threshold_low must not exceed vfh.threshold_high")
-        return cls(**values)
 
 
 class VFHPolicy(ScriptedPolicy):
@@ -71,7 +62,7 @@ class VFHPolicy(ScriptedPolicy):
     obs_mode = "dict"
 
     def __init__(self, **params: Any) -> None:
-        self.params = VFHParams.from_dict(params)
+        self.params = parameters(VFHParams, "vfh", params)
         p = self.params
         self.alpha = 2 * math.pi / p.sectors
         self.centres = np.arange(p.sectors) * self.alpha  # CCW from dead ahead
