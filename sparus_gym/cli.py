@@ -20,18 +20,9 @@ import numpy as np
 import yaml
 
 from .config import ConfigError, config_to_dict, load_config, make_config
+from .metrics import classify
 
 __all__ = ["main"]
-
-
-def _outcome(info: dict[str, Any], truncated: bool) -> str:
-    if info["is_success"]:
-        return "success"
-    if info["collision"]:
-        return "collision"
-    if info["out_of_bounds"]:
-        return "out of bounds"
-    return "timeout" if truncated else "running"
 
 
 def rollout(
@@ -61,7 +52,7 @@ def rollout(
         "map": info["map_name"],
         "policy": policy_name,
         "seed": seed,
-        "outcome": _outcome(info, truncated),
+        "outcome": classify(info, truncated),
         "steps": steps,
         "time_s": round(info["time"], 2),
         "path_m": round(path, 2),
