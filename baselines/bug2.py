@@ -3,9 +3,10 @@
 Follow the M-line from the start to the goal; on meeting an obstacle at the hit point H, follow its
 boundary keeping it to starboard until the M-line is met again closer to the goal than H with the
 way to the goal clear (leave and go on), or H is reached again (the goal is unreachable: give up).
-Its known failure modes stay: sonar walls are fragmented, so a gap between detections can read as a
-way through or end the wall too early; the hull cannot follow sharp corners; cluttered fields make
-long detours.
+Its known failure modes stay: a row of columns closer than twice the stand-off is followed as one
+boundary, out to the edge of the map, which Bug2 does not know; sonar walls are fragmented, so a gap
+between detections can read as a way through or end the wall too early; low rocks the sonar sees
+are followed like walls; cluttered fields make long detours and false "unreachable" verdicts.
 """
 
 from __future__ import annotations
@@ -32,6 +33,7 @@ class Bug2Params:
     hit_distance: float  # an obstacle this close ahead ends motion along the M-line [m]
     hit_cone: float  # half-angle of "ahead" [deg]
     wall_distance: float  # stand-off kept while following the boundary [m]
+    front_distance: float  # while following, an obstacle this close ahead turns the vehicle to port [m]
     wall_gain: float  # heading correction per metre of stand-off error [rad/m]
     mline_tolerance: float  # on the M-line when this close to it [m]
     leave_margin: float  # leave only if this much closer to the goal than at the hit point [m]
@@ -89,6 +91,11 @@ class Bug2Policy(ScriptedPolicy):
                 return self._steer(goal_dir, p.go_surge, obs)
         if n == 0:  # the wall vanished from memory: turn to starboard to find it again
             return self._steer(-0.5, p.follow_surge, obs)
+        # Something ahead inside the stand-off closes the way along the wall (an inner corner, or
+        # the next obstacle of a field): turn to port, away from the followed side, before anything else.
+        front = (np.abs(bearing) < math.radians(p.hit_cone)) & (dist < p.front_distance)
+        if front.any():
+            return self._steer(math.pi / 2, p.follow_surge, obs)
         # Keep the nearest detection to starboard: head along its tangent, turning towards it when
         # farther than the stand-off and away when nearer (at most 60°).
         k = int(np.argmin(dist))
