@@ -12,6 +12,7 @@ import statistics
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import asdict, dataclass, field
+from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
@@ -20,6 +21,7 @@ import numpy as np
 from .config import make_config
 from .maps import Map, load_suite, resolve_map, shortest_path_length
 from .metrics import OUTCOMES, classify, spl, wilson_interval
+from .video import Recorder
 
 __all__ = ["EpisodeResult", "Target", "evaluate", "make_policy", "run_episode", "summarize"]
 
@@ -68,8 +70,14 @@ class EpisodeResult:
     total_reward: float
     total_cost: float
     decision_ms_median: float
+    video: str | None = None  # the episode's GIF, when recorded
     decision_ms: list[float] = field(default_factory=list, repr=False)
     trace: dict[str, Any] | None = field(default=None, repr=False)
+
+    @property
+    def stem(self) -> str:
+        """File-name stem of this episode's figures and video."""
+        return f"episode-{Path(self.policy).stem}-{Path(self.target).stem}-{self.episode}"
 
     def row(self) -> dict[str, Any]:
         """The CSV row: everything but the per-step lists."""
@@ -100,8 +108,9 @@ def run_episode(
     episode: int,
     seed: int,
     keep_trace: bool = False,
+    recorder: Recorder | None = None,
 ) -> EpisodeResult:
-    """Run one episode of ``policy`` in ``env`` and measure it."""
+    """Run one episode of ``policy`` in ``env`` and measure it; ``recorder`` gets its rendered frames."""
     map_seed = target.map_seed(episode)
     options: dict[str, Any] | None = {"map_seed": map_seed} if map_seed is not None else None
     if target.world is not None:
@@ -111,6 +120,8 @@ def run_episode(
     hull = env.unwrapped.config.vehicle.hull_radius  # type: ignore[attr-defined]
     if hasattr(policy, "use_true_map"):  # dwa-oracle, the one baseline allowed the true map
         policy.use_true_map(world_map, hull)
+    if recorder:
+        recorder.step(env)
     trace: dict[str, Any] = {"t": [0.0], "pose": [info["pose"]], "pose_est": [info["pose_est"]]}
     state, start = None, np.ones(1, dtype=bool)
     path, prev = 0.0, info["pose"]
@@ -129,6 +140,8 @@ def run_episode(
         path += math.dist(prev[:2], info["pose"][:2])
         prev = info["pose"]
         min_clearance = min(min_clearance, info["clearance"])
+        if recorder:
+            recorder.step(env, final=terminated or truncated or aborted)
         if keep_trace:
             trace["t"].append(info["time"])
             trace["pose"].append(info["pose"])
@@ -160,16 +173,21 @@ def run_episode(
     )
 
 
-def _job(args: tuple[str, Target, int, int, dict[str, Any], bool]) -> EpisodeResult:
-    policy_name, target, episode, seed, env_config, keep_trace = args
+def _job(args: tuple[str, Target, int, int, dict[str, Any], bool, str | None]) -> EpisodeResult:
+    policy_name, target, episode, seed, env_config, keep_trace, record_dir = args
     import sparus_gym  # noqa: F401 (registers the env in worker processes)
 
     policy, obs_mode = make_policy(policy_name)
-    env = gym.make("SparusMSIS-v0", config=env_config, obs_mode=obs_mode, **target.env_kwargs())
+    env = gym.make("SparusMSIS-v0", render_mode="rgb_array" if record_dir else None, config=env_config,
+                   obs_mode=obs_mode, **target.env_kwargs())
+    recorder = Recorder() if record_dir else None
     try:
-        return run_episode(policy, env, policy_name, target, episode, seed, keep_trace)
+        result = run_episode(policy, env, policy_name, target, episode, seed, keep_trace, recorder)
     finally:
         env.close()
+    if recorder and record_dir:
+        result.video = recorder.save(Path(record_dir) / f"{result.stem}.gif")
+    return result
 
 
 def evaluate(
@@ -180,9 +198,15 @@ def evaluate(
     env_config: dict[str, Any] | None = None,
     workers: int = 1,
     trace_episodes: set[int] | None = None,
+    record_episodes: set[int] | None = None,
+    record_dir: Path | None = None,
     progress: Callable[[Iterator[EpisodeResult], int], Iterator[EpisodeResult]] | None = None,
 ) -> list[EpisodeResult]:
-    """Evaluate ``policy_name`` on ``episodes`` episodes of ``target``; results in episode order."""
+    """Evaluate ``policy_name`` on ``episodes`` episodes of ``target``; results in episode order.
+
+    Episodes in ``trace_episodes`` keep their trajectories (for figures); those in ``record_episodes``
+    are rendered and written as GIFs into ``record_dir``.
+    """
     if episodes < 1:
         raise ValueError(f"episodes must be at least 1, got {episodes}")
     make_config(env_config)  # bad configs fail here, before any worker starts
@@ -190,8 +214,13 @@ def evaluate(
         target.map_seed(episodes - 1)
     elif resolve_map(target.name) is None:
         raise ValueError(f"--map needs a map file or a shipped map name, got {target.name!r}")
-    traced = trace_episodes or set()
-    jobs = [(policy_name, target, i, seed + i, env_config or {}, i in traced) for i in range(episodes)]
+    traced, recorded = trace_episodes or set(), record_episodes or set()
+    if recorded and record_dir is None:
+        raise ValueError("recording episodes needs a record_dir")
+    jobs = [
+        (policy_name, target, i, seed + i, env_config or {}, i in traced, str(record_dir) if i in recorded else None)
+        for i in range(episodes)
+    ]
     if workers > 1:
         with multiprocessing.get_context("spawn").Pool(workers) as pool:
             done: Iterator[EpisodeResult] = pool.imap(_job, jobs)

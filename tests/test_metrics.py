@@ -71,8 +71,18 @@ def test_evaluate_cli_rejects_bad_input(tmp_path, capsys):
     assert "has 100 maps" in capsys.readouterr().err
 
 
-def test_evaluate_cli_draws_the_figures(tmp_path):
+def test_evaluate_cli_draws_the_figures_and_records_the_episode(tmp_path):
+    pytest.importorskip("PIL")
+    from PIL import Image
+
     assert main(["evaluate", "--policy", "dwa", "--map", "breakwater", "--episodes", "1", "--plot", "1",
-                 "--out", str(tmp_path)]) == 0
+                 "--record", "--out", str(tmp_path)]) == 0
     for name in ("rates.png", "episode-dwa-breakwater-0.png"):
         assert (tmp_path / name).stat().st_size > 10_000
+    with open(tmp_path / "episodes.csv") as f:
+        (row,) = list(csv.DictReader(f))
+    with Image.open(tmp_path / "episode-dwa-breakwater-0.gif") as gif:
+        # One frame every 8 steps, plus the first and the last; half the renderer's size.
+        assert gif.n_frames == int(row["steps"]) // 8 + 1 + (int(row["steps"]) % 8 != 0)
+        assert gif.size == (640, 360)
+    assert row["video"].endswith("episode-dwa-breakwater-0.gif")

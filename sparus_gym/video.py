@@ -1,0 +1,49 @@
+"""Animated GIFs of episodes from ``render_mode="rgb_array"`` frames."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+__all__ = ["Recorder"]
+
+
+class Recorder:
+    """Collects every ``every``-th frame of an episode, halved in size, and writes them as a GIF.
+
+    Frames are shrunk as they arrive: a 20-minute episode at full size would hold gigabytes.
+    """
+
+    def __init__(self, every: int = 8, frame_ms: int = 100) -> None:
+        if every < 1:
+            raise ValueError(f"record every N-th step needs N >= 1, got {every}")
+        try:
+            from PIL import Image
+        except ImportError as exc:  # pillow comes with the render extra
+            raise ImportError('recording needs pillow: pip install "sparus-gym[render]"') from exc
+        self._image = Image
+        self.every, self.frame_ms = every, frame_ms
+        self.frames: list[Any] = []
+        self._steps = 0
+
+    def step(self, env: gym.Env, final: bool = False) -> None:
+        """Record ``env``'s frame after a reset or step if it is an ``every``-th one, the first or the last.
+
+        Only the kept frames are rendered: drawing one costs more than stepping the env.
+        """
+        if self._steps % self.every == 0 or final:
+            frame: np.ndarray = env.render()  # type: ignore[assignment]
+            image = self._image.fromarray(frame)
+            self.frames.append(image.resize((frame.shape[1] // 2, frame.shape[0] // 2)))
+        self._steps += 1
+
+    def save(self, path: Path) -> str:
+        """Write the animation to ``path`` (a GIF)."""
+        if not self.frames:
+            raise RuntimeError("no frames recorded")
+        self.frames[0].save(path, save_all=True, append_images=self.frames[1:], duration=self.frame_ms, loop=0,
+                            optimize=True)
+        return str(path)
