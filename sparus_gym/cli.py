@@ -48,6 +48,14 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     targets = [Target("suite", s) for s in args.suite or []] + [Target("map", m) for m in args.map or []]
     if not targets:
         raise ValueError("give at least one --suite or --map")
+    from .agents import agent_names
+    from .baselines import BASELINES
+
+    for spec in args.policy:
+        if spec not in BASELINES and spec not in agent_names():
+            print(f"sparus-gym: warning: {spec} is a pickle: loading it runs code from whoever wrote it; "
+                  "load only model files you trust (shipped agents are checked against their SHA-256)",
+                  file=sys.stderr)
     if args.record:
         from .video import Recorder
 
@@ -89,6 +97,32 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_train(args: argparse.Namespace) -> int:
+    """Train an agent from a config, or continue an interrupted run."""
+    from .training import TrainingError, load_train_config, parse_assignments, resume, train
+
+    if args.resume:
+        given = (args.config, args.env_kwargs, args.hyperparams, args.total_timesteps, args.n_envs, args.seed)
+        if any(v is not None for v in given):
+            raise TrainingError("--resume continues a run with its saved config; give no other options")
+        return resume(Path(args.resume))
+    if not args.config:
+        raise TrainingError("give --config (a YAML file or shipped name) or --resume RUN_FOLDER")
+    cfg = load_train_config(
+        args.config,
+        env_kwargs=parse_assignments(args.env_kwargs or [], "--env-kwargs"),
+        hyperparams=parse_assignments(args.hyperparams or [], "--hyperparams"),
+        total_timesteps=args.total_timesteps,
+        n_envs=args.n_envs,
+        seed=args.seed,
+    )
+    run = Path(args.out) / (args.name or f"{cfg.algo}-{Path(args.config).stem}-{cfg.seed}")
+    if run.exists():
+        raise TrainingError(f"{run} exists: continue it with --resume {run}, or choose another --name or --out")
+    print(f"training {cfg.algo} into {run}")
+    return train(cfg, run)
+
+
 def _rounded(summary: dict[str, Any]) -> dict[str, Any]:
     return {k: round(v, 3) if isinstance(v, float) else v for k, v in summary.items()}
 
@@ -101,7 +135,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="sparus-gym", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
     e = sub.add_parser("evaluate", help="evaluate policies on suites and maps")
-    e.add_argument("--policy", action="append", required=True, help=f"baseline ({', '.join(BASELINES)}) (repeatable)")
+    e.add_argument("--policy", action="append", required=True,
+                   help=f"baseline ({', '.join(BASELINES)}), shipped agent or model .zip (repeatable)")
     e.add_argument("--suite", action="append", help="shipped suite (rocks-eval, columns-eval) or suite YAML")
     e.add_argument("--map", action="append", help="map YAML path or shipped map name (repeatable)")
     e.add_argument("--episodes", type=int, default=100, help="episodes per (policy, suite or map) (default: 100)")
@@ -113,7 +148,33 @@ def build_parser() -> argparse.ArgumentParser:
                    help="write a GIF of the first N episodes of each policy and target (--record alone: 1)")
     e.add_argument("--out", default="results", help="output folder (default: results)")
     e.set_defaults(func=cmd_evaluate)
+
+    t = sub.add_parser("train", help="train an agent from a YAML config (rl-zoo style), or resume a run",
+                       description="Overrides apply in this order: the config file, then --env-kwargs and "
+                       "--hyperparams, then --total-timesteps, --n-envs and --seed. Values are YAML data "
+                       "(2e6 and 3e-4 are numbers); dotted keys reach nested mappings (sonar.range=30).")
+    t.add_argument("--config", help="training config: YAML path or shipped name (configs/ppo/: mixed, rocks, ...)")
+    t.add_argument("--resume", metavar="RUN", help="continue the run in this folder from its latest checkpoint")
+    t.add_argument("--env-kwargs", nargs="+", metavar="KEY=VALUE", help="env keyword overrides")
+    t.add_argument("--hyperparams", nargs="+", metavar="KEY=VALUE", help="algorithm hyperparameter overrides")
+    t.add_argument("--total-timesteps", type=_number, help="env steps to train for, e.g. 2e6")
+    t.add_argument("--n-envs", type=_number, help="parallel envs")
+    t.add_argument("--seed", type=_number, help="seed of the run (default: the config's)")
+    t.add_argument("--out", default="runs", help="folder for run folders (default: runs)")
+    t.add_argument("--name", help="run folder name (default: ALGO-CONFIG-SEED)")
+    t.set_defaults(func=cmd_train)
     return parser
+
+
+def _number(text: str) -> int:
+    """An integer count that may be written 2e6."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not value.is_integer():
+        raise argparse.ArgumentTypeError(f"not a whole number: {text!r}")
+    return int(value)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -87,17 +87,29 @@ class EpisodeResult:
         return d
 
 
-def make_policy(spec: str, obs_mode: str | None = None) -> tuple[Any, str]:
-    """The policy named ``spec`` and the observation mode it reads.
+def make_policy(spec: str) -> tuple[Any, str]:
+    """The policy ``spec`` names and the observation mode it reads.
 
-    ``spec`` is a scripted baseline name (see ``sparus_gym.baselines.BASELINES``).
+    ``spec`` is a scripted baseline (``sparus_gym.baselines.BASELINES``), a shipped agent (checked
+    against its SHA-256 first, ``sparus_gym.agents``) or the path of a model zip.
     """
+    from .agents import agent_files, agent_names
     from .baselines import BASELINES, make_baseline
+    from .models import load_policy
 
     if spec in BASELINES:
         policy = make_baseline(spec)
         return policy, policy.obs_mode
-    raise ValueError(f"unknown policy {spec!r}: not a baseline ({', '.join(sorted(BASELINES))})")
+    if spec in agent_names():
+        learned = load_policy(agent_files(spec)["model"])
+        return learned, learned.obs_mode
+    if spec.endswith(".zip") or Path(spec).is_file():
+        learned = load_policy(spec)
+        return learned, learned.obs_mode
+    raise ValueError(
+        f"unknown policy {spec!r}: not a baseline ({', '.join(BASELINES)}), a shipped agent "
+        f"({', '.join(agent_names()) or 'none'}) or a model .zip"
+    )
 
 
 def run_episode(
@@ -115,6 +127,8 @@ def run_episode(
     options: dict[str, Any] | None = {"map_seed": map_seed} if map_seed is not None else None
     if target.world is not None:
         options = {"map": target.world}
+    if hasattr(policy, "check_space"):  # a learned model reads one observation space only
+        policy.check_space(env.observation_space)
     obs, info = env.reset(seed=seed, options=options)
     world_map: Map = env.unwrapped.map  # type: ignore[attr-defined]
     hull = env.unwrapped.config.vehicle.hull_radius  # type: ignore[attr-defined]

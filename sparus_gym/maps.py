@@ -5,9 +5,10 @@ spans ``[0, w] x [0, h]`` over a flat seabed; the vehicle flies at the map's ``a
 obstacles taller than its keel (``altitude - hull_radius``) are collidable, the rest pass beneath it.
 
 Map seeds: the environment draws training map seeds from ``[0, 1_000_000_000)``
-(:data:`TRAIN_SEED_RANGE`) and the shipped evaluation suites use seeds in
-``[2_000_000_000, 2_100_000_000)`` (:data:`EVAL_SEED_RANGE`), so no training episode ever sees an
-evaluation map.
+(:data:`TRAIN_SEED_RANGE`), the validation suites that pick the best model during training
+(``rocks-val``, ``columns-val``) seeds in ``[1_000_000_000, 1_100_000_000)`` (:data:`VALIDATION_SEED_RANGE`),
+and the evaluation suites seeds in ``[2_000_000_000, 2_100_000_000)`` (:data:`EVAL_SEED_RANGE`), so no
+training episode ever sees a validation or evaluation map, and model selection never sees the test maps.
 """
 
 from __future__ import annotations
@@ -36,6 +37,7 @@ __all__ = [
     "FAMILIES",
     "HULL_RADIUS",
     "TRAIN_SEED_RANGE",
+    "VALIDATION_SEED_RANGE",
     "VEHICLE_WIDTH",
     "Circle",
     "ColumnsParams",
@@ -74,6 +76,8 @@ HULL_RADIUS = 0.115
 VEHICLE_WIDTH = 2 * HULL_RADIUS
 #: Map seeds the environment draws for training episodes, ``[low, high)``.
 TRAIN_SEED_RANGE = (0, 1_000_000_000)
+#: Map seeds reserved for validation suites (model selection during training), ``[low, high)``.
+VALIDATION_SEED_RANGE = (1_000_000_000, 1_100_000_000)
 #: Map seeds reserved for evaluation suites, ``[low, high)``.
 EVAL_SEED_RANGE = (2_000_000_000, 2_100_000_000)
 

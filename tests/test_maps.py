@@ -17,6 +17,7 @@ import yaml
 from sparus_gym import maps
 from sparus_gym.maps import (
     EVAL_SEED_RANGE,
+    VALIDATION_SEED_RANGE,
     TRAIN_SEED_RANGE,
     Circle,
     Goal,
@@ -559,6 +560,14 @@ def test_eval_suites(name: str) -> None:
     assert min(suite.seeds) >= TRAIN_SEED_RANGE[1]
     first = next(suite.maps())
     assert first == generate_map(suite.family, suite.seeds[0])
+
+
+@pytest.mark.parametrize("name", ["rocks-val", "columns-val"])
+def test_validation_suites_are_disjoint_from_training_and_evaluation(name: str) -> None:
+    suite = load_suite(name)
+    assert len(set(suite.seeds)) == 50
+    assert all(VALIDATION_SEED_RANGE[0] <= s < VALIDATION_SEED_RANGE[1] for s in suite.seeds)
+    assert TRAIN_SEED_RANGE[1] <= VALIDATION_SEED_RANGE[0] and VALIDATION_SEED_RANGE[1] <= EVAL_SEED_RANGE[0]
 
 
 def test_suite_files_are_validated(tmp_path: Path) -> None:

@@ -1,0 +1,146 @@
+"""Trained models as policies: loading SB3 zips with their normalisation statistics.
+
+A model ``X.zip`` keeps its ``VecNormalize`` statistics beside it in ``X_vecnormalize.pkl``; SB3's
+checkpoints ``rl_model_N_steps.zip`` in ``rl_model_vecnormalize_N_steps.pkl``. Model zips and the
+statistics are pickles: loading one runs code from whoever wrote it, so only load files you trust
+(shipped agents are checked against their SHA-256 first, see ``sparus_gym.agents``).
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import zipfile
+from importlib import import_module
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+__all__ = ["ALGOS", "LearnedPolicy", "ModelError", "algo_class", "load_policy", "obs_mode_of", "vecnormalize_path"]
+
+#: Algorithm name (as in the training configs) → "module:class".
+ALGOS = {
+    "ppo": "stable_baselines3:PPO",
+    "sac": "stable_baselines3:SAC",
+    "recurrent_ppo": "sb3_contrib:RecurrentPPO",
+}
+
+# The module of a saved policy class tells which algorithm wrote the zip.
+_POLICY_MODULES = {
+    "stable_baselines3.common.policies": "ppo",
+    "stable_baselines3.sac.policies": "sac",
+    "sb3_contrib.common.recurrent.policies": "recurrent_ppo",
+}
+
+_CHECKPOINT = re.compile(r"^(?P<prefix>.+)_(?P<steps>\d+)_steps$")
+
+
+class ModelError(ValueError):
+    """A model file that cannot be used: missing, not an SB3 zip, or made for another observation."""
+
+
+def algo_class(name: str) -> Any:
+    """The SB3 algorithm class called ``name`` (a key of :data:`ALGOS`)."""
+    if name not in ALGOS:
+        raise ValueError(f"unknown algo {name!r}; valid: {', '.join(ALGOS)}")
+    module, cls = ALGOS[name].split(":")
+    try:
+        return getattr(import_module(module), cls)
+    except ImportError as exc:
+        extra = "sb3-contrib" if module == "sb3_contrib" else "stable-baselines3"
+        raise ImportError(f"algo {name!r} needs {extra}: pip install \"sparus-gym[train]\"") from exc
+
+
+def vecnormalize_path(model: Path) -> Path:
+    """Where the ``VecNormalize`` statistics of ``model`` live (the file may not exist)."""
+    m = _CHECKPOINT.match(model.stem)
+    if m:
+        return model.with_name(f"{m['prefix']}_vecnormalize_{m['steps']}_steps.pkl")
+    return model.with_name(f"{model.stem}_vecnormalize.pkl")
+
+
+def _algo_of_zip(path: Path) -> str:
+    try:
+        with zipfile.ZipFile(path) as z:
+            data = json.loads(z.read("data"))
+    except (zipfile.BadZipFile, KeyError, json.JSONDecodeError) as exc:
+        raise ModelError(f"{path}: not a stable-baselines3 model zip ({exc})") from exc
+    module = data.get("policy_class", {}).get("__module__")
+    if module not in _POLICY_MODULES:
+        raise ModelError(f"{path}: policy class from {module!r}; sparus-gym loads {', '.join(ALGOS)} models")
+    return _POLICY_MODULES[module]
+
+
+def obs_mode_of(space: gym.Space) -> str:
+    """The env's ``obs_mode`` that gives observations in ``space``."""
+    if isinstance(space, gym.spaces.Box):
+        return "sectors"
+    if isinstance(space, gym.spaces.Dict) and set(space.spaces) == {"image", "nav"}:
+        return "image"
+    return "dict"
+
+
+class LearnedPolicy:
+    """A trained SB3 model behind the predictor interface, normalising observations as in training.
+
+    Args:
+        model: The SB3 model.
+        normalizer: Its ``VecNormalize`` (statistics frozen), or None if it was trained without one.
+    """
+
+    def __init__(self, model: Any, normalizer: Any | None = None) -> None:
+        self.model = model
+        self.normalizer = normalizer
+        self.obs_mode = obs_mode_of(model.observation_space)
+
+    def predict(
+        self,
+        observation: np.ndarray | dict[str, np.ndarray],
+        state: tuple[np.ndarray, ...] | None = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = False,
+    ) -> tuple[np.ndarray, tuple[np.ndarray, ...] | None]:
+        """The model's action for ``observation`` (SB3 convention)."""
+        if self.normalizer is not None:
+            observation = self.normalizer.normalize_obs(observation)
+        return self.model.predict(
+            observation, state=state, episode_start=episode_start, deterministic=deterministic
+        )
+
+    def check_space(self, space: gym.Space) -> None:
+        """Raise :class:`ModelError` unless the env's observation ``space`` is the model's."""
+        if space != self.model.observation_space:
+            raise ModelError(
+                f"the model expects observations {self.model.observation_space} but the env gives {space}; "
+                "evaluate with the env config it was trained with (--env-config)"
+            )
+
+
+def load_policy(path: str | Path, device: str = "cpu") -> LearnedPolicy:
+    """Load a model zip (PPO, RecurrentPPO or SAC, told from the zip) and its statistics if beside it."""
+    path = Path(path)
+    if not path.is_file():
+        raise ModelError(f"{path}: no such model file")
+    model = algo_class(_algo_of_zip(path)).load(path, device=device)
+    stats = vecnormalize_path(path)
+    normalizer = None
+    if stats.is_file():
+        from stable_baselines3.common.vec_env import VecNormalize
+
+        stand_in: Any = _StatsOnly(model.observation_space, model.action_space)
+        normalizer = VecNormalize.load(str(stats), stand_in)
+        normalizer.training = False  # evaluation never updates the running statistics
+    return LearnedPolicy(model, normalizer)
+
+
+class _StatsOnly:
+    """The least a ``VecNormalize`` needs to be loaded for its statistics alone."""
+
+    num_envs = 1
+    render_mode = None
+
+    def __init__(self, observation_space: gym.Space, action_space: gym.Space) -> None:
+        self.observation_space = observation_space
+        self.action_space = action_space

@@ -1,0 +1,520 @@
+"""Training SB3 agents on SparusMSIS-v0 from YAML configs in the rl-baselines3-zoo style.
+
+A config names the algorithm, the env and its keywords, the vectorisation, the policy, the
+hyperparameters, optional ``VecNormalize``, the validation suites and the checkpoint period.
+Overrides apply in one fixed order: the file, then ``--env-kwargs`` and ``--hyperparams``
+(``key=value``, dotted keys reach nested mappings), then the flags ``--total-timesteps``,
+``--n-envs`` and ``--seed``. Values are parsed as YAML data, never evaluated; numeric strings such as
+``2e6`` or ``3e-4`` (which YAML 1.1 reads as strings) become numbers.
+
+A run folder holds ``config.yaml`` (resolved), ``command.txt``, ``checkpoints/``, ``evaluations.csv``,
+``best_model.zip`` and ``final_model.zip`` (each with ``*_vecnormalize.pkl`` when normalising),
+TensorBoard logs in ``tb/`` and ``summary.json``.
+"""
+
+from __future__ import annotations
+
+import copy
+import csv
+import dataclasses
+import inspect
+import json
+import math
+import re
+import signal
+import sys
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import yaml
+
+from .evaluation import Target, run_episode
+from .metrics import OUTCOMES
+from .models import ALGOS, LearnedPolicy, algo_class, vecnormalize_path
+from .resources import shipped_file, shipped_names
+
+__all__ = [
+    "TrainConfig",
+    "TrainingError",
+    "apply_overrides",
+    "load_train_config",
+    "parse_assignments",
+    "parse_value",
+    "resume",
+    "train",
+]
+
+_NUMBER = re.compile(r"^[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?$")
+_ACTIVATIONS = {"tanh": "Tanh", "relu": "ReLU", "elu": "ELU", "leaky_relu": "LeakyReLU"}
+_POLICIES = {"MlpPolicy", "MultiInputPolicy", "MlpLstmPolicy", "MultiInputLstmPolicy"}
+
+
+class TrainingError(ValueError):
+    """A training config or run folder that cannot be used, with the reason."""
+
+
+@dataclass(frozen=True)
+class EvalSettings:
+    """Validation during training: success rate on fixed maps disjoint from training and test maps."""
+
+    suites: tuple[str, ...] = ("rocks-val", "columns-val")  # shipped suites or suite YAMLs
+    episodes: int = 20  # per suite, the first maps of each
+    freq: int = 100_000  # env steps between evaluations (all envs together)
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """One training run; see ``configs/ppo/*.yaml``."""
+
+    algo: str = "ppo"  # ppo, recurrent_ppo or sac
+    env_id: str = "sparus_gym:SparusMSIS-v0"
+    env_kwargs: dict[str, Any] = field(default_factory=dict)  # gym.make keywords (map, obs_mode, config sections)
+    n_envs: int = 8
+    vec_env: str = "subproc"  # subproc or dummy
+    total_timesteps: int = 1_000_000
+    policy: str = "MlpPolicy"
+    hyperparams: dict[str, Any] = field(default_factory=dict)  # keyword arguments of the algorithm
+    normalize: dict[str, Any] | None = None  # VecNormalize keywords, or None for no normalisation
+    eval: EvalSettings = EvalSettings()
+    checkpoint_freq: int = 100_000  # env steps between checkpoints (all envs together)
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if self.algo not in ALGOS:
+            raise TrainingError(f"algo must be one of {', '.join(ALGOS)}, got {self.algo!r}")
+        if self.vec_env not in ("subproc", "dummy"):
+            raise TrainingError(f"vec_env must be 'subproc' or 'dummy', got {self.vec_env!r}")
+        if self.policy not in _POLICIES:
+            raise TrainingError(f"policy must be one of {sorted(_POLICIES)}, got {self.policy!r}")
+        for name in ("n_envs", "total_timesteps", "checkpoint_freq"):
+            value = getattr(self, name)
+            if not isinstance(value, int) or isinstance(value, bool) or value < 1:
+                raise TrainingError(f"{name} must be a positive integer, got {value!r}")
+        if not isinstance(self.seed, int) or self.seed < 0:
+            raise TrainingError(f"seed must be a non-negative integer, got {self.seed!r}")
+        if self.eval.episodes < 1 or self.eval.freq < 1:
+            raise TrainingError("eval.episodes and eval.freq must be positive")
+        signature = inspect.signature(algo_class(self.algo).__init__).parameters
+        reserved = {"policy", "env", "seed", "tensorboard_log", "verbose", "device", "_init_setup_model"}
+        for key in self.hyperparams:
+            if key not in signature or key in reserved:
+                valid = sorted(set(signature) - reserved - {"self"})
+                raise TrainingError(f"unknown {self.algo} hyperparameter {key!r}; valid: {', '.join(valid)}")
+
+    def to_dict(self) -> dict[str, Any]:
+        """The config as plain data (what ``config.yaml`` holds)."""
+        d = dataclasses.asdict(self)
+        d["eval"]["suites"] = list(self.eval.suites)
+        return d
+
+
+def parse_value(text: str) -> Any:
+    """A ``key=value`` right-hand side as data: YAML scalars, lists, mappings; ``2e6`` is a number."""
+    try:
+        value = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise TrainingError(f"cannot parse value {text!r}: {exc}") from exc
+    return _numbers(value)
+
+
+def _numbers(value: Any) -> Any:
+    """``value`` with numeric strings made numbers (integral values as ``int``), recursively."""
+    if isinstance(value, str) and _NUMBER.match(value):
+        number = float(value)
+        return int(number) if number.is_integer() and abs(number) < 2**53 else number
+    if isinstance(value, dict):
+        return {k: _numbers(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_numbers(v) for v in value]
+    return value
+
+
+def parse_assignments(items: Sequence[str], what: str) -> dict[str, Any]:
+    """``["a=1", "b.c=x"]`` → ``{"a": 1, "b": {"c": "x"}}``."""
+    out: dict[str, Any] = {}
+    for item in items:
+        key, sep, text = item.partition("=")
+        if not sep or not key:
+            raise TrainingError(f"{what} takes key=value pairs, got {item!r}")
+        node = out
+        *parents, leaf = key.split(".")
+        for p in parents:
+            node = node.setdefault(p, {})
+            if not isinstance(node, dict):
+                raise TrainingError(f"{what}: {key!r} sets inside a value that is not a mapping")
+        node[leaf] = parse_value(text)
+    return out
+
+
+def _merge(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
+    out = copy.deepcopy(base)
+    for k, v in over.items():
+        out[k] = _merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
+    return out
+
+
+def _integral(value: Any) -> Any:
+    """Counts written as ``2e6`` or ``2000000.0`` are integers; anything else is left to validation."""
+    if isinstance(value, float) and value.is_integer():
+        return int(value)
+    return value
+
+
+def _from_dict(data: dict[str, Any], source: str) -> TrainConfig:
+    valid = [f.name for f in dataclasses.fields(TrainConfig)]
+    for key in data:
+        if key not in valid:
+            raise TrainingError(f"{source}: unknown key {key!r}; valid keys: {', '.join(valid)}")
+    data = dict(data)
+    for name in ("n_envs", "total_timesteps", "checkpoint_freq", "seed"):
+        if name in data:
+            data[name] = _integral(data[name])
+    if "eval" in data:
+        data["eval"] = _eval_settings(data["eval"], source)
+    for name in ("env_kwargs", "hyperparams"):
+        if name in data and not isinstance(data[name], dict):
+            raise TrainingError(f"{source}: {name} must be a mapping")
+    normalize = data.get("normalize")
+    if isinstance(normalize, bool):  # true: VecNormalize's defaults
+        data["normalize"] = {} if normalize else None
+    elif normalize is not None and not isinstance(normalize, dict):
+        raise TrainingError(f"{source}: normalize must be a mapping of VecNormalize keywords, true or false")
+    try:
+        return TrainConfig(**data)
+    except TrainingError as exc:
+        raise TrainingError(f"{source}: {exc}") from exc
+
+
+def _eval_settings(ev: Any, source: str) -> EvalSettings:
+    if not isinstance(ev, dict):
+        raise TrainingError(f"{source}: eval must be a mapping")
+    valid = [f.name for f in dataclasses.fields(EvalSettings)]
+    for key in ev:
+        if key not in valid:
+            raise TrainingError(f"{source}: unknown eval key {key!r}; valid: {', '.join(valid)}")
+    ev = {k: _integral(v) for k, v in ev.items()}
+    if "suites" in ev:
+        ev["suites"] = tuple(ev["suites"])
+    return EvalSettings(**ev)
+
+
+def _read_yaml(spec: str | Path) -> tuple[dict[str, Any], str]:
+    path = Path(spec)
+    if not path.suffix and not path.exists():
+        shipped = shipped_file("ppo", str(spec))
+        if shipped is None:
+            raise TrainingError(f"no config file {spec!r} and no shipped config of that name ({shipped_names('ppo')})")
+        text, source = shipped.read_text(), f"configs/ppo/{spec}.yaml"
+    else:
+        try:
+            text, source = path.read_text(), str(path)
+        except OSError as exc:
+            raise TrainingError(f"{path}: cannot read the training config ({exc.strerror})") from exc
+    try:
+        data = yaml.safe_load(text) or {}
+    except yaml.YAMLError as exc:
+        raise TrainingError(f"{source}: not valid YAML: {exc}") from exc
+    if not isinstance(data, dict):
+        raise TrainingError(f"{source}: a training config is a mapping")
+    return _numbers(data), source
+
+
+def apply_overrides(
+    data: dict[str, Any],
+    env_kwargs: dict[str, Any] | None = None,
+    hyperparams: dict[str, Any] | None = None,
+    **flags: Any,
+) -> dict[str, Any]:
+    """``data`` with the overrides applied in the documented order: kwargs mappings, then flags."""
+    out = copy.deepcopy(data)
+    if env_kwargs:
+        out["env_kwargs"] = _merge(out.get("env_kwargs") or {}, env_kwargs)
+    if hyperparams:
+        out["hyperparams"] = _merge(out.get("hyperparams") or {}, hyperparams)
+    out.update({k: _numbers(v) for k, v in flags.items() if v is not None})
+    return out
+
+
+def load_train_config(spec: str | Path, **overrides: Any) -> TrainConfig:
+    """The config in file (or shipped name) ``spec`` with ``overrides`` (see :func:`apply_overrides`)."""
+    data, source = _read_yaml(spec)
+    return _from_dict(apply_overrides(data, **overrides), source)
+
+
+# -- running -------------------------------------------------------------------------------------
+
+
+def _policy_kwargs(kwargs: dict[str, Any]) -> dict[str, Any]:
+    """Policy keywords from data: ``activation_fn`` is named (``tanh``, ``relu``…), never evaluated."""
+    kwargs = dict(kwargs)
+    if "activation_fn" in kwargs:
+        import torch.nn as nn
+
+        name = kwargs["activation_fn"]
+        if name not in _ACTIVATIONS:
+            raise TrainingError(f"activation_fn must be one of {', '.join(_ACTIVATIONS)}, got {name!r}")
+        kwargs["activation_fn"] = getattr(nn, _ACTIVATIONS[name])
+    return kwargs
+
+
+def _hyperparams(cfg: TrainConfig) -> dict[str, Any]:
+    defaults = inspect.signature(algo_class(cfg.algo).__init__).parameters
+    # An integer hyperparameter written 2048.0 or 2.048e3 is meant as an integer.
+    hp = {k: _integral(v) if isinstance(defaults[k].default, int) else v for k, v in cfg.hyperparams.items()}
+    for key in ("learning_rate", "clip_range"):
+        value = hp.get(key)
+        if isinstance(value, str) and value.startswith("lin_"):  # the zoo's linear schedule, "lin_3e-4"
+            start = parse_value(value[4:])
+            if not isinstance(start, int | float):
+                raise TrainingError(f"{key}: 'lin_' must be followed by a number, got {value!r}")
+            hp[key] = _Linear(float(start))
+    if "policy_kwargs" in hp:
+        hp["policy_kwargs"] = _policy_kwargs(hp["policy_kwargs"])
+    return hp
+
+
+@dataclass(frozen=True)
+class _Linear:
+    """Linear schedule from ``start`` to 0 over training (a picklable callable)."""
+
+    start: float
+
+    def __call__(self, progress_remaining: float) -> float:
+        return progress_remaining * self.start
+
+
+def _check_env(cfg: TrainConfig) -> gym.Space:
+    """Make one env in this process so bad env keywords fail before any worker starts."""
+    import sparus_gym  # noqa: F401 (registers the env)
+
+    try:
+        env = gym.make(cfg.env_id, **cfg.env_kwargs)
+    except (ValueError, TypeError, gym.error.Error) as exc:
+        raise TrainingError(f"env_kwargs: {exc}") from exc
+    space = env.observation_space
+    env.close()
+    dict_obs = isinstance(space, gym.spaces.Dict)
+    if dict_obs != cfg.policy.startswith("MultiInput"):
+        need = "MultiInputPolicy" if dict_obs else "MlpPolicy"
+        raise TrainingError(f"policy {cfg.policy} does not read {type(space).__name__} observations; use {need}")
+    return space
+
+
+def _make_vec_env(cfg: TrainConfig, seed: int) -> Any:
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+
+    if cfg.vec_env == "subproc":
+        return make_vec_env(cfg.env_id, cfg.n_envs, seed, env_kwargs=cfg.env_kwargs, vec_env_cls=SubprocVecEnv,
+                            vec_env_kwargs={"start_method": "spawn"}, wrapper_class=_ignore_sigint)
+    return make_vec_env(cfg.env_id, cfg.n_envs, seed, env_kwargs=cfg.env_kwargs, vec_env_cls=DummyVecEnv)
+
+
+def _ignore_sigint(env: gym.Env) -> gym.Env:
+    """Run in each worker process as it makes its env: Ctrl-C is the main process's to handle, so that
+    it can save a checkpoint and close the workers instead of finding them dead."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    return env
+
+
+def _eval_callback(cfg: TrainConfig, run: Path, clock: Callable[[], float]) -> Any:
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    class SuiteEvalCallback(BaseCallback):
+        """Every ``freq`` steps, run the deterministic policy on the validation maps through the
+        evaluation loop; log the rates, append them to ``evaluations.csv`` and keep the best model
+        (highest success rate, then fewest collisions, then highest mean reward)."""
+
+        def __init__(self) -> None:
+            super().__init__()
+            self.targets = [Target("suite", s) for s in cfg.eval.suites]
+            self.envs: list[gym.Env] = []
+            self.file = run / "evaluations.csv"
+            self.best = _best_so_far(self.file)
+            self.last = 0
+
+        def _init_callback(self) -> None:
+            base = {k: v for k, v in cfg.env_kwargs.items() if k not in ("map", "map_params")}
+            self.envs = [gym.make(cfg.env_id, **base, **t.env_kwargs()) for t in self.targets]
+            self.last = self.num_timesteps
+
+        def _on_step(self) -> bool:
+            if self.num_timesteps - self.last >= cfg.eval.freq:
+                self.last = self.num_timesteps
+                self.evaluate()
+            return True
+
+        def evaluate(self) -> dict[str, Any]:
+            normalizer = self.model.get_vec_normalize_env()
+            policy = LearnedPolicy(self.model, normalizer)
+            row: dict[str, Any] = {"timesteps": self.num_timesteps, "time_s": round(clock(), 1)}
+            results = []
+            for target, env in zip(self.targets, self.envs, strict=True):
+                # Episode i of a suite uses its i-th map and seed i, as `sparus-gym evaluate --seed 0`.
+                rs = [run_episode(policy, env, "training", target, i, i) for i in range(cfg.eval.episodes)]
+                name = Path(target.name).stem
+                row[f"{name}_success_rate"] = _rate(rs, "success")
+                row[f"{name}_collision_rate"] = _rate(rs, "collision")
+                results += rs
+            row["success_rate"] = _rate(results, "success")
+            row["collision_rate"] = _rate(results, "collision")
+            row["mean_reward"] = round(float(np.mean([r.total_reward for r in results])), 3)
+            for k, v in row.items():
+                if k != "timesteps":
+                    self.logger.record(f"eval/{k}", v)
+            score = (row["success_rate"], -row["collision_rate"], row["mean_reward"])
+            row["best"] = self.best is None or score > self.best
+            if row["best"]:
+                self.best = score
+                _save(self.model, run / "best_model.zip")
+            _append_csv(self.file, row)
+            return row
+
+        def _on_training_end(self) -> None:
+            for env in self.envs:
+                env.close()
+
+    return SuiteEvalCallback()
+
+
+def _rate(results: list[Any], outcome: str) -> float:
+    assert outcome in OUTCOMES
+    return round(sum(r.outcome == outcome for r in results) / len(results), 4)
+
+
+def _best_so_far(file: Path) -> tuple[float, float, float] | None:
+    if not file.is_file():
+        return None
+    with open(file) as f:
+        rows = list(csv.DictReader(f))
+    scores = [(float(r["success_rate"]), -float(r["collision_rate"]), float(r["mean_reward"])) for r in rows]
+    return max(scores) if scores else None
+
+
+def _append_csv(file: Path, row: dict[str, Any]) -> None:
+    new = not file.is_file()
+    with open(file, "a", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=list(row))
+        if new:
+            writer.writeheader()
+        writer.writerow(row)
+
+
+def _save(model: Any, path: Path) -> None:
+    """Save ``model`` and, if it trains under ``VecNormalize``, its statistics beside it."""
+    model.save(path)
+    normalizer = model.get_vec_normalize_env()
+    if normalizer is not None:
+        normalizer.save(str(vecnormalize_path(path)))
+
+
+def _latest_checkpoint(run: Path) -> Path | None:
+    found = [(int(m.group(1)), p) for p in (run / "checkpoints").glob("rl_model_*_steps.zip")
+             if (m := re.fullmatch(r"rl_model_(\d+)_steps\.zip", p.name))]
+    return max(found)[1] if found else None
+
+
+def train(cfg: TrainConfig, run: Path, extra_callbacks: Sequence[Any] = (), resume_from: Path | None = None) -> int:
+    """Train ``cfg`` into run folder ``run`` (or continue from checkpoint ``resume_from``).
+
+    Returns 0 when training completes, 130 when interrupted (a checkpoint is saved first).
+    """
+    from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    _check_env(cfg)
+    run.mkdir(parents=True, exist_ok=True)
+    (run / "config.yaml").write_text(yaml.safe_dump(cfg.to_dict(), sort_keys=False))
+    with open(run / "command.txt", "a") as f:
+        f.write(" ".join(sys.argv) + "\n")
+    algo = algo_class(cfg.algo)
+    if resume_from is None:
+        venv = _make_vec_env(cfg, cfg.seed)
+        if cfg.normalize is not None:
+            venv = VecNormalize(venv, **cfg.normalize)
+        model = algo(cfg.policy, venv, seed=cfg.seed, tensorboard_log=str(run / "tb"), verbose=0, device="cpu",
+                     **_hyperparams(cfg))
+    else:
+        steps = int(re.fullmatch(r"rl_model_(\d+)_steps\.zip", resume_from.name).group(1))  # type: ignore[union-attr]
+        # Fresh env seeds after the checkpoint, so the continued run does not replay the first maps.
+        venv = _make_vec_env(cfg, cfg.seed + steps)
+        if cfg.normalize is not None:
+            venv = VecNormalize.load(str(vecnormalize_path(resume_from)), venv)
+        model = algo.load(resume_from, env=venv, tensorboard_log=str(run / "tb"), device="cpu")
+    checkpoints = CheckpointCallback(max(cfg.checkpoint_freq // cfg.n_envs, 1), str(run / "checkpoints"),
+                                     save_vecnormalize=True)
+    earlier = _training_wall(run)  # of the sessions before a resume
+    t0 = time.time()
+    callbacks = CallbackList([checkpoints, _eval_callback(cfg, run, lambda: earlier + time.time() - t0),
+                              *extra_callbacks])
+    start_steps = model.num_timesteps
+    interrupted = False
+    try:
+        model.learn(cfg.total_timesteps - model.num_timesteps, callback=callbacks, tb_log_name="ppo",
+                    reset_num_timesteps=resume_from is None, progress_bar=_has_progress_bar())
+    except KeyboardInterrupt:
+        interrupted = True
+    wall = time.time() - t0
+    if interrupted:
+        path = run / "checkpoints" / f"rl_model_{model.num_timesteps}_steps.zip"
+        _save(model, path)
+        print(f"interrupted at {model.num_timesteps} steps; saved {path}; continue: sparus-gym train --resume {run}")
+    else:
+        _save(model, run / "final_model.zip")
+        if not (run / "best_model.zip").exists():
+            _save(model, run / "best_model.zip")
+    try:
+        venv.close()
+    except (EOFError, BrokenPipeError, ConnectionResetError):  # workers already gone after Ctrl-C
+        pass
+    summary = _summary(run, model.num_timesteps, model.num_timesteps - start_steps, wall, interrupted)
+    print(summary["line"])
+    return 130 if interrupted else 0
+
+
+def _training_wall(run: Path) -> float:
+    file = run / "summary.json"
+    return float(sum(s["wall_s"] for s in json.loads(file.read_text())["sessions"])) if file.is_file() else 0.0
+
+
+def _summary(run: Path, steps: int, new_steps: int, wall: float, interrupted: bool) -> dict[str, Any]:
+    file = run / "summary.json"
+    previous = json.loads(file.read_text()) if file.is_file() else {"sessions": []}
+    previous["sessions"].append({"steps": steps, "new_steps": new_steps, "wall_s": round(wall, 1),
+                                 "steps_per_s": round(new_steps / wall, 1) if wall > 0 else None,
+                                 "interrupted": interrupted})
+    best = _best_so_far(run / "evaluations.csv")
+    total_wall = sum(s["wall_s"] for s in previous["sessions"])
+    previous.update(steps=steps, wall_s=round(total_wall, 1), best_success_rate=best[0] if best else None)
+    rate = sum(s["new_steps"] for s in previous["sessions"]) / total_wall if total_wall > 0 else math.nan
+    previous["line"] = (f"{run.name}: {steps} steps in {total_wall / 60:.1f} min ({rate:.0f} steps/s), best validation "
+                        f"success rate {best[0] if best else 'n/a'}" + (" [interrupted]" if interrupted else ""))
+    file.write_text(json.dumps(previous, indent=2))
+    return previous
+
+
+def _has_progress_bar() -> bool:
+    try:
+        import rich  # noqa: F401
+        import tqdm  # noqa: F401
+    except ImportError:
+        return False
+    return sys.stderr.isatty()
+
+
+def resume(run: Path, extra_callbacks: Sequence[Any] = ()) -> int:
+    """Continue the run in folder ``run`` from its latest checkpoint, with the same step count."""
+    if not (run / "config.yaml").is_file():
+        raise TrainingError(f"{run}: not a run folder (no config.yaml)")
+    cfg = load_train_config(run / "config.yaml")
+    if (run / "final_model.zip").is_file():
+        raise TrainingError(f"{run}: the run is complete (final_model.zip exists); raise total_timesteps in a new run")
+    checkpoint = _latest_checkpoint(run)
+    if checkpoint is None:
+        raise TrainingError(f"{run}: no checkpoint to resume from in {run / 'checkpoints'}")
+    return train(cfg, run, extra_callbacks, resume_from=checkpoint)

@@ -1,0 +1,228 @@
+"""Training configs, the train/resume/evaluate path, model loading and the shipped agents' checksums."""
+
+from __future__ import annotations
+
+import csv
+import json
+import shutil
+from pathlib import Path
+
+import gymnasium as gym
+import pytest
+import yaml
+
+pytest.importorskip("stable_baselines3")
+
+from stable_baselines3.common.callbacks import BaseCallback  # noqa: E402
+
+from sparus_gym.agents import AgentChecksumError, agent_files, agent_names, sha256  # noqa: E402
+from sparus_gym.cli import main  # noqa: E402
+from sparus_gym.models import ModelError, load_policy, vecnormalize_path  # noqa: E402
+from sparus_gym.training import (  # noqa: E402
+    TrainingError,
+    load_train_config,
+    parse_assignments,
+    parse_value,
+    resume,
+    train,
+)
+
+TINY = {
+    "algo": "ppo",
+    "n_envs": 1,
+    "vec_env": "dummy",
+    "total_timesteps": 512,
+    "policy": "MlpPolicy",
+    "normalize": True,
+    "hyperparams": {"n_steps": 128, "batch_size": 64, "n_epochs": 1, "policy_kwargs": {"net_arch": [16]}},
+    "eval": {"suites": ["columns-val"], "episodes": 1, "freq": 256},
+    "checkpoint_freq": 128,
+    "env_kwargs": {"map": "columns"},
+}
+
+
+def write(tmp_path: Path, data: dict, name: str = "tiny.yaml") -> Path:
+    path = tmp_path / name
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+def test_values_are_parsed_as_data_and_numeric_strings_become_numbers():
+    assert parse_value("2e6") == 2_000_000 and isinstance(parse_value("2e6"), int)
+    assert parse_value("3e-4") == pytest.approx(3e-4)
+    assert parse_value("[64, 64]") == [64, 64]
+    assert parse_value("true") is True
+    assert parse_value("rocks") == "rocks"
+    assert parse_value("__import__('os')") == "__import__('os')"  # a string, never evaluated
+    assert parse_assignments(["sonar.range=30", "map=rocks"], "--env-kwargs") == {"sonar": {"range": 30}, "map": "rocks"}
+    with pytest.raises(TrainingError, match="key=value"):
+        parse_assignments(["learning_rate"], "--hyperparams")
+
+
+def test_overrides_apply_file_then_kwargs_then_flags(tmp_path):
+    data = {**TINY, "total_timesteps": "2e6", "hyperparams": {**TINY["hyperparams"], "learning_rate": "3e-4"},
+            "env_kwargs": {"map": "rocks", "sonar": {"range": 40.0, "bins": 80}}}
+    cfg = load_train_config(write(tmp_path, data))
+    assert cfg.total_timesteps == 2_000_000 and cfg.hyperparams["learning_rate"] == pytest.approx(3e-4)
+    cfg = load_train_config(
+        write(tmp_path, data),
+        env_kwargs={"sonar": {"range": 30}},
+        hyperparams={"learning_rate": 1e-4},
+        total_timesteps="5e4",
+        seed=3,
+    )
+    assert cfg.hyperparams["learning_rate"] == 1e-4 and cfg.hyperparams["n_steps"] == 128
+    assert cfg.env_kwargs == {"map": "rocks", "sonar": {"range": 30, "bins": 80}}  # merged, not replaced
+    assert cfg.total_timesteps == 50_000 and cfg.seed == 3
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        ({"learning_rat": 1e-3}, "unknown key 'learning_rat'"),
+        ({"hyperparams": {"n_step": 64}}, "unknown ppo hyperparameter 'n_step'"),
+        ({"eval": {"suite": ["rocks-val"]}}, "unknown eval key 'suite'"),
+        ({"algo": "a2c"}, "algo must be one of"),
+        ({"total_timesteps": -5}, "total_timesteps must be a positive integer"),
+        ({"normalize": "yes"}, "normalize must be"),
+    ],
+)
+def test_bad_configs_fail_with_the_key_named(tmp_path, change, message):
+    with pytest.raises(TrainingError, match=message):
+        load_train_config(write(tmp_path, {**TINY, **change}))
+
+
+def test_shipped_configs_load():
+    for name in ("mixed", "rocks", "columns", "recurrent", "sac"):
+        cfg = load_train_config(name)
+        assert cfg.total_timesteps > 0 and cfg.algo in ("ppo", "recurrent_ppo", "sac")
+
+
+class InterruptAt(BaseCallback):
+    """Acts as a Ctrl-C once training has reached ``steps``."""
+
+    def __init__(self, steps: int) -> None:
+        super().__init__()
+        self.steps = steps
+
+    def _on_step(self) -> bool:
+        if self.num_timesteps >= self.steps:
+            raise KeyboardInterrupt
+        return True
+
+
+def test_train_interrupt_resume_and_evaluate(tmp_path):
+    cfg = load_train_config(write(tmp_path, TINY))
+    run = tmp_path / "run"
+    assert train(cfg, run, extra_callbacks=[InterruptAt(300)]) == 130
+    checkpoint = run / "checkpoints" / "rl_model_300_steps.zip"
+    assert checkpoint.is_file() and vecnormalize_path(checkpoint).is_file()
+    assert not (run / "final_model.zip").exists()
+    assert resume(run) == 0
+    final = load_policy(run / "final_model.zip")
+    assert final.model.num_timesteps >= 512  # same step count: 300 before the interrupt, the rest after
+    assert final.normalizer is not None and not final.normalizer.training
+    with open(run / "evaluations.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert [int(r["timesteps"]) for r in rows][:1] == [256] and "columns-val_success_rate" in rows[0]
+    summary = json.loads((run / "summary.json").read_text())
+    assert [s["interrupted"] for s in summary["sessions"]] == [True, False]
+    assert yaml.safe_load((run / "config.yaml").read_text())["total_timesteps"] == 512
+    with pytest.raises(TrainingError, match="complete"):
+        resume(run)
+    out = tmp_path / "eval"
+    assert main(["evaluate", "--policy", str(run / "best_model.zip"), "--map", "breakwater", "--episodes", "1",
+                 "--out", str(out)]) == 0
+    result = json.loads((out / "results.json").read_text())["results"][0]
+    assert result["episodes"] == 1 and result["policy"].endswith("best_model.zip")
+
+
+def test_cli_train_refuses_an_existing_run_and_bad_overrides(tmp_path, capsys):
+    config = write(tmp_path, TINY)
+    (tmp_path / "runs" / "ppo-tiny-0").mkdir(parents=True)
+    assert main(["train", "--config", str(config), "--out", str(tmp_path / "runs")]) == 2
+    assert "exists" in capsys.readouterr().err
+    assert main(["train", "--config", str(config), "--hyperparams", "gamma", "--out", str(tmp_path / "r")]) == 2
+    assert "key=value" in capsys.readouterr().err
+    assert main(["train", "--config", str(config), "--env-kwargs", "obs_mode=image", "--out", str(tmp_path / "r")]) == 2
+    assert "use MultiInputPolicy" in capsys.readouterr().err
+
+
+def test_model_files_are_checked(tmp_path):
+    bad = tmp_path / "model.zip"
+    bad.write_bytes(b"not a zip")
+    with pytest.raises(ModelError, match="not a stable-baselines3 model zip"):
+        load_policy(bad)
+    with pytest.raises(ModelError, match="no such model file"):
+        load_policy(tmp_path / "missing.zip")
+
+
+def _fake_agent(root: Path) -> None:
+    from stable_baselines3 import PPO
+
+    model = PPO("MlpPolicy", gym.make("SparusMSIS-v0"), n_steps=64, batch_size=32, policy_kwargs={"net_arch": [8]})
+    model.save(root / "tiny.zip")
+    entry = {"file": "tiny.zip", "sha256": sha256(root / "tiny.zip")}
+    (root / "manifest.json").write_text(json.dumps({"tiny": {"algo": "ppo", "files": {"model": entry}}}))
+
+
+def test_agent_checksums_are_verified_and_a_tampered_file_refused(tmp_path):
+    _fake_agent(tmp_path)
+    assert agent_names(tmp_path) == ["tiny"]
+    assert agent_files("tiny", tmp_path)["model"] == tmp_path / "tiny.zip"
+    with open(tmp_path / "tiny.zip", "ab") as f:
+        f.write(b"\0")
+    with pytest.raises(AgentChecksumError, match="refusing to load it"):
+        agent_files("tiny", tmp_path)
+    with pytest.raises(ValueError, match="no shipped agent 'nope'"):
+        agent_files("nope", tmp_path)
+
+
+def test_a_model_refuses_an_env_with_another_observation(tmp_path):
+    _fake_agent(tmp_path)
+    policy = load_policy(tmp_path / "tiny.zip")
+    with pytest.raises(ModelError, match="expects observations"):
+        policy.check_space(gym.make("SparusMSIS-v0", observation={"sectors": 12}).observation_space)
+
+
+@pytest.mark.parametrize("name", agent_names())
+def test_every_shipped_agent_loads_by_name_with_its_checksum(name, tmp_path):
+    from sparus_gym.evaluation import make_policy
+
+    policy, obs_mode = make_policy(name)
+    env = gym.make("SparusMSIS-v0", obs_mode=obs_mode)
+    policy.check_space(env.observation_space)
+    obs, _ = env.reset(seed=0)
+    action, _ = policy.predict(obs, deterministic=True)
+    assert env.action_space.contains(action.astype("float32"))
+    shutil.copytree(Path(agent_files(name)["model"]).parent, tmp_path / "agents")
+    model = tmp_path / "agents" / agent_files(name)["model"].name
+    model.write_bytes(model.read_bytes()[:-1] + bytes([model.read_bytes()[-1] ^ 1]))
+    with pytest.raises(AgentChecksumError):
+        agent_files(name, tmp_path / "agents")
+
+
+@pytest.mark.parametrize(
+    ("algo", "policy", "hyperparams"),
+    [
+        ("recurrent_ppo", "MlpLstmPolicy", {"n_steps": 64, "batch_size": 32, "n_epochs": 1,
+                                            "policy_kwargs": {"lstm_hidden_size": 16, "net_arch": [16]}}),
+        ("sac", "MlpPolicy", {"learning_starts": 64, "batch_size": 32, "buffer_size": 1000,
+                              "policy_kwargs": {"net_arch": [16]}}),
+    ],
+)
+def test_recurrent_ppo_and_sac_train_through_the_same_path(tmp_path, algo, policy, hyperparams):
+    pytest.importorskip("sb3_contrib")
+    data = {**TINY, "algo": algo, "policy": policy, "hyperparams": hyperparams, "total_timesteps": 192,
+            "eval": {"suites": ["columns-val"], "episodes": 1, "freq": 10_000}}
+    run = tmp_path / "run"
+    assert train(load_train_config(write(tmp_path, data)), run) == 0
+    policy_ = load_policy(run / "final_model.zip")
+    env = gym.make("SparusMSIS-v0", map="columns")
+    obs, _ = env.reset(seed=0)
+    state, start = None, [True]
+    for _ in range(3):  # the recurrent state threads through predict
+        action, state = policy_.predict(obs, state=state, episode_start=start, deterministic=True)
+        obs, *_ = env.step(action)
+        start = [False]
+    assert (state is not None) == (algo == "recurrent_ppo")
