@@ -17,8 +17,8 @@ import yaml
 from sparus_gym import maps
 from sparus_gym.maps import (
     EVAL_SEED_RANGE,
-    VALIDATION_SEED_RANGE,
     TRAIN_SEED_RANGE,
+    VALIDATION_SEED_RANGE,
     Circle,
     Goal,
     Map,

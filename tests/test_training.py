@@ -10,15 +10,12 @@ from pathlib import Path
 import gymnasium as gym
 import pytest
 import yaml
+from sparus_gym.agents import AgentChecksumError, agent_files, agent_names, sha256
+from stable_baselines3.common.callbacks import BaseCallback
 
-pytest.importorskip("stable_baselines3")
-
-from stable_baselines3.common.callbacks import BaseCallback  # noqa: E402
-
-from sparus_gym.agents import AgentChecksumError, agent_files, agent_names, sha256  # noqa: E402
-from sparus_gym.cli import main  # noqa: E402
-from sparus_gym.models import ModelError, load_policy, vecnormalize_path  # noqa: E402
-from sparus_gym.training import (  # noqa: E402
+from sparus_gym.cli import main
+from sparus_gym.models import ModelError, load_policy, vecnormalize_path
+from sparus_gym.training import (
     TrainingError,
     load_train_config,
     parse_assignments,
@@ -54,7 +51,8 @@ def test_values_are_parsed_as_data_and_numeric_strings_become_numbers():
     assert parse_value("true") is True
     assert parse_value("rocks") == "rocks"
     assert parse_value("__import__('os')") == "__import__('os')"  # a string, never evaluated
-    assert parse_assignments(["sonar.range=30", "map=rocks"], "--env-kwargs") == {"sonar": {"range": 30}, "map": "rocks"}
+    parsed = parse_assignments(["sonar.range=30", "map=rocks"], "--env-kwargs")
+    assert parsed == {"sonar": {"range": 30}, "map": "rocks"}
     with pytest.raises(TrainingError, match="key=value"):
         parse_assignments(["learning_rate"], "--hyperparams")
 
@@ -212,7 +210,6 @@ def test_every_shipped_agent_loads_by_name_with_its_checksum(name, tmp_path):
     ],
 )
 def test_recurrent_ppo_and_sac_train_through_the_same_path(tmp_path, algo, policy, hyperparams):
-    pytest.importorskip("sb3_contrib")
     data = {**TINY, "algo": algo, "policy": policy, "hyperparams": hyperparams, "total_timesteps": 192,
             "eval": {"suites": ["columns-val"], "episodes": 1, "freq": 10_000}}
     run = tmp_path / "run"
