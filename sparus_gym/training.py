@@ -427,7 +427,12 @@ def train(cfg: TrainConfig, run: Path, extra_callbacks: Sequence[Any] = (), resu
     from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
     from stable_baselines3.common.vec_env import VecNormalize
 
+    import torch
+
     _check_env(cfg)
+    # The policies are small MLPs: on a few cores the env workers need the CPU more than matmuls
+    # need threads.
+    torch.set_num_threads(1)
     run.mkdir(parents=True, exist_ok=True)
     (run / "config.yaml").write_text(yaml.safe_dump(cfg.to_dict(), sort_keys=False))
     with open(run / "command.txt", "a") as f:

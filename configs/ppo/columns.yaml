@@ -5,7 +5,7 @@ env_id: sparus_gym:SparusMSIS-v0
 env_kwargs: {map: columns}
 n_envs: 8
 vec_env: subproc
-total_timesteps: 3e6
+total_timesteps: 2e6
 policy: MlpPolicy
 normalize: {norm_obs: true, norm_reward: true, gamma: 0.99}
 hyperparams:
@@ -21,6 +21,6 @@ hyperparams:
 eval:
   suites: [columns-val]
   episodes: 20
-  freq: 100000
+  freq: 150000
 checkpoint_freq: 100000
 seed: 0

@@ -20,6 +20,6 @@ hyperparams:
 eval:
   suites: [rocks-val, columns-val]
   episodes: 20
-  freq: 100000
+  freq: 150000
 checkpoint_freq: 100000
 seed: 0
