@@ -6,8 +6,10 @@ suite's ``i``-th map seed, so results do not depend on the number of worker proc
 
 from __future__ import annotations
 
+import functools
 import math
 import multiprocessing
+import os
 import statistics
 import time
 from collections.abc import Callable, Iterator
@@ -93,23 +95,29 @@ def make_policy(spec: str) -> tuple[Any, str]:
     ``spec`` is a scripted baseline (``sparus_gym.baselines.BASELINES``), a shipped agent (checked
     against its SHA-256 first, ``sparus_gym.agents``) or the path of a model zip.
     """
-    from .agents import agent_files, agent_names
+    from .agents import agent_names
     from .baselines import BASELINES, make_baseline
-    from .models import load_policy
 
     if spec in BASELINES:
         policy = make_baseline(spec)
         return policy, policy.obs_mode
-    if spec in agent_names():
-        learned = load_policy(agent_files(spec)["model"])
-        return learned, learned.obs_mode
-    if spec.endswith(".zip") or Path(spec).is_file():
-        learned = load_policy(spec)
+    if spec in agent_names() or spec.endswith(".zip") or Path(spec).is_file():
+        learned = _learned(spec)
         return learned, learned.obs_mode
     raise ValueError(
         f"unknown policy {spec!r}: not a baseline ({', '.join(BASELINES)}), a shipped agent "
         f"({', '.join(agent_names()) or 'none'}) or a model .zip"
     )
+
+
+@functools.lru_cache(maxsize=8)
+def _learned(spec: str) -> Any:
+    """A model loads once per process: it keeps no state between episodes (a recurrent policy's
+    state is passed in and out of ``predict``)."""
+    from .agents import agent_files, agent_names
+    from .models import load_policy
+
+    return load_policy(agent_files(spec)["model"] if spec in agent_names() else spec)
 
 
 def run_episode(
@@ -204,6 +212,11 @@ def _job(args: tuple[str, Target, int, int, dict[str, Any], bool, str | None]) -
     return result
 
 
+def _one_thread() -> None:
+    """One process per core: torch, if a learned policy imports it, must not start a thread pool each."""
+    os.environ["OMP_NUM_THREADS"] = "1"
+
+
 def evaluate(
     policy_name: str,
     target: Target,
@@ -236,7 +249,7 @@ def evaluate(
         for i in range(episodes)
     ]
     if workers > 1:
-        with multiprocessing.get_context("spawn").Pool(workers) as pool:
+        with multiprocessing.get_context("spawn").Pool(workers, initializer=_one_thread) as pool:
             done: Iterator[EpisodeResult] = pool.imap(_job, jobs)
             return list(progress(done, len(jobs)) if progress else done)
     done = map(_job, jobs)

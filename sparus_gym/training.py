@@ -424,10 +424,9 @@ def train(cfg: TrainConfig, run: Path, extra_callbacks: Sequence[Any] = (), resu
 
     Returns 0 when training completes, 130 when interrupted (a checkpoint is saved first).
     """
+    import torch
     from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
     from stable_baselines3.common.vec_env import VecNormalize
-
-    import torch
 
     _check_env(cfg)
     # The policies are small MLPs: on a few cores the env workers need the CPU more than matmuls

@@ -223,3 +223,20 @@ def test_recurrent_ppo_and_sac_train_through_the_same_path(tmp_path, algo, polic
         obs, *_ = env.step(action)
         start = [False]
     assert (state is not None) == (algo == "recurrent_ppo")
+
+
+@pytest.mark.slow
+def test_rl_zoo3_trains_the_registered_env(tmp_path):
+    pytest.importorskip("rl_zoo3")
+    import subprocess
+    import sys
+
+    conf = Path(__file__).resolve().parent.parent / "configs" / "zoo" / "ppo.yml"
+    for extra in ([], ["--conf-file", str(conf)]):
+        done = subprocess.run(
+            [sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo", "--env", "SparusMSIS-v0", "--gym-packages",
+             "sparus_gym", "-n", "2048", "--log-folder", str(tmp_path / "logs"), *extra],
+            capture_output=True, text=True, timeout=600,
+        )
+        assert done.returncode == 0, done.stderr[-2000:]
+    assert len(list((tmp_path / "logs" / "ppo").glob("SparusMSIS-v0_*/SparusMSIS-v0.zip"))) == 2
