@@ -3,8 +3,9 @@ manifest, and write its model card from the run folder and a `sparus-gym evaluat
 
     python scripts/ship_agent.py runs/ppo-mixed-0 ppo-mixed --results results/ppo-mixed-100
 
-The results folder must hold the agent (evaluated as RUN/best_model.zip or by its path) and `dwa` on
-rocks-eval and columns-eval, from one `sparus-gym evaluate` command, so both met the same seeds.
+The results folders (``--results``, repeatable) must hold the agent (evaluated by the path of its model
+or by its name) and `dwa` on rocks-eval and columns-eval, evaluated with the same ``--seed`` and env
+config, so both met the same maps and seeds.
 """
 
 from __future__ import annotations
@@ -50,7 +51,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("run", type=Path, help="run folder of `sparus-gym train`")
     parser.add_argument("name", help="agent name, e.g. ppo-mixed")
-    parser.add_argument("--results", type=Path, required=True, help="`sparus-gym evaluate` output folder")
+    parser.add_argument("--results", type=Path, action="append", required=True,
+                        help="`sparus-gym evaluate` output folder (repeatable)")
     parser.add_argument("--model", default="best_model.zip", help="model in the run folder (default: best_model.zip)")
     parser.add_argument("--hardware", required=True, help="the machine that trained it, in words")
     parser.add_argument("--notes", default="", help="what was tried, in Markdown, added to the card")
@@ -59,11 +61,15 @@ def main() -> None:
     model = args.run / args.model
     config = yaml.safe_load((args.run / "config.yaml").read_text())
     summary = json.loads((args.run / "summary.json").read_text())
-    results = json.loads((args.results / "results.json").read_text())
+    runs = [json.loads((folder / "results.json").read_text()) for folder in args.results]
+    if len({json.dumps(r["env_config"], sort_keys=True) for r in runs}) > 1:
+        raise SystemExit("the results folders were evaluated with different env configs")
+    results = {"results": [row for r in runs for row in r["results"]], "commands": [r["command"] for r in runs]}
     evaluated = [r["policy"] for r in results["results"] if r["policy"] != "dwa"]
-    if str(model) not in evaluated and model.name not in {Path(p).name for p in evaluated}:
-        raise SystemExit(f"{args.results} holds no results of {model} (it has {sorted(set(evaluated))})")
-    policy_key = next(p for p in evaluated if Path(p).name == model.name)
+    keys = [p for p in evaluated if p in (str(model), args.name) or Path(p).name == model.name]
+    if not keys:
+        raise SystemExit(f"{args.results}: no results of {model} or {args.name} (only {sorted(set(evaluated))})")
+    policy_key = keys[0]
 
     files = {"model": (model, f"{args.name}.zip")}
     if vecnormalize_path(model).is_file():
@@ -108,7 +114,7 @@ Validation during training (`evaluations.csv`; time is wall time since the start
 
 ## Scores (test suites, beside `dwa` on the same seeds)
 
-Measured with `{' '.join(results['command'])}`:
+Measured with {' and '.join(f"`{' '.join(c)}`" for c in results['commands'])} (same seeds):
 
 {score_table(results, policy_key)}
 
