@@ -240,3 +240,31 @@ def test_rl_zoo3_trains_the_registered_env(tmp_path):
         )
         assert done.returncode == 0, done.stderr[-2000:]
     assert len(list((tmp_path / "logs" / "ppo").glob("SparusMSIS-v0_*/SparusMSIS-v0.zip"))) == 2
+
+
+def test_ctrl_c_saves_a_checkpoint_and_the_workers_let_the_main_process_do_it(tmp_path):
+    import re
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    data = {**TINY, "vec_env": "subproc", "n_envs": 2, "total_timesteps": 10_000_000, "checkpoint_freq": 256,
+            "eval": {"suites": ["columns-val"], "episodes": 1, "freq": 10_000_000}}
+    config = write(tmp_path, data)
+    # A background shell may start us with SIGINT ignored; a terminal's Ctrl-C would not be.
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "sparus_gym.cli", "train", "--config", str(config), "--out", str(tmp_path / "runs")],
+        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
+    checkpoints = tmp_path / "runs" / "ppo-tiny-0" / "checkpoints"
+    deadline = time.time() + 180
+    while not list(checkpoints.glob("rl_model_*_steps.zip")) and time.time() < deadline and proc.poll() is None:
+        time.sleep(0.5)
+    proc.send_signal(signal.SIGINT)
+    out, _ = proc.communicate(timeout=120)
+    assert proc.returncode == 130, out[-2000:]
+    steps = int(re.search(r"interrupted at (\d+) steps", out).group(1))
+    assert (checkpoints / f"rl_model_{steps}_steps.zip").is_file()
+    assert (checkpoints / f"rl_model_vecnormalize_{steps}_steps.pkl").is_file()
