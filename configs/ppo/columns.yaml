@@ -2,12 +2,10 @@
 # sparus-gym train --config configs/ppo/columns.yaml
 algo: ppo
 env_id: sparus_gym:SparusMSIS-v0
-env_kwargs:
-  map: columns
-  reward: {collision: -150.0}   # the env's -50 let the agent trade a late collision for the progress reward
+env_kwargs: {map: columns}
 n_envs: 8
 vec_env: subproc
-total_timesteps: 1.5e6
+total_timesteps: 1e6
 policy: MlpPolicy
 normalize: {norm_obs: true, norm_reward: true, gamma: 0.99}
 hyperparams:
