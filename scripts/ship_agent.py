@@ -17,36 +17,12 @@ from pathlib import Path
 from typing import Any
 
 import yaml
+from results_table import load_rows, markdown_table  # scripts/ is on the path when run as a script
 from sparus_gym.agents import sha256
 
 from sparus_gym.models import vecnormalize_path
 
 AGENTS = Path(__file__).resolve().parent.parent / "agents"
-COLUMNS = [("success_rate", "success"), ("collision_rate", "collision"), ("out_of_bounds_rate", "out of bounds"),
-           ("timeout_rate", "timeout"), ("spl", "SPL"), ("mean_min_clearance", "min clearance [m]"),
-           ("decision_ms_median", "decision [ms]")]
-
-
-def _fmt(row: dict[str, Any], key: str) -> str:
-    value = row[key]
-    if key.endswith("_rate"):
-        lo, hi = row[f"{key}_ci95"]
-        return f"{value:.2f} [{lo:.2f}, {hi:.2f}]"
-    return f"{value:.2f}" if isinstance(value, float) else str(value)
-
-
-def score_table(results: dict[str, Any], model: str) -> str:
-    """Markdown table of the agent beside dwa on each suite of ``results``."""
-    lines = ["| policy | suite | episodes | " + " | ".join(c[1] for c in COLUMNS) + " |",
-             "|---|---|---:|" + "---:|" * len(COLUMNS)]
-    rows = [r for r in results["results"] if r["policy"] in ("dwa", model)]
-    for r in sorted(rows, key=lambda r: (r["suite"], r["policy"] != "dwa")):
-        name = "dwa" if r["policy"] == "dwa" else "this agent"
-        cells = " | ".join(_fmt(r, c[0]) for c in COLUMNS)
-        lines.append(f"| {name} | {r['suite']} | {r['episodes']} | {cells} |")
-    return "\n".join(lines)
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("run", type=Path, help="run folder of `sparus-gym train`")
@@ -61,15 +37,16 @@ def main() -> None:
     model = args.run / args.model
     config = yaml.safe_load((args.run / "config.yaml").read_text())
     summary = json.loads((args.run / "summary.json").read_text())
-    runs = [json.loads((folder / "results.json").read_text()) for folder in args.results]
-    if len({json.dumps(r["env_config"], sort_keys=True) for r in runs}) > 1:
+    configs = {json.dumps(json.loads((f / "results.json").read_text())["env_config"], sort_keys=True)
+               for f in args.results}
+    if len(configs) > 1:
         raise SystemExit("the results folders were evaluated with different env configs")
-    results = {"results": [row for r in runs for row in r["results"]], "commands": [r["command"] for r in runs]}
-    evaluated = [r["policy"] for r in results["results"] if r["policy"] != "dwa"]
-    keys = [p for p in evaluated if p in (str(model), args.name) or Path(p).name == model.name]
+    rows, commands = load_rows(args.results)
+    evaluated = [r["policy"] for r in rows if r["policy"] != "dwa"]
+    keys = [p for p in evaluated if p == args.name or Path(p).resolve() == model.resolve()]
     if not keys:
         raise SystemExit(f"{args.results}: no results of {model} or {args.name} (only {sorted(set(evaluated))})")
-    policy_key = keys[0]
+    suites = [r for r in rows if r["policy"] in ("dwa", keys[0]) and r["suite"] in ("rocks-eval", "columns-eval")]
 
     files = {"model": (model, f"{args.name}.zip")}
     if vecnormalize_path(model).is_file():
@@ -114,9 +91,9 @@ Validation during training (`evaluations.csv`; time is wall time since the start
 
 ## Scores (test suites, beside `dwa` on the same seeds)
 
-Measured with {' and '.join(f"`{' '.join(c)}`" for c in results['commands'])} (same seeds):
+Measured with {' and '.join(f"`{' '.join(c)}`" for c in commands)} (same seeds):
 
-{score_table(results, policy_key)}
+{markdown_table(suites, lambda p: 'dwa' if p == 'dwa' else args.name)}
 
 Rates with 95 % Wilson intervals.
 {args.notes}

@@ -79,7 +79,10 @@ class EpisodeResult:
     @property
     def stem(self) -> str:
         """File-name stem of this episode's figures and video."""
-        return f"episode-{Path(self.policy).stem}-{Path(self.target).stem}-{self.episode}"
+        policy = Path(self.policy)
+        # Runs all name their models best_model.zip: the run folder tells them apart.
+        label = f"{policy.parent.name}-{policy.stem}" if policy.suffix == ".zip" else self.policy
+        return f"episode-{label}-{Path(self.target).stem}-{self.episode}"
 
     def row(self) -> dict[str, Any]:
         """The CSV row: everything but the per-step lists."""
