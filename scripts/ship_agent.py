@@ -3,7 +3,8 @@ manifest, and write its model card from the run folder and a `sparus-gym evaluat
 
     python scripts/ship_agent.py runs/ppo-mixed-0 ppo-mixed --results results/ppo-mixed-100
 
-The results folders (``--results``, repeatable) must hold the agent (evaluated by the path of its model
+First run without ``--results`` to ship the files, evaluate the shipped agent by name, then run
+again with ``--results``: the folders (repeatable) must hold the agent (evaluated by the path of its model
 or by its name) and `dwa` on rocks-eval and columns-eval, evaluated with the same ``--seed`` and env
 config, so both met the same maps and seeds.
 """
@@ -23,31 +24,39 @@ from sparus_gym.agents import sha256
 from sparus_gym.models import vecnormalize_path
 
 AGENTS = Path(__file__).resolve().parent.parent / "agents"
+def _summary(run: Path) -> dict[str, Any]:
+    """The run's summary.json or, for a run killed before it could write one, the same figures from its
+    TensorBoard event files (one per training session; wall time from the first to the last event)."""
+    if (run / "summary.json").is_file():
+        return json.loads((run / "summary.json").read_text())  # type: ignore[no-any-return]
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    sessions = []
+    for file in sorted(run.glob("tb/*/events.out.tfevents.*")):
+        acc = EventAccumulator(str(file))
+        acc.Reload()
+        events = acc.Scalars("time/fps")
+        sessions.append({"steps": events[-1].step, "wall_s": round(events[-1].wall_time - events[0].wall_time, 1)})
+    wall = sum(s["wall_s"] for s in sessions)
+    line = (f"{run.name}: {sessions[-1]['steps']} steps in {wall / 60:.1f} min over {len(sessions)} session(s) "
+            "(from the TensorBoard events: the run was stopped before writing summary.json)")
+    return {"steps": sessions[-1]["steps"], "wall_s": wall, "line": line, "sessions": sessions}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("run", type=Path, help="run folder of `sparus-gym train`")
     parser.add_argument("name", help="agent name, e.g. ppo-mixed")
-    parser.add_argument("--results", type=Path, action="append", required=True,
-                        help="`sparus-gym evaluate` output folder (repeatable)")
+    parser.add_argument("--results", type=Path, action="append",
+                        help="`sparus-gym evaluate` output folder (repeatable); without it only the files ship")
     parser.add_argument("--model", default="best_model.zip", help="model in the run folder (default: best_model.zip)")
-    parser.add_argument("--hardware", required=True, help="the machine that trained it, in words")
+    parser.add_argument("--hardware", default="", help="the machine that trained it, in words")
     parser.add_argument("--notes", default="", help="what was tried, in Markdown, added to the card")
     args = parser.parse_args()
 
     model = args.run / args.model
     config = yaml.safe_load((args.run / "config.yaml").read_text())
-    summary = json.loads((args.run / "summary.json").read_text())
-    configs = {json.dumps(json.loads((f / "results.json").read_text())["env_config"], sort_keys=True)
-               for f in args.results}
-    if len(configs) > 1:
-        raise SystemExit("the results folders were evaluated with different env configs")
-    rows, commands = load_rows(args.results)
-    evaluated = [r["policy"] for r in rows if r["policy"] != "dwa"]
-    keys = [p for p in evaluated if p == args.name or Path(p).resolve() == model.resolve()]
-    if not keys:
-        raise SystemExit(f"{args.results}: no results of {model} or {args.name} (only {sorted(set(evaluated))})")
-    suites = [r for r in rows if r["policy"] in ("dwa", keys[0]) and r["suite"] in ("rocks-eval", "columns-eval")]
-
+    summary = _summary(args.run)
     files = {"model": (model, f"{args.name}.zip")}
     if vecnormalize_path(model).is_file():
         files["vecnormalize"] = (vecnormalize_path(model), f"{args.name}_vecnormalize.pkl")
@@ -59,6 +68,20 @@ def main() -> None:
     manifest = json.loads(manifest_file.read_text()) if manifest_file.is_file() else {}
     manifest[args.name] = entry
     manifest_file.write_text(json.dumps(dict(sorted(manifest.items())), indent=2) + "\n")
+
+    if not args.results:
+        print(f"shipped {args.name}: {', '.join(e['file'] for e in entry['files'].values())} (no card: give --results)")
+        return
+    configs = {json.dumps(json.loads((f / "results.json").read_text())["env_config"], sort_keys=True)
+               for f in args.results}
+    if len(configs) > 1:
+        raise SystemExit("the results folders were evaluated with different env configs")
+    rows, commands = load_rows(args.results)
+    evaluated = [r["policy"] for r in rows if r["policy"] != "dwa"]
+    keys = [p for p in evaluated if p == args.name or Path(p).resolve() == model.resolve()]
+    if not keys:
+        raise SystemExit(f"{args.results}: no results of {model} or {args.name} (only {sorted(set(evaluated))})")
+    suites = [r for r in rows if r["policy"] in ("dwa", keys[0]) and r["suite"] in ("rocks-eval", "columns-eval")]
 
     commands = (args.run / "command.txt").read_text().strip().splitlines()
     evaluations = (args.run / "evaluations.csv").read_text().strip()

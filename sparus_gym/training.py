@@ -315,6 +315,10 @@ def _make_vec_env(cfg: TrainConfig, seed: int) -> Any:
     return make_vec_env(cfg.env_id, cfg.n_envs, seed, env_kwargs=cfg.env_kwargs, vec_env_cls=DummyVecEnv)
 
 
+def _terminate(signum: int, frame: Any) -> None:
+    raise KeyboardInterrupt
+
+
 def _ignore_sigint(env: gym.Env) -> gym.Env:
     """Run in each worker process as it makes its env: Ctrl-C is the main process's to handle, so that
     it can save a checkpoint and close the workers instead of finding them dead."""
@@ -422,7 +426,8 @@ def _latest_checkpoint(run: Path) -> Path | None:
 def train(cfg: TrainConfig, run: Path, extra_callbacks: Sequence[Any] = (), resume_from: Path | None = None) -> int:
     """Train ``cfg`` into run folder ``run`` (or continue from checkpoint ``resume_from``).
 
-    Returns 0 when training completes, 130 when interrupted (a checkpoint is saved first).
+    Returns 0 when training completes, 130 when interrupted by Ctrl-C or SIGTERM (a checkpoint is
+    saved first).
     """
     import torch
     from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
@@ -458,11 +463,15 @@ def train(cfg: TrainConfig, run: Path, extra_callbacks: Sequence[Any] = (), resu
                               *extra_callbacks])
     start_steps = model.num_timesteps
     interrupted = False
+    # SIGTERM (a batch scheduler's notice, `kill`) stops the run like Ctrl-C: checkpoint, summary, exit.
+    previous = signal.signal(signal.SIGTERM, _terminate)
     try:
         model.learn(cfg.total_timesteps - model.num_timesteps, callback=callbacks, tb_log_name="ppo",
                     reset_num_timesteps=resume_from is None, progress_bar=_has_progress_bar())
     except KeyboardInterrupt:
         interrupted = True
+    finally:
+        signal.signal(signal.SIGTERM, previous)
     wall = time.time() - t0
     if interrupted:
         path = run / "checkpoints" / f"rl_model_{model.num_timesteps}_steps.zip"

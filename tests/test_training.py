@@ -242,7 +242,8 @@ def test_rl_zoo3_trains_the_registered_env(tmp_path):
     assert len(list((tmp_path / "logs" / "ppo").glob("SparusMSIS-v0_*/SparusMSIS-v0.zip"))) == 2
 
 
-def test_ctrl_c_saves_a_checkpoint_and_the_workers_let_the_main_process_do_it(tmp_path):
+@pytest.mark.parametrize("signame", ["SIGINT", "SIGTERM"])
+def test_ctrl_c_saves_a_checkpoint_and_the_workers_let_the_main_process_do_it(tmp_path, signame):
     import re
     import signal
     import subprocess
@@ -262,7 +263,7 @@ def test_ctrl_c_saves_a_checkpoint_and_the_workers_let_the_main_process_do_it(tm
     deadline = time.time() + 180
     while not list(checkpoints.glob("rl_model_*_steps.zip")) and time.time() < deadline and proc.poll() is None:
         time.sleep(0.5)
-    proc.send_signal(signal.SIGINT)
+    proc.send_signal(getattr(signal, signame))
     out, _ = proc.communicate(timeout=120)
     assert proc.returncode == 130, out[-2000:]
     steps = int(re.search(r"interrupted at (\d+) steps", out).group(1))
