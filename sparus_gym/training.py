@@ -345,7 +345,7 @@ def _eval_callback(cfg: TrainConfig, run: Path, clock: Callable[[], float]) -> A
         def _init_callback(self) -> None:
             base = {k: v for k, v in cfg.env_kwargs.items() if k not in ("map", "map_params")}
             self.envs = [gym.make(cfg.env_id, **base, **t.env_kwargs()) for t in self.targets]
-            self.last = self.num_timesteps
+            self.last = self.model.num_timesteps  # a resumed run does not evaluate on its first step
 
         def _on_step(self) -> bool:
             if self.num_timesteps - self.last >= cfg.eval.freq:
