@@ -11,6 +11,7 @@ import numpy as np
 
 from .evaluation import EpisodeResult
 from .maps import Circle, Map
+from .metrics import OUTCOMES
 
 __all__ = ["plot_episode", "plot_rates"]
 
@@ -114,22 +115,33 @@ def plot_episode(result: EpisodeResult, path: Path, hull_radius: float = 0.115) 
 
 
 def plot_rates(summaries: list[dict[str, Any]], path: Path) -> None:
-    """Bar chart of success, collision and timeout rates (95 % Wilson intervals) per policy and suite."""
+    """One panel per suite or map: each policy's episodes split by outcome (stacked to 1), with the
+    95 % Wilson interval of the success rate."""
     plt = _pyplot()
-    groups = [f"{s['policy']}\n{s['suite']}" for s in summaries]
-    kinds = (("success", "#2e7d32"), ("collision", "#c62828"), ("timeout", "#f9a825"))
-    x = np.arange(len(summaries))
-    width = 0.26
-    fig, ax = plt.subplots(figsize=(max(6.0, 1.3 * len(summaries) + 2), 4.2), constrained_layout=True)
-    for k, (kind, colour) in enumerate(kinds):
-        rate = np.array([s[f"{kind}_rate"] for s in summaries])
-        ci = np.array([s[f"{kind}_rate_ci95"] for s in summaries])
-        err = np.maximum(np.stack([rate - ci[:, 0], ci[:, 1] - rate]), 0.0)  # rounding can cross the rate
-        ax.bar(x + (k - 1) * width, rate, width, yerr=err, capsize=3, color=colour, label=kind)
-    ax.set_xticks(x, groups, fontsize=8)
-    ax.set_ylim(0, 1.05)
-    ax.set_ylabel("rate (95 % Wilson interval)")
-    ax.legend(ncols=3, fontsize=8, loc="upper right")
-    ax.grid(axis="y", alpha=0.3)
+    colours = {"success": "#2e7d32", "collision": "#c62828", "out_of_bounds": "#6a1b9a", "timeout": "#f9a825",
+               "aborted": "#757575"}
+    suites = list(dict.fromkeys(s["suite"] for s in summaries))
+    policies = list(dict.fromkeys(s["policy"] for s in summaries))
+    fig, axes = plt.subplots(1, len(suites), figsize=(max(6.0, 0.9 * len(policies) + 1.5) * len(suites), 4.2),
+                             constrained_layout=True, squeeze=False, sharey=True)
+    for ax, suite in zip(axes[0], suites, strict=True):
+        rows = [s for s in summaries if s["suite"] == suite]
+        x = np.arange(len(rows))
+        bottom = np.zeros(len(rows))
+        for outcome in OUTCOMES:
+            rate = np.array([r[f"{outcome}_rate"] for r in rows])
+            ax.bar(x, rate, 0.7, bottom=bottom, color=colours[outcome], label=outcome.replace("_", " "))
+            bottom += rate
+        success = np.array([r["success_rate"] for r in rows])
+        ci = np.array([r["success_rate_ci95"] for r in rows])
+        err = np.maximum(np.stack([success - ci[:, 0], ci[:, 1] - success]), 0.0)  # rounding can cross it
+        ax.errorbar(x, success, yerr=err, fmt="none", ecolor="black", capsize=3, lw=1)
+        ax.set_xticks(x, [Path(r["policy"]).stem if r["policy"].endswith(".zip") else r["policy"] for r in rows],
+                      fontsize=8, rotation=30, ha="right")
+        ax.set_title(Path(suite).stem, fontsize=10)
+        ax.set_ylim(0, 1.02)
+        ax.grid(axis="y", alpha=0.3)
+    axes[0][0].set_ylabel("share of episodes (success: 95 % Wilson interval)")
+    axes[0][-1].legend(fontsize=8, loc="lower right", framealpha=0.9)
     fig.savefig(path, dpi=110)
     plt.close(fig)
