@@ -83,6 +83,7 @@ class TrainConfig:
     eval: EvalSettings = EvalSettings()
     checkpoint_freq: int = 100_000  # env steps between checkpoints (all envs together)
     seed: int = 0
+    init_from: str | None = None  # model zip or shipped agent whose weights (and statistics) start the run
 
     def __post_init__(self) -> None:
         if self.algo not in ALGOS:
@@ -442,12 +443,27 @@ def train(cfg: TrainConfig, run: Path, extra_callbacks: Sequence[Any] = (), resu
     with open(run / "command.txt", "a") as f:
         f.write(" ".join(sys.argv) + "\n")
     algo = algo_class(cfg.algo)
-    if resume_from is None:
+    if resume_from is None and cfg.init_from is None:
         venv = _make_vec_env(cfg, cfg.seed)
         if cfg.normalize is not None:
             venv = VecNormalize(venv, **cfg.normalize)
         model = algo(cfg.policy, venv, seed=cfg.seed, tensorboard_log=str(run / "tb"), verbose=0, device="cpu",
                      **_hyperparams(cfg))
+    elif resume_from is None:
+        from .agents import agent_files, agent_names
+
+        assert cfg.init_from is not None
+        start = agent_files(cfg.init_from)["model"] if cfg.init_from in agent_names() else Path(cfg.init_from)
+        if not start.is_file():
+            raise TrainingError(f"init_from: no model file {start}")
+        venv = _make_vec_env(cfg, cfg.seed)
+        if cfg.normalize is not None:
+            stats = vecnormalize_path(start)
+            venv = VecNormalize.load(str(stats), venv) if stats.is_file() else VecNormalize(venv, **cfg.normalize)
+            venv.training = True
+        # The config's hyperparameters replace the stored ones; the step count starts again from 0.
+        model = algo.load(start, env=venv, tensorboard_log=str(run / "tb"), device="cpu", **_hyperparams(cfg))
+        model.set_random_seed(cfg.seed)
     else:
         steps = int(re.fullmatch(r"rl_model_(\d+)_steps\.zip", resume_from.name).group(1))  # type: ignore[union-attr]
         # Fresh env seeds after the checkpoint, so the continued run does not replay the first maps.
@@ -461,12 +477,13 @@ def train(cfg: TrainConfig, run: Path, extra_callbacks: Sequence[Any] = (), resu
     t0 = time.time()
     callbacks = CallbackList([checkpoints, _eval_callback(cfg, run, lambda: earlier + time.time() - t0),
                               *extra_callbacks])
-    start_steps = model.num_timesteps
+    # A new run (fine-tuned or not) counts its steps from 0; a resumed one goes on from its checkpoint.
+    start_steps = model.num_timesteps if resume_from is not None else 0
     interrupted = False
     # SIGTERM (a batch scheduler's notice, `kill`) stops the run like Ctrl-C: checkpoint, summary, exit.
     previous = signal.signal(signal.SIGTERM, _terminate)
     try:
-        model.learn(cfg.total_timesteps - model.num_timesteps, callback=callbacks, tb_log_name="ppo",
+        model.learn(cfg.total_timesteps - start_steps, callback=callbacks, tb_log_name="ppo",
                     reset_num_timesteps=resume_from is None, progress_bar=_has_progress_bar())
     except KeyboardInterrupt:
         interrupted = True

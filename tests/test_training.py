@@ -269,3 +269,18 @@ def test_ctrl_c_saves_a_checkpoint_and_the_workers_let_the_main_process_do_it(tm
     steps = int(re.search(r"interrupted at (\d+) steps", out).group(1))
     assert (checkpoints / f"rl_model_{steps}_steps.zip").is_file()
     assert (checkpoints / f"rl_model_vecnormalize_{steps}_steps.pkl").is_file()
+
+
+def test_init_from_fine_tunes_a_model_with_its_statistics(tmp_path):
+    first = tmp_path / "first"
+    assert train(load_train_config(write(tmp_path, TINY)), first) == 0
+    data = {**TINY, "init_from": str(first / "final_model.zip"), "total_timesteps": 256}
+    second = tmp_path / "second"
+    assert train(load_train_config(write(tmp_path, data, "tune.yaml")), second) == 0
+    tuned, base = load_policy(second / "final_model.zip"), load_policy(first / "final_model.zip")
+    assert tuned.model.num_timesteps == 256  # counted from 0 again
+    # The statistics went on from the first run's: more observations behind them.
+    assert tuned.normalizer.obs_rms.count > base.normalizer.obs_rms.count
+    with pytest.raises(TrainingError, match="no model file"):
+        train(load_train_config(write(tmp_path, {**data, "init_from": str(tmp_path / "nope.zip")}, "bad.yaml")),
+              tmp_path / "third")

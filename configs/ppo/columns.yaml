@@ -1,11 +1,13 @@
-# PPO on the columns family only, default `sectors` observation.
+# PPO on the columns family, fine-tuned from the shipped ppo-mixed (default `sectors` observation).
+# From scratch on columns alone the same recipe collapsed (validation success 0.55 at 300k steps,
+# 0.3 at 750k), while ppo-mixed reached 0.9-1.0 on columns-val: the rock fields teach avoidance.
 # sparus-gym train --config configs/ppo/columns.yaml
 algo: ppo
 env_id: sparus_gym:SparusMSIS-v0
 env_kwargs: {map: columns}
 n_envs: 8
 vec_env: subproc
-total_timesteps: 1e6
+total_timesteps: 3e5
 policy: MlpPolicy
 normalize: {norm_obs: true, norm_reward: true, gamma: 0.99}
 hyperparams:
@@ -14,13 +16,14 @@ hyperparams:
   n_epochs: 10
   gamma: 0.99                   # 0.5 s control period: a horizon of ~100 steps (50 s, ~50 m)
   gae_lambda: 0.95
-  learning_rate: 3e-4
+  learning_rate: 1e-4          # fine-tuning: a third of the from-scratch rate
   clip_range: 0.2
   ent_coef: 0.0
   policy_kwargs: {net_arch: [256, 256], activation_fn: tanh}
 eval:
   suites: [columns-val]
   episodes: 20
-  freq: 150000
-checkpoint_freq: 100000
+  freq: 50000
+checkpoint_freq: 50000
 seed: 0
+init_from: ppo-mixed            # the shipped agent (checked against its SHA-256), weights and statistics
