@@ -76,7 +76,7 @@ def main() -> None:
                for f in args.results}
     if len(configs) > 1:
         raise SystemExit("the results folders were evaluated with different env configs")
-    rows, commands = load_rows(args.results)
+    rows, eval_commands = load_rows(args.results)
     evaluated = [r["policy"] for r in rows if r["policy"] != "dwa"]
     keys = [p for p in evaluated if p == args.name or Path(p).resolve() == model.resolve()]
     if not keys:
@@ -114,7 +114,7 @@ Validation during training (`evaluations.csv`; time is wall time since the start
 
 ## Scores (test suites, beside `dwa` on the same seeds)
 
-Measured with {' and '.join(f"`{' '.join(c)}`" for c in commands)} (same seeds):
+Measured with {' and '.join(f"`{' '.join(c)}`" for c in eval_commands)} (same seeds):
 
 {markdown_table(suites, lambda p: 'dwa' if p == 'dwa' else args.name)}
 
