@@ -300,10 +300,11 @@ class RewardConfig:
     time: float = -0.1  # per second
     proximity: float = -1.0  # per second, times (1 - clearance / proximity_distance)²
     proximity_distance: float = 3.0  # true clearance below which the proximity penalty applies [m]
+    action_change: float = 0.0  # per step, times the squared change of the action (both components summed)
     safety_distance: float = 1.0  # ``info["cost"]`` is 1 when the true clearance is below this [m]
 
     def __post_init__(self) -> None:
-        for f in ("progress", "success", "collision", "time", "proximity"):
+        for f in ("progress", "success", "collision", "time", "proximity", "action_change"):
             v = getattr(self, f)
             if not isinstance(v, int | float) or not math.isfinite(v):
                 raise ConfigError(f"reward.{f} must be a finite number, got {v!r}")

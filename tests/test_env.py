@@ -215,9 +215,21 @@ def test_info_carries_the_documented_fields():
     _, reward, _, _, info = env.step(np.array([1.0, 0.0]))
     for key in ("is_success", "collision", "out_of_bounds", "distance_to_goal", "clearance", "cost", "rewards"):
         assert key in info
-    assert set(info["rewards"]) == {"progress", "success", "collision", "time", "proximity"}
+    assert set(info["rewards"]) == {"progress", "success", "collision", "time", "proximity", "action_change"}
     assert reward == pytest.approx(sum(info["rewards"].values()))
     assert info["rewards"]["time"] == pytest.approx(-0.05)
+    assert info["rewards"]["action_change"] == 0.0  # off by default
+
+
+def test_action_change_penalty_is_the_squared_change_of_the_action():
+    env = gym.make("SparusMSIS-v0", map="breakwater", reward={"action_change": -0.5})
+    env.reset(seed=0)  # the previous action starts at zero
+    _, _, _, _, info = env.step(np.array([1.0, 0.0]))
+    assert info["rewards"]["action_change"] == pytest.approx(-0.5 * 1.0)
+    _, _, _, _, info = env.step(np.array([0.5, -1.0]))
+    assert info["rewards"]["action_change"] == pytest.approx(-0.5 * (0.25 + 1.0))
+    _, _, _, _, info = env.step(np.array([0.5, -3.0]))  # clipped to -1: no change
+    assert info["rewards"]["action_change"] == 0.0
 
 
 def test_reaching_the_goal_terminates_with_success():

@@ -74,7 +74,8 @@ class SparusMSISEnv(gym.Env, EzPickle):
     Per step, each term also reported in `info["rewards"]`: `progress` +1 per metre of true
     distance gained towards the goal; `success` +50 on arrival; `collision` -50 on touching a
     collidable obstacle or leaving the map; `time` -0.1 per second; `proximity`
-    -(1 - clearance / 3 m)² per second while the true clearance is under 3 m.
+    -(1 - clearance / 3 m)² per second while the true clearance is under 3 m; `action_change`
+    `reward.action_change` (default 0) times |a_t - a_(t-1)|², a smoothness term for training.
 
     ## Starting State
 
@@ -212,11 +213,12 @@ class SparusMSISEnv(gym.Env, EzPickle):
         act = np.clip(act, -1.0, 1.0)
         collided, outside = self._simulate(act)
         self._scan()
+        change = float(np.sum((act - self.prev_action) ** 2))
         self.prev_action = act.astype(np.float32)
         self.clearance = self.world.clearance(CLEARANCE_CAP)
         distance = self._goal_distance()
         success = distance <= self.map.goal.radius and not collided
-        rewards = self._rewards(distance, success, collided or outside)
+        rewards = self._rewards(distance, success, collided or outside, change)
         self.goal_distance = distance
         terminated = success or collided or outside
         obs = self.observation_type.observe(self._snapshot())
@@ -289,7 +291,7 @@ class SparusMSISEnv(gym.Env, EzPickle):
         x, y, _ = self.world.pose
         return math.hypot(self.map.goal.x - x, self.map.goal.y - y)  # type: ignore[union-attr]
 
-    def _rewards(self, distance: float, success: bool, failed: bool) -> dict[str, float]:
+    def _rewards(self, distance: float, success: bool, failed: bool, change: float) -> dict[str, float]:
         r = self.config.reward
         period = self.config.control_period
         near = max(0.0, 1.0 - self.clearance / r.proximity_distance)
@@ -299,6 +301,7 @@ class SparusMSISEnv(gym.Env, EzPickle):
             "collision": r.collision if failed else 0.0,
             "time": r.time * period,
             "proximity": r.proximity * near * near * period,
+            "action_change": r.action_change * change,
         }
 
     def _snapshot(self) -> Snapshot:
