@@ -21,6 +21,7 @@ import yaml
 from results_table import load_rows, markdown_table  # scripts/ is on the path when run as a script
 from sparus_gym.agents import sha256
 
+from sparus_gym.config import config_to_dict, make_config
 from sparus_gym.models import vecnormalize_path
 
 AGENTS = Path(__file__).resolve().parent.parent / "agents"
@@ -72,8 +73,9 @@ def main() -> None:
     if not args.results:
         print(f"shipped {args.name}: {', '.join(e['file'] for e in entry['files'].values())} (no card: give --results)")
         return
-    configs = {json.dumps(json.loads((f / "results.json").read_text())["env_config"], sort_keys=True)
-               for f in args.results}
+    # Resolved again by this version, so that a field added since (with its default) does not count.
+    configs = {json.dumps(config_to_dict(make_config(json.loads((f / "results.json").read_text())["env_config"])),
+                          sort_keys=True) for f in args.results}
     if len(configs) > 1:
         raise SystemExit("the results folders were evaluated with different env configs")
     rows, eval_commands = load_rows(args.results)
