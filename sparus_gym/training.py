@@ -498,13 +498,27 @@ def train(cfg: TrainConfig, run: Path, extra_callbacks: Sequence[Any] = (), resu
         _save(model, run / "final_model.zip")
         if not (run / "best_model.zip").exists():
             _save(model, run / "best_model.zip")
-    try:
-        venv.close()
-    except (EOFError, BrokenPipeError, ConnectionResetError):  # workers already gone after Ctrl-C
-        pass
     summary = _summary(run, model.num_timesteps, model.num_timesteps - start_steps, wall, interrupted)
     print(summary["line"])
+    _close(venv, interrupted)
     return 130 if interrupted else 0
+
+
+def _close(venv: Any, interrupted: bool) -> None:
+    """Close the envs; after an interrupt, stop the workers instead: the interrupt may have come between
+    two workers' replies, and a polite close would wait for a reply that was already read."""
+    from stable_baselines3.common.vec_env import SubprocVecEnv
+
+    inner = venv
+    while not isinstance(inner, SubprocVecEnv) and hasattr(inner, "venv"):
+        inner = inner.venv
+    if interrupted and isinstance(inner, SubprocVecEnv):
+        for process in inner.processes:
+            process.terminate()
+            process.join()
+        inner.closed = True
+        return
+    venv.close()
 
 
 def _training_wall(run: Path) -> float:
