@@ -284,3 +284,19 @@ def test_init_from_fine_tunes_a_model_with_its_statistics(tmp_path):
     with pytest.raises(TrainingError, match="no model file"):
         train(load_train_config(write(tmp_path, {**data, "init_from": str(tmp_path / "nope.zip")}, "bad.yaml")),
               tmp_path / "third")
+
+
+@pytest.mark.slow
+def test_cli_trains_a_few_thousand_steps_on_subprocesses_and_evaluates(tmp_path):
+    data = {**TINY, "vec_env": "subproc", "n_envs": 2, "total_timesteps": 4096,
+            "hyperparams": {**TINY["hyperparams"], "n_steps": 512}, "checkpoint_freq": 2048,
+            "eval": {"suites": ["rocks-val", "columns-val"], "episodes": 2, "freq": 2048}}
+    config = write(tmp_path, data)
+    assert main(["train", "--config", str(config), "--seed", "2", "--out", str(tmp_path / "runs")]) == 0
+    run = tmp_path / "runs" / "ppo-tiny-2"
+    assert load_policy(run / "final_model.zip").model.num_timesteps == 4096
+    assert json.loads((run / "summary.json").read_text())["steps"] == 4096
+    out = tmp_path / "eval"
+    assert main(["evaluate", "--policy", str(run / "best_model.zip"), "--suite", "rocks-eval", "--episodes", "2",
+                 "--workers", "2", "--out", str(out)]) == 0
+    assert json.loads((out / "results.json").read_text())["results"][0]["episodes"] == 2
