@@ -273,20 +273,12 @@ def _hyperparams(cfg: TrainConfig) -> dict[str, Any]:
             start = parse_value(value[4:])
             if not isinstance(start, int | float):
                 raise TrainingError(f"{key}: 'lin_' must be followed by a number, got {value!r}")
-            hp[key] = _Linear(float(start))
+            from stable_baselines3.common.utils import LinearSchedule
+
+            hp[key] = LinearSchedule(float(start), 0.0, 1.0)
     if "policy_kwargs" in hp:
         hp["policy_kwargs"] = _policy_kwargs(hp["policy_kwargs"])
     return hp
-
-
-@dataclass(frozen=True)
-class _Linear:
-    """Linear schedule from ``start`` to 0 over training (a picklable callable)."""
-
-    start: float
-
-    def __call__(self, progress_remaining: float) -> float:
-        return progress_remaining * self.start
 
 
 def _check_env(cfg: TrainConfig) -> gym.Space:
@@ -314,6 +306,41 @@ def _make_vec_env(cfg: TrainConfig, seed: int) -> Any:
         return make_vec_env(cfg.env_id, cfg.n_envs, seed, env_kwargs=cfg.env_kwargs, vec_env_cls=SubprocVecEnv,
                             vec_env_kwargs={"start_method": "spawn"}, wrapper_class=_ignore_sigint)
     return make_vec_env(cfg.env_id, cfg.n_envs, seed, env_kwargs=cfg.env_kwargs, vec_env_cls=DummyVecEnv)
+
+
+def _start_model(cfg: TrainConfig, run: Path, resume_from: Path | None) -> Any:
+    """A new model, one loaded from ``cfg.init_from`` (fine-tuning) or from checkpoint ``resume_from``,
+    on fresh envs wrapped in ``VecNormalize`` (with the loaded model's statistics where it has them)."""
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    algo = algo_class(cfg.algo)
+    start, steps = resume_from, 0
+    if resume_from is not None:
+        # Fresh env seeds after the checkpoint, so the continued run does not replay the first maps.
+        steps = int(re.fullmatch(r"rl_model_(\d+)_steps\.zip", resume_from.name).group(1))  # type: ignore[union-attr]
+    elif cfg.init_from is not None:
+        from .agents import agent_files, agent_names
+
+        start = agent_files(cfg.init_from)["model"] if cfg.init_from in agent_names() else Path(cfg.init_from)
+        if not start.is_file():
+            raise TrainingError(f"init_from: no model file {start}")
+    venv = _make_vec_env(cfg, cfg.seed + steps)
+    if cfg.normalize is not None:
+        stats = vecnormalize_path(start) if start is not None else None
+        if stats is not None and (resume_from is not None or stats.is_file()):  # a checkpoint must have them
+            venv = VecNormalize.load(str(stats), venv)
+            venv.training = True
+        else:
+            venv = VecNormalize(venv, **cfg.normalize)
+    if start is None:
+        return algo(cfg.policy, venv, seed=cfg.seed, tensorboard_log=str(run / "tb"), verbose=0, device="cpu",
+                    **_hyperparams(cfg))
+    if resume_from is not None:
+        return algo.load(resume_from, env=venv, tensorboard_log=str(run / "tb"), device="cpu")
+    # Fine-tuning: the config's hyperparameters replace the stored ones; the step count starts again from 0.
+    model = algo.load(start, env=venv, tensorboard_log=str(run / "tb"), device="cpu", **_hyperparams(cfg))
+    model.set_random_seed(cfg.seed)
+    return model
 
 
 def _terminate(signum: int, frame: Any) -> None:
@@ -432,7 +459,6 @@ def train(cfg: TrainConfig, run: Path, extra_callbacks: Sequence[Any] = (), resu
     """
     import torch
     from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
-    from stable_baselines3.common.vec_env import VecNormalize
 
     _check_env(cfg)
     # The policies are small MLPs: on a few cores the env workers need the CPU more than matmuls
@@ -442,35 +468,7 @@ def train(cfg: TrainConfig, run: Path, extra_callbacks: Sequence[Any] = (), resu
     (run / "config.yaml").write_text(yaml.safe_dump(cfg.to_dict(), sort_keys=False))
     with open(run / "command.txt", "a") as f:
         f.write(" ".join(sys.argv) + "\n")
-    algo = algo_class(cfg.algo)
-    if resume_from is None and cfg.init_from is None:
-        venv = _make_vec_env(cfg, cfg.seed)
-        if cfg.normalize is not None:
-            venv = VecNormalize(venv, **cfg.normalize)
-        model = algo(cfg.policy, venv, seed=cfg.seed, tensorboard_log=str(run / "tb"), verbose=0, device="cpu",
-                     **_hyperparams(cfg))
-    elif resume_from is None:
-        from .agents import agent_files, agent_names
-
-        assert cfg.init_from is not None
-        start = agent_files(cfg.init_from)["model"] if cfg.init_from in agent_names() else Path(cfg.init_from)
-        if not start.is_file():
-            raise TrainingError(f"init_from: no model file {start}")
-        venv = _make_vec_env(cfg, cfg.seed)
-        if cfg.normalize is not None:
-            stats = vecnormalize_path(start)
-            venv = VecNormalize.load(str(stats), venv) if stats.is_file() else VecNormalize(venv, **cfg.normalize)
-            venv.training = True
-        # The config's hyperparameters replace the stored ones; the step count starts again from 0.
-        model = algo.load(start, env=venv, tensorboard_log=str(run / "tb"), device="cpu", **_hyperparams(cfg))
-        model.set_random_seed(cfg.seed)
-    else:
-        steps = int(re.fullmatch(r"rl_model_(\d+)_steps\.zip", resume_from.name).group(1))  # type: ignore[union-attr]
-        # Fresh env seeds after the checkpoint, so the continued run does not replay the first maps.
-        venv = _make_vec_env(cfg, cfg.seed + steps)
-        if cfg.normalize is not None:
-            venv = VecNormalize.load(str(vecnormalize_path(resume_from)), venv)
-        model = algo.load(resume_from, env=venv, tensorboard_log=str(run / "tb"), device="cpu")
+    model = _start_model(cfg, run, resume_from)
     checkpoints = CheckpointCallback(max(cfg.checkpoint_freq // cfg.n_envs, 1), str(run / "checkpoints"),
                                      save_vecnormalize=True)
     earlier = _training_wall(run)  # of the sessions before a resume
@@ -500,7 +498,7 @@ def train(cfg: TrainConfig, run: Path, extra_callbacks: Sequence[Any] = (), resu
             _save(model, run / "best_model.zip")
     summary = _summary(run, model.num_timesteps, model.num_timesteps - start_steps, wall, interrupted)
     print(summary["line"])
-    _close(venv, interrupted)
+    _close(model.get_env(), interrupted)
     return 130 if interrupted else 0
 
 

@@ -213,12 +213,12 @@ class SparusMSISEnv(gym.Env, EzPickle):
         act = np.clip(act, -1.0, 1.0)
         collided, outside = self._simulate(act)
         self._scan()
-        change = float(np.sum((act - self.prev_action) ** 2))
+        action_change = self._action_change(act)
         self.prev_action = act.astype(np.float32)
         self.clearance = self.world.clearance(CLEARANCE_CAP)
         distance = self._goal_distance()
         success = distance <= self.map.goal.radius and not collided
-        rewards = self._rewards(distance, success, collided or outside, change)
+        rewards = self._rewards(distance, success, collided or outside, action_change)
         self.goal_distance = distance
         terminated = success or collided or outside
         obs = self.observation_type.observe(self._snapshot())
@@ -291,7 +291,12 @@ class SparusMSISEnv(gym.Env, EzPickle):
         x, y, _ = self.world.pose
         return math.hypot(self.map.goal.x - x, self.map.goal.y - y)  # type: ignore[union-attr]
 
-    def _rewards(self, distance: float, success: bool, failed: bool, change: float) -> dict[str, float]:
+    def _action_change(self, act: np.ndarray) -> float:
+        """The action-change reward term; nothing to compute when its weight is 0 (the default)."""
+        weight = self.config.reward.action_change
+        return weight * float(np.sum((act - self.prev_action) ** 2)) if weight else 0.0
+
+    def _rewards(self, distance: float, success: bool, failed: bool, action_change: float) -> dict[str, float]:
         r = self.config.reward
         period = self.config.control_period
         near = max(0.0, 1.0 - self.clearance / r.proximity_distance)
@@ -301,7 +306,7 @@ class SparusMSISEnv(gym.Env, EzPickle):
             "collision": r.collision if failed else 0.0,
             "time": r.time * period,
             "proximity": r.proximity * near * near * period,
-            "action_change": r.action_change * change,
+            "action_change": action_change,
         }
 
     def _snapshot(self) -> Snapshot:
