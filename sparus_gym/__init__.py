@@ -22,6 +22,7 @@ def _register() -> None:
         register(
             id="SparusMSIS-v0",
             entry_point="sparus_gym.envs.sparus_msis:SparusMSISEnv",
+            vector_entry_point="sparus_gym.envs.vector:SparusMSISVectorEnv",
             max_episode_steps=MAX_EPISODE_STEPS,
         )
 

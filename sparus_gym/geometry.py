@@ -1,27 +1,30 @@
-"""Vectorised ray casting against the map's obstacles (circles and convex polygon parts).
+"""The obstacles of a batch of worlds as arrays, and ray casting against them (numba kernels).
 
-The sonar casts a few hundred rays per agent step, so rays are processed as numpy batches: a cheap
-bounding-circle test first keeps the obstacles any ray can touch, then exact entry and exit
-distances are computed for those only.
+Each env of a batch has its own map. Its obstacles are laid out as *elements* — circles first, then
+the convex parts of polygons (concave rocks are unions of convex parts) — in one row of padded
+arrays, so one kernel call casts the rays of every env of the batch. Circles are their own bounding
+circle; a part carries its outward edge normals and offsets for Cyrus–Beck clipping, and its
+vertices for distance queries.
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from .maps import Circle, Map, Polygon
 
-__all__ = ["ObstacleSet", "RayHits"]
+__all__ = ["ObstacleBatch", "ObstacleSet", "RayHits"]
 
 
 @dataclass(frozen=True)
 class RayHits:
     """Every crossing of a ray with an obstacle, sorted by ray, then by entry distance.
 
-    Arrays are flat, one entry per (ray, obstacle) crossing.
+    Arrays are flat, one entry per (ray, obstacle) crossing; ``start[r]:start[r + 1]`` are the
+    crossings of ray ``r``.
     """
 
     ray: np.ndarray  # index of the crossing's ray in the cast batch
@@ -29,158 +32,215 @@ class RayHits:
     t_out: np.ndarray  # distance where it leaves [m]
     cos_incidence: np.ndarray  # cosine between the reversed ray and the surface normal at entry
     height: np.ndarray  # obstacle height above the seabed [m]
+    start: np.ndarray  # (rays + 1,) offsets of each ray's crossings
 
 
 class ObstacleSet:
-    """The obstacles of a map as arrays ready for batched ray casting.
-
-    Each convex part of a polygon is one element; concave rocks are unions of convex parts.
+    """One map's obstacles as element arrays (see the module docstring).
 
     Args:
         world_map: The true map.
-        which: Keep only these obstacles (indices into ``world_map.obstacles``); all if None.
+        hull_radius: Hull radius, to tell which obstacles the keel can touch [m].
     """
 
-    def __init__(self, world_map: Map) -> None:
+    def __init__(self, world_map: Map, hull_radius: float) -> None:
         circles = [o for o in world_map.obstacles if isinstance(o, Circle)]
-        parts = [(np.asarray(p, dtype=float), o.height) for o in world_map.obstacles if isinstance(o, Polygon)
+        parts = [(np.asarray(p, dtype=float), o) for o in world_map.obstacles if isinstance(o, Polygon)
                  for p in o.parts]
-        n_vert = max((len(p) for p, _ in parts), default=3)
-        # Polygons are padded to a common vertex count by repeating their last edge: a duplicate
-        # half-plane changes nothing, and fixed-size arrays keep the maths vectorised.
-        normal = np.zeros((len(parts), n_vert, 2))  # outward unit normals
-        vertex = np.zeros((len(parts), n_vert, 2))  # edge start points
-        centre = np.zeros((len(parts), 2))
-        radius = np.zeros(len(parts))
-        for k, (pts, _) in enumerate(parts):
+        m = len(circles) + len(parts)
+        self.n_vert_max = max((len(p) for p, _ in parts), default=3)
+        v = self.n_vert_max
+        self.kind = np.zeros(m, dtype=np.int64)  # 0 circle, 1 convex part
+        self.bound = np.zeros((m, 3))  # bounding circle x, y, r [m]
+        self.height = np.zeros(m)
+        self.collidable = np.zeros(m, dtype=np.bool_)
+        self.n_vert = np.zeros(m, dtype=np.int64)
+        self.vertex = np.zeros((m, v, 2))  # counter-clockwise vertices of a part
+        self.normal = np.zeros((m, v, 2))  # outward unit normal of the edge from vertex k to k + 1
+        self.offset = np.zeros((m, v))  # normal · vertex: inside a part, normal · x <= offset on every edge
+        for i, c in enumerate(circles):
+            self.bound[i] = c.x, c.y, c.radius
+            self.height[i] = c.height
+            self.collidable[i] = world_map.collidable(c, hull_radius)
+        for j, (pts, polygon) in enumerate(parts):
+            i = len(circles) + j
             edges = np.roll(pts, -1, axis=0) - pts
             normals = np.stack([edges[:, 1], -edges[:, 0]], axis=1)  # outward for CCW vertices
             normals /= np.linalg.norm(normals, axis=1, keepdims=True)
-            pad = n_vert - len(pts)
-            vertex[k] = np.vstack([pts, np.repeat(pts[-1:], pad, axis=0)])
-            normal[k] = np.vstack([normals, np.repeat(normals[-1:], pad, axis=0)])
-            centre[k] = pts.mean(axis=0)
-            radius[k] = np.linalg.norm(pts - centre[k], axis=1).max()
-        self.poly_nx, self.poly_ny = normal[..., 0].copy(), normal[..., 1].copy()  # (parts, V)
-        self.poly_offset = np.einsum("pvk,pvk->pv", normal, vertex)
-        # Obstacles are numbered circles first, then convex parts; a circle is its own bounding circle.
-        self.n_circles = len(circles)
-        self.bound_x = np.array([c.x for c in circles] + centre[:, 0].tolist())
-        self.bound_y = np.array([c.y for c in circles] + centre[:, 1].tolist())
-        self.bound_r = np.array([c.radius for c in circles] + radius.tolist())
-        self.height = np.array([c.height for c in circles] + [h for _, h in parts], dtype=float)
+            n = len(pts)
+            self.kind[i] = 1
+            self.n_vert[i] = n
+            self.vertex[i, :n], self.normal[i, :n] = pts, normals
+            self.offset[i, :n] = np.einsum("vk,vk->v", normals, pts)
+            centre = pts.mean(axis=0)
+            self.bound[i] = centre[0], centre[1], np.linalg.norm(pts - centre, axis=1).max()
+            self.height[i] = polygon.height
+            self.collidable[i] = world_map.collidable(polygon, hull_radius)
 
     def __len__(self) -> int:
-        return len(self.bound_r)
+        return len(self.kind)
 
-    def cast(self, origins: np.ndarray, bearings: np.ndarray, offsets: np.ndarray, max_range: float) -> RayHits | None:
-        """Cast a fan of rays per ping: from ``origins[p]`` along ``bearings[p] + offsets[k]``.
 
-        Args:
-            origins: ``(P, 2)`` ping origins [m].
-            bearings: ``(P,)`` ping directions [rad].
-            offsets: ``(K,)`` sub-ray offsets across the beam [rad].
-            max_range: Length of the rays [m].
+class ObstacleBatch:
+    """The obstacle sets of ``n`` envs in padded rows; ``count[i]`` elements of row ``i`` are real.
 
-        Returns:
-            The crossings of the rays (numbered ``p * K + k``) with the obstacles, or None when no ray
-            hits anything — the common case in open water, kept cheap.
+    Args:
+        n: Number of envs.
+    """
+
+    def __init__(self, n: int) -> None:
+        self.n = n
+        self.count = np.zeros(n, dtype=np.int64)
+        self._allocate(16, 3)
+
+    def _allocate(self, m: int, v: int) -> None:
+        n = self.n
+        old = self.__dict__.copy()
+        self.kind = np.zeros((n, m), dtype=np.int64)
+        self.bound = np.zeros((n, m, 3))
+        self.height = np.zeros((n, m))
+        self.collidable = np.zeros((n, m), dtype=np.bool_)
+        self.n_vert = np.zeros((n, m), dtype=np.int64)
+        self.vertex = np.zeros((n, m, v, 2))
+        self.normal = np.zeros((n, m, v, 2))
+        self.offset = np.zeros((n, m, v))
+        if "kind" in old:  # growing: keep the rows already set
+            m0, v0 = old["vertex"].shape[1:3]
+            for name in ("kind", "bound", "height", "collidable", "n_vert"):
+                getattr(self, name)[:, :m0] = old[name]
+            for name in ("vertex", "normal", "offset"):
+                getattr(self, name)[:, :m0, :v0] = old[name]
+
+    def set(self, row: int, obstacles: ObstacleSet) -> None:
+        """Make row ``row`` hold ``obstacles``."""
+        m, v = len(obstacles), obstacles.n_vert_max
+        cap_m, cap_v = self.vertex.shape[1:3]
+        if m > cap_m or v > cap_v:
+            self._allocate(max(m, cap_m, 2 * cap_m if m > cap_m else 0), max(v, cap_v))
+        self.count[row] = m
+        for name in ("kind", "bound", "height", "collidable", "n_vert"):
+            getattr(self, name)[row, :m] = getattr(obstacles, name)
+        self.vertex[row, :m, :v] = obstacles.vertex
+        self.normal[row, :m, :v] = obstacles.normal
+        self.offset[row, :m, :v] = obstacles.offset
+
+    def cast(self, env: np.ndarray, ox: np.ndarray, oy: np.ndarray, angle: np.ndarray, max_range: float) -> RayHits:
+        """Cast rays ``r`` from ``(ox[r], oy[r])`` along ``angle[r]`` in the world of ``env[r]``.
+
+        Rays must be grouped by env (all rays of an env contiguous). Returns their crossings with
+        the obstacles within ``max_range``.
         """
-        candidates = self._near_fan(origins, bearings, float(np.abs(offsets).max()), max_range)
-        if len(candidates) == 0:
-            return None
-        k = len(offsets)
-        angles = (bearings[:, None] + offsets).ravel()
-        dx, dy = np.cos(angles), np.sin(angles)
-        ox, oy = np.repeat(origins[:, 0], k), np.repeat(origins[:, 1], k)
-        # Per ray, keep the candidates whose bounding circle the ray segment passes within reach of;
-        # exact crossings are then computed for these (ray, obstacle) pairs only.
-        rx, ry = self.bound_x[candidates] - ox[:, None], self.bound_y[candidates] - oy[:, None]
-        along = rx * dx[:, None] + ry * dy[:, None]
-        r = self.bound_r[candidates]
-        touch = (np.abs(rx * dy[:, None] - ry * dx[:, None]) <= r) & (along >= -r) & (along <= max_range + r)
-        ray, which = np.nonzero(touch)
-        if len(ray) == 0:
-            return None
-        obstacle = candidates[which]
-        circle = obstacle < self.n_circles
-        t_in, t_out, cos_inc = np.empty(len(ray)), np.empty(len(ray)), np.empty(len(ray))
-        for mask, cast in ((circle, self._cast_circles), (~circle, self._cast_polygons)):
-            if mask.any():
-                i = ray[mask]
-                t_in[mask], t_out[mask], cos_inc[mask] = cast(ox[i], oy[i], dx[i], dy[i], obstacle[mask])
-        hit = t_in <= max_range
-        ray, obstacle, t_in, t_out, cos_inc = ray[hit], obstacle[hit], t_in[hit], t_out[hit], cos_inc[hit]
-        if len(ray) == 0:
-            return None
-        order = np.lexsort((t_in, ray))
-        return RayHits(
-            ray=ray[order],
-            t_in=t_in[order],
-            t_out=t_out[order],
-            cos_incidence=cos_inc[order],
-            height=self.height[obstacle[order]],
-        )
+        n_rays = len(env)
+        capacity = 8 * n_rays + 64
+        while True:
+            out = _empty_hits(capacity)
+            start = np.zeros(n_rays + 1, dtype=np.int64)
+            found = _cast(env, ox, oy, np.cos(angle), np.sin(angle), max_range, self.count, self.kind, self.bound,
+                          self.n_vert, self.normal, self.offset, self.height, *out, start)
+            if found >= 0:
+                return RayHits(out[0][:found], out[1][:found], out[2][:found], out[3][:found], out[4][:found], start)
+            capacity *= 4  # more crossings than room: rare (dense fields at long range), cast again
 
-    def _near_fan(self, origins: np.ndarray, bearings: np.ndarray, half_width: float, max_range: float) -> np.ndarray:
-        """Obstacles whose bounding circle may meet some ray: one test per obstacle, not per ray.
 
-        The pings of one agent step start within a metre of each other and sweep a narrow wedge, so a
-        wedge from the middle of their origins, widened by their spread and the beam width, keeps very
-        few obstacles. The few scalars are handled in plain Python, cheaper than numpy reductions.
-        """
-        if len(self) == 0:
-            return np.zeros(0, dtype=int)
-        xs, ys, bs = origins[:, 0].tolist(), origins[:, 1].tolist(), bearings.tolist()
-        cx, cy = 0.5 * (min(xs) + max(xs)), 0.5 * (min(ys) + max(ys))
-        spread = max(math.hypot(x - cx, y - cy) for x, y in zip(xs, ys, strict=True)) + 1e-6
-        rel = [math.remainder(b - bs[0], math.tau) for b in bs]
-        lo, hi = min(rel) - half_width, max(rel) + half_width
-        dx, dy = self.bound_x - cx, self.bound_y - cy
-        dist = np.hypot(dx, dy)
-        reach = self.bound_r + spread
-        near = dist <= reach + max_range
-        if hi - lo < math.pi:
-            off = np.abs(np.remainder(np.arctan2(dy, dx) - (bs[0] + 0.5 * (lo + hi) - math.pi), math.tau) - math.pi)
-            near &= off <= 0.5 * (hi - lo) + np.arcsin(np.minimum(reach / dist, 1.0))
-        return np.flatnonzero(near)
+def _empty_hits(capacity: int) -> tuple[np.ndarray, ...]:
+    return (np.empty(capacity, dtype=np.int64), np.empty(capacity), np.empty(capacity), np.empty(capacity),
+            np.empty(capacity))
 
-    def _cast_circles(
-        self, ox: np.ndarray, oy: np.ndarray, dx: np.ndarray, dy: np.ndarray, idx: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Entry, exit and cos(incidence) of rays ``i`` with circles ``idx[i]`` (inf where missed)."""
-        r = self.bound_r[idx]
-        px, py = ox - self.bound_x[idx], oy - self.bound_y[idx]
-        b = px * dx + py * dy
-        disc = b * b - (px * px + py * py - r * r)
-        root = np.sqrt(np.maximum(disc, 0.0))
-        t_out = root - b
-        hit = (disc >= 0) & (t_out >= 0)
-        t_in = np.maximum(-b - root, 0.0)
-        # cos(incidence) = -d·n with n = (p + t d) / r, the outward normal at the entry point.
-        cos_inc = np.minimum(np.maximum(-(b + t_in) / r, 0.0), 1.0)
-        return np.where(hit, t_in, np.inf), np.where(hit, t_out, np.inf), np.where(hit, cos_inc, 0.0)
 
-    def _cast_polygons(
-        self, ox: np.ndarray, oy: np.ndarray, dx: np.ndarray, dy: np.ndarray, idx: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Entry, exit and cos(incidence) of rays ``i`` with convex parts ``idx[i]`` (inf where missed)."""
-        # Cyrus–Beck clipping: inside a convex part, n·(x - a) <= 0 holds for every edge.
-        part = idx - self.n_circles
-        nx, ny = self.poly_nx[part], self.poly_ny[part]  # (n, V)
-        denom = nx * dx[:, None] + ny * dy[:, None]  # n·d
-        num = self.poly_offset[part] - (nx * ox[:, None] + ny * oy[:, None])  # n·a - n·o
-        # A ray parallel to an edge gets a tiny positive n·d: outside that edge (num < 0) it then
-        # "exits" at a large negative t and misses, inside it exits at a large positive t, as it should.
-        denom[denom == 0.0] = 1e-30
-        t = num / denom
-        entering = denom < 0
-        t_enter = np.where(entering, t, -np.inf)
-        k_enter = t_enter.argmax(axis=1)
-        rows = np.arange(len(part))
-        t_in = t_enter[rows, k_enter]
-        t_out = np.where(entering, np.inf, t).min(axis=1)
-        hit = (t_in <= t_out) & (t_out >= 0)
-        # A ray starting inside a part (no entering edge ahead) enters at 0 with no defined facet.
-        cos_inc = np.where(hit & (t_in >= 0), np.minimum(-denom[rows, k_enter], 1.0), 0.0)
-        return np.where(hit, np.maximum(t_in, 0.0), np.inf), np.where(hit, t_out, np.inf), cos_inc
+@njit(cache=True)
+def _cast(env, ox, oy, dx, dy, max_range, count, kind, bound, n_vert, normal, offset, height,
+          out_ray, out_in, out_out, out_cos, out_h, start):  # pragma: no cover - compiled
+    """Crossings of every ray with the obstacles of its env, sorted per ray by entry distance.
+
+    Per env, the axis-aligned box around its rays keeps the few elements any of them can reach; each
+    ray then tests those elements' bounding circles before the exact crossing. Returns the number
+    of crossings, or -1 if the output arrays are too short.
+    """
+    n_rays = env.shape[0]
+    capacity = out_ray.shape[0]
+    candidates = np.empty(count.max() if count.shape[0] else 0, dtype=np.int64)
+    found = 0
+    first = 0
+    while first < n_rays:
+        e = env[first]
+        last = first
+        while last < n_rays and env[last] == e:
+            last += 1
+        # Box around the group's ray segments, then the elements whose bounding circle meets it.
+        x0 = y0 = np.inf
+        x1 = y1 = -np.inf
+        for r in range(first, last):
+            for x, y in ((ox[r], oy[r]), (ox[r] + max_range * dx[r], oy[r] + max_range * dy[r])):
+                x0, x1, y0, y1 = min(x0, x), max(x1, x), min(y0, y), max(y1, y)
+        n_cand = 0
+        for m in range(count[e]):
+            bx, by, br = bound[e, m, 0], bound[e, m, 1], bound[e, m, 2]
+            if bx + br >= x0 and bx - br <= x1 and by + br >= y0 and by - br <= y1:
+                candidates[n_cand] = m
+                n_cand += 1
+        for r in range(first, last):
+            start[r] = found
+            for c in range(n_cand):
+                m = candidates[c]
+                rx, ry = bound[e, m, 0] - ox[r], bound[e, m, 1] - oy[r]
+                along = rx * dx[r] + ry * dy[r]
+                br = bound[e, m, 2]
+                if abs(rx * dy[r] - ry * dx[r]) > br or along < -br or along > max_range + br:
+                    continue
+                if kind[e, m] == 0:
+                    t_in, t_out, cos_inc = _circle(ox[r], oy[r], dx[r], dy[r], bound[e, m, 0], bound[e, m, 1], br)
+                else:
+                    t_in, t_out, cos_inc = _convex(ox[r], oy[r], dx[r], dy[r], n_vert[e, m], normal[e, m], offset[e, m])
+                if t_in > max_range:
+                    continue
+                if found >= capacity:
+                    return -1
+                # Insertion by entry distance; equal distances keep the element order.
+                j = found
+                while j > start[r] and out_in[j - 1] > t_in:
+                    out_ray[j], out_in[j], out_out[j] = out_ray[j - 1], out_in[j - 1], out_out[j - 1]
+                    out_cos[j], out_h[j] = out_cos[j - 1], out_h[j - 1]
+                    j -= 1
+                out_ray[j], out_in[j], out_out[j], out_cos[j], out_h[j] = r, t_in, t_out, cos_inc, height[e, m]
+                found += 1
+        first = last
+    start[n_rays] = found
+    return found
+
+
+@njit(cache=True)
+def _circle(ox, oy, dx, dy, cx, cy, radius):  # pragma: no cover - compiled
+    """Entry, exit and cos(incidence) of a ray with a circle (entry inf where it misses)."""
+    px, py = ox - cx, oy - cy
+    b = px * dx + py * dy
+    disc = b * b - (px * px + py * py - radius * radius)
+    if disc < 0.0:
+        return np.inf, np.inf, 0.0
+    root = np.sqrt(disc)
+    t_out = root - b
+    if t_out < 0.0:
+        return np.inf, np.inf, 0.0
+    t_in = max(-b - root, 0.0)
+    # cos(incidence) = -d·n with n = (p + t d) / r, the outward normal at the entry point.
+    return t_in, t_out, min(max(-(b + t_in) / radius, 0.0), 1.0)
+
+
+@njit(cache=True)
+def _convex(ox, oy, dx, dy, n, normal, offset):  # pragma: no cover - compiled
+    """Entry, exit and cos(incidence) of a ray with a convex part, by Cyrus–Beck clipping."""
+    t_in, t_out, facing = -np.inf, np.inf, 0.0
+    for k in range(n):
+        denom = normal[k, 0] * dx + normal[k, 1] * dy  # n·d
+        num = offset[k] - (normal[k, 0] * ox + normal[k, 1] * oy)  # n·a - n·o
+        if denom < 0.0:  # entering through this edge
+            t = num / denom
+            if t > t_in:
+                t_in, facing = t, -denom
+        elif denom > 0.0:
+            t_out = min(t_out, num / denom)
+        elif num < 0.0:  # parallel to the edge and outside it
+            return np.inf, np.inf, 0.0
+    if t_in > t_out or t_out < 0.0:
+        return np.inf, np.inf, 0.0
+    # A ray starting inside a part (no entering edge ahead) enters at 0 with no defined facet.
+    return max(t_in, 0.0), t_out, min(facing, 1.0) if t_in >= 0.0 else 0.0

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 from .config import MemoryConfig
 
@@ -10,48 +11,67 @@ __all__ = ["DetectionMemory"]
 
 
 class DetectionMemory:
-    """Detections in the navigation (dead-reckoned) frame, forgotten after ``lifetime`` seconds.
+    """Detections of ``n`` envs in their navigation (dead-reckoned) frames, forgotten after
+    ``lifetime`` seconds.
 
     Each detection is placed with the estimated pose of its own ping (motion compensation), so a
-    sweep taken while the vehicle moves still lines up — up to the navigation drift. A ring buffer of
-    ``capacity`` entries: when full, the oldest detections are overwritten first.
+    sweep taken while the vehicle moves still lines up — up to the navigation drift. Each env has a
+    ring buffer of ``capacity`` entries: when full, the oldest detections are overwritten first.
 
     Args:
         config: Lifetime and capacity.
+        n: Number of envs.
     """
 
-    def __init__(self, config: MemoryConfig) -> None:
+    def __init__(self, config: MemoryConfig, n: int = 1) -> None:
         self.lifetime = config.lifetime
         self.capacity = config.capacity
-        self._xy = np.zeros((config.capacity, 2))
-        self._origin = np.zeros((config.capacity, 2))
-        self._time = np.full(config.capacity, -np.inf)
-        self._intensity = np.zeros(config.capacity, dtype=np.uint8)
-        self._next = 0
-        self._stored = 0
+        self.xy = np.zeros((n, config.capacity, 2))  # navigation-frame position [m]
+        self.origin = np.zeros((n, config.capacity, 2))  # where the sonar saw it from [m]
+        self.time = np.full((n, config.capacity), -np.inf)  # ping time [s]
+        self.intensity = np.zeros((n, config.capacity), dtype=np.uint8)
+        self.next = np.zeros(n, dtype=np.int64)  # slot the next detection goes to
 
-    def add(self, xy: np.ndarray, origin: np.ndarray, time: np.ndarray, intensity: np.ndarray) -> None:
+    def reset(self, row: int) -> None:
+        """Forget everything env ``row`` saw."""
+        self.time[row] = -np.inf
+        self.next[row] = 0
+
+    def add(
+        self,
+        xy: np.ndarray,
+        origin: np.ndarray,
+        time: np.ndarray,
+        intensity: np.ndarray,
+        env: np.ndarray | None = None,
+    ) -> None:
         """Store new detections: navigation-frame positions and the sonar positions they were seen
-        from [m], ping times [s], intensities."""
-        n = len(time)
-        if n == 0:
-            return
-        if n > self.capacity:
-            keep = slice(n - self.capacity, n)
-            xy, origin, time, intensity, n = xy[keep], origin[keep], time[keep], intensity[keep], self.capacity
-        slots = (self._next + np.arange(n)) % self.capacity
-        self._xy[slots], self._origin[slots] = xy, origin
-        self._time[slots], self._intensity[slots] = time, intensity
-        self._next = (self._next + n) % self.capacity
-        self._stored = min(self._stored + n, self.capacity)
+        from [m], ping times [s], intensities, and the env of each (all env 0 if None)."""
+        if env is None:
+            env = np.zeros(len(time), dtype=np.int64)
+        _add(env, xy, origin, time, intensity, self.xy, self.origin, self.time, self.intensity, self.next)
 
-    def recent(self, now: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Positions, times and intensities of the detections younger than the lifetime at ``now``."""
-        if self._stored == 0:
-            return self._xy[:0], self._time[:0], self._intensity[:0]
-        keep = self._time > now - self.lifetime
-        return self._xy[keep], self._time[keep], self._intensity[keep]
+    def _live(self, now: float, row: int) -> np.ndarray:
+        return self.time[row] > now - self.lifetime
 
-    def origins(self, now: float) -> np.ndarray:
+    def recent(self, now: float, row: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Positions, times and intensities of env ``row``'s detections younger than the lifetime at
+        ``now``, in slot order."""
+        keep = self._live(now, row)
+        return self.xy[row, keep], self.time[row, keep], self.intensity[row, keep]
+
+    def origins(self, now: float, row: int = 0) -> np.ndarray:
         """Where the sonar was when it saw each of :meth:`recent`'s detections, in the same order."""
-        return self._origin[self._time > now - self.lifetime] if self._stored else self._origin[:0]
+        return self.origin[row, self._live(now, row)]
+
+
+@njit(cache=True)
+def _add(env, xy, origin, time, intensity, m_xy, m_origin, m_time, m_intensity, m_next):  # pragma: no cover
+    capacity = m_time.shape[1]
+    for j in range(env.shape[0]):
+        e = env[j]
+        slot = m_next[e]
+        m_xy[e, slot, 0], m_xy[e, slot, 1] = xy[j, 0], xy[j, 1]
+        m_origin[e, slot, 0], m_origin[e, slot, 1] = origin[j, 0], origin[j, 1]
+        m_time[e, slot], m_intensity[e, slot] = time[j], intensity[j]
+        m_next[e] = (slot + 1) % capacity

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba import njit
 
 from .config import NavigationConfig
 
@@ -12,7 +13,7 @@ __all__ = ["DeadReckoning"]
 
 
 class DeadReckoning:
-    """Pose estimate that drifts like a DVL + AHRS navigator.
+    """Pose estimates of ``n`` vehicles that drift like a DVL + AHRS navigator.
 
     Each episode draws a heading bias ``δψ`` and a DVL scale error ``s``, both ``N(0, drift/√2)``, so
     the expected position error after a distance ``d`` is ``d·sqrt(sin²δψ + s²) ≈ drift·d``; the DVL
@@ -20,52 +21,73 @@ class DeadReckoning:
 
     Args:
         config: Drift parameters.
-        pose: Initial true pose ``(x, y, yaw)``; navigation starts from a known fix.
-        rng: Random generator (the env's ``np_random``).
+        n: Number of vehicles.
     """
 
-    def __init__(self, config: NavigationConfig, pose: tuple[float, float, float], rng: np.random.Generator) -> None:
-        sigma = config.drift / math.sqrt(2.0)
-        self.heading_bias = float(rng.normal(0.0, sigma)) if sigma > 0 else 0.0
-        self.scale = 1.0 + (float(rng.normal(0.0, sigma)) if sigma > 0 else 0.0)
+    def __init__(self, config: NavigationConfig, n: int = 1) -> None:
+        self.sigma = config.drift / math.sqrt(2.0)
         self.noise = config.velocity_noise
-        self.x, self.y = pose[0], pose[1]
-        self.yaw = pose[2] + self.heading_bias
-        self.u = self.v = self.r = 0.0  # measured body velocity over ground and yaw rate
+        self.heading_bias = np.zeros(n)
+        self.scale = np.ones(n)
+        self.x, self.y, self.yaw = np.zeros(n), np.zeros(n), np.zeros(n)
+        self.u, self.v, self.r = np.zeros(n), np.zeros(n), np.zeros(n)  # measured body velocity over ground, yaw rate
 
-    @property
-    def pose(self) -> tuple[float, float, float]:
-        """Estimated pose ``(x, y, yaw)``."""
-        return self.x, self.y, self.yaw
+    def reset(self, row: int, pose: tuple[float, float, float], rng: np.random.Generator) -> None:
+        """Start vehicle ``row`` from a known fix ``pose`` (its true pose), with new drift errors."""
+        self.heading_bias[row] = rng.normal(0.0, self.sigma) if self.sigma > 0 else 0.0
+        self.scale[row] = 1.0 + (rng.normal(0.0, self.sigma) if self.sigma > 0 else 0.0)
+        self.x[row], self.y[row] = pose[0], pose[1]
+        self.yaw[row] = pose[2] + self.heading_bias[row]
+        self.u[row] = self.v[row] = self.r[row] = 0.0
+
+    def pose(self, row: int) -> tuple[float, float, float]:
+        """Estimated pose ``(x, y, yaw)`` of vehicle ``row``."""
+        return float(self.x[row]), float(self.y[row]), float(self.yaw[row])
 
     def update(
         self,
         dt: float,
-        yaw_start: float,
-        yaw_end: float,
-        u_ground: float,
-        v_ground: float,
-        r: float,
-        n_u: float,
-        n_v: float,
+        yaw_start: np.ndarray,
+        yaw_end: np.ndarray,
+        vx: np.ndarray,
+        vy: np.ndarray,
+        r: np.ndarray,
+        n_u: np.ndarray,
+        n_v: np.ndarray,
+        active: np.ndarray | None = None,
     ) -> None:
-        """Integrate one step of DVL and AHRS readings.
+        """Integrate one step of DVL and AHRS readings of the ``active`` vehicles.
 
         Args:
             dt: Time step [s].
-            yaw_start: True heading during the step, in whose frame the DVL velocity is given [rad].
+            yaw_start: True heading during the step, in whose frame the DVL measures [rad].
             yaw_end: True heading at the end of the step [rad].
-            u_ground: True surge velocity over ground in the ``yaw_start`` frame [m/s].
-            v_ground: True sway velocity over ground [m/s].
+            vx: True world-frame velocity over ground, x [m/s].
+            vy: True world-frame velocity over ground, y [m/s].
             r: True yaw rate [rad/s].
-            n_u: Standard-normal draw for the DVL surge noise (drawn in batches by the caller).
-            n_v: Standard-normal draw for the DVL sway noise.
+            n_u: Standard-normal draws for the DVL surge noise (drawn by the caller, per env).
+            n_v: Standard-normal draws for the DVL sway noise.
+            active: Which vehicles moved (all if None).
         """
-        u_ground += self.noise * n_u
-        v_ground += self.noise * n_v
-        self.u, self.v, self.r = self.scale * u_ground, self.scale * v_ground, r
-        heading = yaw_start + self.heading_bias
+        if active is None:
+            active = np.ones(len(self.x), dtype=np.bool_)
+        _update(dt, yaw_start, yaw_end, vx, vy, r, n_u, n_v, active, self.noise, self.heading_bias, self.scale,
+                self.x, self.y, self.yaw, self.u, self.v, self.r)
+
+
+@njit(cache=True)
+def _update(dt, yaw_start, yaw_end, vx, vy, r, n_u, n_v, active, noise, bias, scale, x, y, yaw, u, v,
+            r_meas):  # pragma: no cover - compiled
+    for i in range(x.shape[0]):
+        if not active[i]:
+            continue
+        # The DVL sees the velocity over ground in the body frame of the step.
+        c, s = math.cos(yaw_start[i]), math.sin(yaw_start[i])
+        u_ground = c * vx[i] + s * vy[i] + noise * n_u[i]
+        v_ground = c * vy[i] - s * vx[i] + noise * n_v[i]
+        u[i], v[i], r_meas[i] = scale[i] * u_ground, scale[i] * v_ground, r[i]
+        heading = yaw_start[i] + bias[i]
         c, s = math.cos(heading), math.sin(heading)
-        self.x += (c * self.u - s * self.v) * dt
-        self.y += (s * self.u + c * self.v) * dt
-        self.yaw = yaw_end + self.heading_bias
+        x[i] += (c * u[i] - s * v[i]) * dt
+        y[i] += (s * u[i] + c * v[i]) * dt
+        yaw[i] = yaw_end[i] + bias[i]

@@ -1,8 +1,9 @@
-"""Observation types, selected by ``obs_mode``; each has ``space()`` and ``observe(state)``.
+"""Observation types, selected by ``obs_mode``; each has ``space()`` and ``observe(snapshot)``.
 
 Everything here comes from what the vehicle itself knows: the navigation estimate, the sonar and
 the detector. Nothing reads the true map, so a scripted baseline that uses an observation sees
-exactly what a learned policy may see.
+exactly what a learned policy may see. ``observe`` works on a batch: every array it returns has a
+leading env axis; ``space()`` is the space of one env's observation.
 """
 
 from __future__ import annotations
@@ -13,11 +14,15 @@ from typing import Any, Protocol
 
 import numpy as np
 from gymnasium import spaces
+from numba import njit
 
 from .config import EnvConfig
+from .memory import DetectionMemory
 from .sonar import Pings
 
 __all__ = [
+    "BEAM_FIELDS",
+    "DETECTION_FIELDS",
     "NAV_FIELDS",
     "DictObservation",
     "ImageObservation",
@@ -49,70 +54,56 @@ DETECTION_FIELDS = ("x", "y", "age", "intensity")
 
 @dataclass(slots=True)
 class Snapshot:
-    """What the vehicle knows after a step, in its navigation frame."""
+    """What the vehicles of a batch know after a step, each in its navigation frame; rows are envs."""
 
-    pose_est: tuple[float, float, float]  # x, y [m], yaw [rad]
-    velocity_est: tuple[float, float, float]  # DVL u, v [m/s], gyro r [rad/s]
-    goal: tuple[float, float, float]  # goal x, y, radius [m] (known mission target)
-    head_angle: float  # sonar head angle relative to the bow [rad]
-    prev_action: np.ndarray  # (2,) last clipped action
-    time: float  # [s]
-    image: np.ndarray  # (head positions, bins) uint8, latest beam at each head position
-    detections: tuple[np.ndarray, np.ndarray, np.ndarray]  # remembered xy (n, 2), ping time, intensity
-    pings: Pings | None  # the pings of the last step and their detections
+    pose_est: np.ndarray  # (N, 3) x, y [m], yaw [rad]
+    velocity_est: np.ndarray  # (N, 3) DVL u, v [m/s], gyro r [rad/s]
+    goal: np.ndarray  # (N, 3) goal x, y, radius [m] (known mission target)
+    head_angle: np.ndarray  # (N,) sonar head angle relative to the bow [rad]
+    prev_action: np.ndarray  # (N, 2) last clipped action
+    time: np.ndarray  # (N,) [s]
+    image: np.ndarray  # (N, head positions, bins) uint8, latest beam at each head position
+    memory: DetectionMemory  # remembered detections
+    pings: Pings | None  # the pings of the last step (all envs) and their detections
 
 
 class Observation(Protocol):
     """An observation type."""
 
     def space(self) -> spaces.Space:
-        """The observation space."""
+        """The observation space of one env."""
         ...
 
     def observe(self, snap: Snapshot) -> Any:
-        """The observation of ``snap``."""
+        """The observations of the batch ``snap``, with a leading env axis."""
         ...
 
 
 class _Nav:
     def __init__(self, config: EnvConfig) -> None:
-        self.goal_scale = config.observation.goal_scale
-        self.max_surge = config.vehicle.max_surge
-        self.max_yaw_rate = config.vehicle.max_yaw_rate
+        self.scales = np.array([config.observation.goal_scale, config.vehicle.max_surge, config.vehicle.max_yaw_rate])
 
     def space(self) -> spaces.Box:
         return spaces.Box(-1.0, 1.0, (len(NAV_FIELDS),), np.float32)
 
     def observe(self, snap: Snapshot) -> np.ndarray:
-        x, y, yaw = snap.pose_est
-        gx, gy, _ = snap.goal
-        dx, dy = gx - x, gy - y
-        bearing = math.atan2(dy, dx) - yaw
-        u, v, r = snap.velocity_est
-        out = np.array(
-            [
-                math.hypot(dx, dy) / self.goal_scale,
-                math.sin(bearing),
-                math.cos(bearing),
-                u / self.max_surge,
-                v / self.max_surge,
-                r / self.max_yaw_rate,
-                math.sin(snap.head_angle),
-                math.cos(snap.head_angle),
-                snap.prev_action[0],
-                snap.prev_action[1],
-            ],
-            dtype=np.float32,
-        )
-        return np.clip(out, -1.0, 1.0)
+        out = np.empty((len(snap.time), len(NAV_FIELDS)), dtype=np.float32)
+        _nav(snap.pose_est, snap.goal, snap.velocity_est, snap.head_angle, snap.prev_action, self.scales, out)
+        return out
 
 
-def _relative(snap: Snapshot) -> np.ndarray:
-    """Remembered detections in the body frame of the estimated pose (x forward, y to port)."""
-    x, y, yaw = snap.pose_est
-    d = snap.detections[0] - (x, y)
-    c, s = math.cos(yaw), math.sin(yaw)
-    return np.stack([c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1]], axis=1)
+@njit(cache=True)
+def _nav(pose, goal, velocity, head_angle, prev_action, scales, out):  # pragma: no cover - compiled
+    for i in range(out.shape[0]):
+        dx, dy = goal[i, 0] - pose[i, 0], goal[i, 1] - pose[i, 1]
+        bearing = math.atan2(dy, dx) - pose[i, 2]
+        out[i, 0] = math.hypot(dx, dy) / scales[0]
+        out[i, 1], out[i, 2] = math.sin(bearing), math.cos(bearing)
+        out[i, 3], out[i, 4] = velocity[i, 0] / scales[1], velocity[i, 1] / scales[1]
+        out[i, 5] = velocity[i, 2] / scales[2]
+        out[i, 6], out[i, 7] = math.sin(head_angle[i]), math.cos(head_angle[i])
+        out[i, 8], out[i, 9] = prev_action[i, 0], prev_action[i, 1]
+    np.clip(out, -1.0, 1.0, out)
 
 
 class SectorsObservation:
@@ -131,19 +122,28 @@ class SectorsObservation:
         return spaces.Box(-1.0, 1.0, (self.n + len(NAV_FIELDS),), np.float32)
 
     def sectors(self, snap: Snapshot) -> np.ndarray:
-        out = np.ones(self.n, dtype=np.float32)
-        xy = snap.detections[0]
-        if len(xy):
-            x, y, yaw = snap.pose_est
-            dx, dy = xy[:, 0] - x, xy[:, 1] - y
-            # Sector of the bearing relative to the heading, sector 0 centred dead ahead.
-            width = 2 * math.pi / self.n
-            index = np.floor((np.arctan2(dy, dx) - (yaw - width / 2)) / width).astype(int) % self.n
-            np.minimum.at(out, index, np.minimum(np.hypot(dx, dy) / self.range, 1.0))
+        out = np.ones((len(snap.time), self.n), dtype=np.float32)
+        m = snap.memory
+        _sectors(m.xy, m.time, snap.time - m.lifetime, snap.pose_est, self.range, out)
         return out
 
     def observe(self, snap: Snapshot) -> np.ndarray:
-        return np.concatenate([self.sectors(snap), self.nav.observe(snap)])
+        return np.concatenate([self.sectors(snap), self.nav.observe(snap)], axis=1)
+
+
+@njit(cache=True)
+def _sectors(xy, time, oldest, pose, max_range, out):  # pragma: no cover - compiled
+    n = out.shape[1]
+    width = 2 * math.pi / n
+    for i in range(out.shape[0]):
+        x, y, yaw = pose[i, 0], pose[i, 1], pose[i, 2]
+        for j in range(time.shape[1]):
+            if time[i, j] <= oldest[i]:
+                continue
+            dx, dy = xy[i, j, 0] - x, xy[i, j, 1] - y
+            # Sector of the bearing relative to the heading, sector 0 centred dead ahead.
+            k = int(math.floor((math.atan2(dy, dx) - (yaw - width / 2)) / width)) % n
+            out[i, k] = min(out[i, k], min(math.hypot(dx, dy) / max_range, 1.0))
 
 
 class ImageObservation:
@@ -154,12 +154,10 @@ class ImageObservation:
         self.nav = _Nav(config)
 
     def space(self) -> spaces.Dict:
-        return spaces.Dict(
-            {"image": spaces.Box(0, 255, self.shape, np.uint8), "nav": self.nav.space()}
-        )
+        return spaces.Dict({"image": spaces.Box(0, 255, self.shape, np.uint8), "nav": self.nav.space()})
 
     def observe(self, snap: Snapshot) -> dict[str, np.ndarray]:
-        return {"image": snap.image[None].copy(), "nav": self.nav.observe(snap)}
+        return {"image": snap.image[:, None].copy(), "nav": self.nav.observe(snap)}
 
 
 class DictObservation:
@@ -194,45 +192,58 @@ class DictObservation:
         )
 
     def observe(self, snap: Snapshot) -> dict[str, np.ndarray]:
-        det = np.zeros((self.max_det, len(DETECTION_FIELDS)), dtype=np.float32)
-        _, times, intensity = snap.detections
-        n = min(len(times), self.max_det)
-        if n:
-            rel = _relative(snap)
-            # The nearest detections matter most when the list must be cut.
-            keep = np.argsort(np.hypot(rel[:, 0], rel[:, 1]), kind="stable")[:n]
-            det[:n, :2] = rel[keep]
-            det[:n, 2] = snap.time - times[keep]
-            det[:n, 3] = intensity[keep] / 255.0
-        x, y, yaw = snap.pose_est
+        n = len(snap.time)
+        det = np.zeros((n, self.max_det, len(DETECTION_FIELDS)), dtype=np.float32)
+        count = np.zeros((n, 1), dtype=np.float32)
+        for i in range(n):
+            xy, times, intensity = snap.memory.recent(float(snap.time[i]), i)
+            k = min(len(times), self.max_det)
+            count[i] = k
+            if k:
+                rel = _relative(xy, snap.pose_est[i])
+                # The nearest detections matter most when the list must be cut.
+                keep = np.argsort(np.hypot(rel[:, 0], rel[:, 1]), kind="stable")[:k]
+                det[i, :k, :2] = rel[keep]
+                det[i, :k, 2] = snap.time[i] - times[keep]
+                det[i, :k, 3] = intensity[keep] / 255.0
+        pose = snap.pose_est.astype(np.float32)
+        pose[:, 2] = [math.remainder(yaw, 2 * math.pi) for yaw in snap.pose_est[:, 2].tolist()]
         return {
             "sectors": self.sectors.sectors(snap),
             "nav": self.sectors.nav.observe(snap),
-            "image": snap.image[None].copy(),
+            "image": snap.image[:, None].copy(),
             "detections": det,
-            "detections_count": np.array([n], dtype=np.float32),
-            "beams": self._beams(snap.pings),
-            "pose": np.array([x, y, math.remainder(yaw, 2 * math.pi)], dtype=np.float32),
-            "goal": np.array(snap.goal, dtype=np.float32),
+            "detections_count": count,
+            "beams": self._beams(snap.pings, n),
+            "pose": pose,
+            "goal": snap.goal.astype(np.float32),
         }
 
-
-    def _beams(self, pings: Pings | None) -> np.ndarray:
-        """The last step's pings in the navigation frame: sonar x, y, bearing, free range, valid."""
-        out = np.zeros((self.max_beams, len(BEAM_FIELDS)), dtype=np.float32)
-        if pings is None:
+    def _beams(self, pings: Pings | None, n: int) -> np.ndarray:
+        """Each env's pings of the last step in its navigation frame: sonar x, y, bearing, free range, valid."""
+        out = np.zeros((n, self.max_beams, len(BEAM_FIELDS)), dtype=np.float32)
+        if pings is None or len(pings) == 0:
             return out
-        m = min(len(pings.time), self.max_beams)
-        pose = pings.pose_est[:m]
-        out[:m, 0] = pose[:, 0] + self.mount * np.cos(pose[:, 2])
-        out[:m, 1] = pose[:, 1] + self.mount * np.sin(pose[:, 2])
-        out[:m, 2] = pose[:, 2] + pings.angle[:m]
         # Free up to the nearest detection of the beam, else out to the full range.
         free = np.full(len(pings.time), self.range)
         np.minimum.at(free, pings.beam, (pings.bin + 0.5) * self.bin_length)
-        out[:m, 3] = free[:m]
-        out[:m, 4] = 1.0
+        first = np.searchsorted(pings.env, np.arange(n))
+        slot = np.arange(len(pings.env)) - first[pings.env]
+        keep = slot < self.max_beams
+        env, slot, pose = pings.env[keep], slot[keep], pings.pose_est[keep]
+        out[env, slot, 0] = pose[:, 0] + self.mount * np.cos(pose[:, 2])
+        out[env, slot, 1] = pose[:, 1] + self.mount * np.sin(pose[:, 2])
+        out[env, slot, 2] = pose[:, 2] + pings.angle[keep]
+        out[env, slot, 3] = free[keep]
+        out[env, slot, 4] = 1.0
         return out
+
+
+def _relative(xy: np.ndarray, pose: np.ndarray) -> np.ndarray:
+    """Points ``xy`` in the body frame of ``pose`` (x forward, y to port)."""
+    d = xy - pose[:2]
+    c, s = math.cos(pose[2]), math.sin(pose[2])
+    return np.stack([c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1]], axis=1)
 
 
 def make_observation(config: EnvConfig, max_beams: int) -> Observation:

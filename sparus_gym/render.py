@@ -21,7 +21,7 @@ from .config import EnvConfig, SonarConfig
 from .maps import Circle, Map
 
 if TYPE_CHECKING:
-    from .envs.sparus_msis import SparusMSISEnv
+    from .simulation import RenderState
     from .sonar import Pings
 
 __all__ = ["COLOURS", "SIZE", "Renderer"]
@@ -193,35 +193,33 @@ class Renderer:
         self.outlines = self._outline_layer(world_map)
 
     # -- the picture ---------------------------------------------------------------------------
-    def draw(self, env: SparusMSISEnv) -> np.ndarray | None:
-        """Draw the env's current state.
+    def draw(self, state: RenderState) -> np.ndarray | None:
+        """Draw one env's current state.
 
         Returns:
             The picture as an ``(H, W, 3)`` uint8 array, or None in human mode (shown in the window).
         """
         pygame = self.pygame
-        world_map = env.map
-        if world_map is None:
-            raise RuntimeError("call reset() before render()")
+        world_map = state.map
         if world_map is not self.map:
             self._set_map(world_map)
         canvas = self.canvas
         canvas.blit(self.background, (0, 0))
         canvas.set_clip(pygame.Rect(0, 0, *_VIEW))
-        x, y, yaw = env.world.pose
+        x, y, yaw = state.pose
         mount = self.config.vehicle.sonar_mount
         sonar = self._pixels((x + mount * math.cos(yaw), y + mount * math.sin(yaw)))
-        self._blit_fan(self.fan, env.image, yaw, sonar)
+        self._blit_fan(self.fan, state.image, yaw, sonar)
         canvas.blit(self.outlines, (0, 0))
-        if len(env.trail) > 1:
-            pygame.draw.lines(canvas, COLOURS["trail"], False, self._pixels(env.trail).tolist(), 2)
-        if env.last_pings is not None:
-            self._draw_beam(env.last_pings)
-        self._draw_detections(env.memory.recent(env.time)[0], COLOURS["detection"], 2)
-        self._draw_detections(env.last_detections, COLOURS["detection_new"], 3)
+        if len(state.trail) > 1:
+            pygame.draw.lines(canvas, COLOURS["trail"], False, self._pixels(state.trail).tolist(), 2)
+        if state.pings is not None:
+            self._draw_beam(state.pings)
+        self._draw_detections(state.detections, COLOURS["detection"], 2)
+        self._draw_detections(state.new_detections, COLOURS["detection_new"], 3)
         self._draw_vehicle(x, y, yaw)
         canvas.set_clip(None)
-        self._draw_panel(env, world_map)
+        self._draw_panel(state)
         if not self.human:
             return np.transpose(pygame.surfarray.pixels3d(canvas), (1, 0, 2)).copy()
         if self.window is None:
@@ -299,25 +297,15 @@ class Renderer:
         bow = centre + half_l * np.array([c, -s])
         pygame.draw.line(self.canvas, COLOURS["heading"], bow.tolist(), (bow + 22 * np.array([c, -s])).tolist(), 2)
 
-    @staticmethod
-    def _status(env: SparusMSISEnv, world_map: Map) -> str:
-        x, y, _ = env.world.pose
-        width, height = world_map.size
-        if env.world.collided:
-            return "collision"
-        if not (0 <= x <= width and 0 <= y <= height):
-            return "out of bounds"
-        return "goal reached" if env.goal_distance <= world_map.goal.radius else "under way"
-
-    def _draw_panel(self, env: SparusMSISEnv, world_map: Map) -> None:
+    def _draw_panel(self, state: RenderState) -> None:
         pygame = self.pygame
         canvas, font = self.canvas, self.fonts[20]
         lines = [
-            ("time", f"{env.time:6.1f} s"),
-            ("goal distance", f"{env.goal_distance:6.1f} m"),
-            ("clearance", f"{env.clearance:6.1f} m"),
-            ("current", f"{env.current.speed:6.2f} m/s"),
-            ("status", self._status(env, world_map)),
+            ("time", f"{state.time:6.1f} s"),
+            ("goal distance", f"{state.goal_distance:6.1f} m"),
+            ("clearance", f"{state.clearance:6.1f} m"),
+            ("current", f"{state.current_speed:6.2f} m/s"),
+            ("status", state.status),
         ]
         left, right = _VIEW[0] + 20, SIZE[0] - 20
         for i, (label, value) in enumerate(lines):
@@ -326,14 +314,14 @@ class Renderer:
             text = font.render(value, True, _STATUS_COLOURS.get(value, COLOURS["text"]))
             canvas.blit(text, (right - 30 - text.get_width(), row))
         # The current's direction as an arrow after its speed.
-        direction = env.current.direction
+        direction = state.current_direction
         tip = np.array([right - 12 + 9 * math.cos(direction), 80 + 22 * 3 + 7 - 9 * math.sin(direction)])
         tail = 2 * np.array([right - 12, 80 + 22 * 3 + 7]) - tip
         pygame.draw.line(canvas, COLOURS["text"], tail.tolist(), tip.tolist(), 2)
         pygame.draw.circle(canvas, COLOURS["text"], tip.tolist(), 3)
-        self._blit_fan(self.inset, env.image, math.pi / 2, self.inset_centre)
-        if env.last_pings is not None:
-            angle = math.pi / 2 + float(env.last_pings.angle[-1])
+        self._blit_fan(self.inset, state.image, math.pi / 2, self.inset_centre)
+        if state.pings is not None:
+            angle = math.pi / 2 + float(state.pings.angle[-1])
             beam_end = (
                 self.inset_centre[0] + _INSET_RADIUS * math.cos(angle),
                 self.inset_centre[1] - _INSET_RADIUS * math.sin(angle),

@@ -18,6 +18,8 @@ Two intensity models turn the ensonified surfaces into 8-bit bins:
 * ``physical`` — Lambert backscatter ``μ cos²θ`` per unit area (``μ cos θ`` per unit solid angle),
   a two-way Gaussian beam pattern, spreading and absorption loss, speckle, an additive noise floor,
   then time-varied gain and the device's dB-to-byte mapping.
+
+Everything works on a batch of envs: pings are a flat list, each with the env it belongs to.
 """
 
 from __future__ import annotations
@@ -26,9 +28,10 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from .config import SonarConfig
-from .geometry import ObstacleSet, RayHits
+from .geometry import ObstacleBatch, RayHits
 
 __all__ = ["Pings", "Sonar", "SonarHead"]
 
@@ -36,50 +39,74 @@ _FOUR_LN2 = 4.0 * math.log(2.0)
 
 
 class SonarHead:
-    """Schedule of pings: when each happens and where the head points, on the sonar's own clock.
+    """Schedule of pings of ``n`` sonars: when each happens and where the head points, on the
+    sonar's own clock.
 
     Pings are numbered from the episode start; ping ``k`` happens at ``k * ping_period``. In ``sector``
-    mode the head ping-pongs between the limits; in ``continuous`` mode it wraps.
+    mode the head ping-pongs between the limits; in ``continuous`` mode it wraps. Each env starts its
+    episode at its own position of the sweep cycle.
 
     Args:
         config: Sonar configuration.
-        start_index: Position of ping 0 within one sweep cycle (see :attr:`cycle`).
-        max_batch: Most pings one :meth:`take` may return.
+        n: Number of envs.
     """
 
-    def __init__(self, config: SonarConfig, start_index: int = 0, max_batch: int = 64) -> None:
+    def __init__(self, config: SonarConfig, n: int = 1) -> None:
         self.angles = np.array(config.head_angles)
         self.period = config.ping_period
-        n = len(self.angles)
-        self.cycle = n if config.scan == "continuous" or n == 1 else 2 * (n - 1)
-        self.start_index = start_index % self.cycle
-        self.next_ping = 0
+        m = len(self.angles)
+        self.cycle = m if config.scan == "continuous" or m == 1 else 2 * (m - 1)
         position = np.arange(self.cycle)
-        one_cycle = position if config.scan == "continuous" else np.where(position < n, position, self.cycle - position)
-        # Head positions of consecutive pings are slices of the cycle repeated past any batch length.
-        self._sequence = np.tile(one_cycle, 2 + max_batch // self.cycle)
-        self._batch = len(self._sequence) - self.cycle
+        #: Head position index of each ping of one sweep cycle.
+        self.sequence = position if config.scan == "continuous" else np.where(position < m, position, self.cycle - position)
+        self.start_index = np.zeros(n, dtype=np.int64)
+        self.next_ping = np.zeros(n, dtype=np.int64)
 
-    def index(self, k: int) -> int:
-        """Head position index of ping ``k``."""
-        return int(self._sequence[(k + self.start_index) % self.cycle])
+    def reset(self, row: int, start_index: int) -> None:
+        """Start env ``row``'s episode with ping 0 at position ``start_index`` of the cycle."""
+        self.start_index[row] = start_index % self.cycle
+        self.next_ping[row] = 0
 
-    def take(self, until: float) -> tuple[np.ndarray, np.ndarray]:
-        """Pings due up to time ``until`` [s] not yet taken: their times and head position indices."""
-        first = self.next_ping
-        last = max(math.floor(until / self.period + 1e-9), first - 1)
-        count = last - first + 1
-        if count > self._batch:
-            raise ValueError(f"{count} pings in one step; at most {self._batch} are supported")
-        self.next_ping = last + 1
-        at = (first + self.start_index) % self.cycle
-        return np.arange(first, last + 1) * self.period, self._sequence[at : at + count]
+    def index(self, k: np.ndarray | int, row: np.ndarray | int = 0) -> np.ndarray | int:
+        """Head position index of ping ``k`` of env ``row``."""
+        return self.sequence[(k + self.start_index[row]) % self.cycle]
+
+    def take(self, until: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Pings due up to each env's time ``until`` [s] not yet taken.
+
+        Returns:
+            For each ping its env, time [s] and head position index (grouped by env, in time
+            order), and the number of pings of each env.
+        """
+        return _schedule(self.next_ping, self.start_index, np.asarray(until, dtype=np.float64), self.period,
+                         self.sequence)
+
+
+@njit(cache=True)
+def _schedule(next_ping, start_index, until, period, sequence):  # pragma: no cover - compiled
+    n = next_ping.shape[0]
+    cycle = sequence.shape[0]
+    count = np.zeros(n, dtype=np.int64)
+    for e in range(n):
+        count[e] = max(math.floor(until[e] / period + 1e-9) - next_ping[e] + 1, 0)
+    total = count.sum()
+    env = np.empty(total, dtype=np.int64)
+    time = np.empty(total)
+    head = np.empty(total, dtype=np.int64)
+    j = 0
+    for e in range(n):
+        for k in range(next_ping[e], next_ping[e] + count[e]):
+            env[j], time[j], head[j] = e, k * period, sequence[(k + start_index[e]) % cycle]
+            j += 1
+        next_ping[e] += count[e]
+    return env, time, head, count
 
 
 @dataclass(slots=True)
 class Pings:
     """One batch of pings (beams) and their detections. Arrays have a leading axis of length ``P``."""
 
+    env: np.ndarray  # env index of each ping
     time: np.ndarray  # [s]
     head: np.ndarray  # head position index into ``SonarHead.angles``
     angle: np.ndarray  # head angle relative to the bow [rad]
@@ -92,20 +119,26 @@ class Pings:
     def __len__(self) -> int:
         return len(self.time)
 
+    def of(self, env: int) -> Pings:
+        """The pings of one env, their detections' ``beam`` renumbered within them."""
+        rows = np.flatnonzero(self.env == env)
+        lo = rows[0] if len(rows) else 0
+        det = (self.beam >= lo) & (self.beam < lo + len(rows))
+        return Pings(self.env[rows], self.time[rows], self.head[rows], self.angle[rows], self.pose_true[rows],
+                     self.pose_est[rows], self.intensity[rows], self.beam[det] - lo, self.bin[det])
+
 
 class Sonar:
-    """Ensonifies beams against the true map and turns the echoes into 8-bit intensities.
+    """Ensonifies beams against the true maps of a batch of envs and turns the echoes into 8-bit
+    intensities.
 
     Args:
         config: Sonar configuration.
-        obstacles: Obstacles of the true map.
-        altitude: Sonar height above the flat seabed [m].
+        n: Number of envs; :meth:`set_altitude` gives each its seabed geometry.
     """
 
-    def __init__(self, config: SonarConfig, obstacles: ObstacleSet, altitude: float) -> None:
+    def __init__(self, config: SonarConfig, n: int = 1) -> None:
         self.config = config
-        self.obstacles = obstacles
-        self.altitude = altitude
         self.half_aperture = math.radians(config.beam_height) / 2
         width = math.radians(config.beam_width)
         k = config.sub_rays
@@ -115,13 +148,13 @@ class Sonar:
         self.blanked = self.centres < config.range_min
         self.physical = config.intensity_model == "physical"
         if self.physical:
-            self.h_weight = np.exp(-_FOUR_LN2 * (self.offsets / width) ** 2)
+            h_weight = np.exp(-_FOUR_LN2 * (self.offsets / width) ** 2)
             self.mu_obstacle = 10 ** (config.backscatter_obstacle / 10)
             self.mu_seabed = 10 ** (config.backscatter_seabed / 10)
         else:
-            self.h_weight = np.ones(k)
+            h_weight = np.ones(k)
             self.mu_obstacle = self.mu_seabed = 1.0
-        self.h_weight = self.h_weight / self.h_weight.sum()
+        self.h_weight = h_weight / h_weight.sum()
         r = self.centres
         two_way_absorption = 2 * config.absorption * r
         # Spreading of an extended surface sampled per unit solid angle is 1/r² (20 log r) two-way.
@@ -131,18 +164,26 @@ class Sonar:
         self.byte_slope = 2550.0 / config.ad_span
         tvg_db = config.tvg_spreading * np.log10(r) + two_way_absorption
         self.byte_offset = (tvg_db - config.ad_low) * (255.0 / config.ad_span)
-        self._seabed = self._seabed_terms()
-        self._open_echo = self._seabed[2] * self._seabed[3]
-        self._open_area = self._seabed[2]
+        self.altitude = np.zeros(n)
+        #: Per env and bin: seabed depression angle, horizontal range, weight and cos(incidence).
+        self.seabed = np.zeros((n, 4, config.bins))
+        self._altitudes: dict[float, np.ndarray] = {}
+
+    def set_altitude(self, row: int, altitude: float) -> None:
+        """Env ``row`` flies at ``altitude`` above its seabed [m]."""
+        self.altitude[row] = altitude
+        if altitude not in self._altitudes:
+            self._altitudes[altitude] = self._seabed_terms(altitude)
+        self.seabed[row] = self._altitudes[altitude]
 
     def _vertical_weight(self, elevation: np.ndarray) -> np.ndarray:
         if not self.physical:
             return np.ones_like(elevation)
         return np.exp(-_FOUR_LN2 * (elevation / (2 * self.half_aperture)) ** 2)
 
-    def _seabed_terms(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Per-bin seabed geometry, fixed for a given altitude: depression, horizontal range, weights."""
-        h, a = self.altitude, self.half_aperture
+    def _seabed_terms(self, h: float) -> np.ndarray:
+        """Per-bin seabed geometry at altitude ``h``: depression, horizontal range, weights."""
+        a = self.half_aperture
 
         def elevation(r: np.ndarray) -> np.ndarray:
             return -np.arcsin(np.clip(h / np.maximum(r, 1e-9), 0.0, 1.0))
@@ -154,140 +195,161 @@ class Sonar:
         horizontal = np.sqrt(np.maximum(self.centres**2 - h**2, 0.0))
         weight = np.where(visible, span * self._vertical_weight(e) * self.mu_seabed, 0.0)
         cos_inc = np.where(visible, h / np.maximum(self.centres, 1e-9), 0.0)
-        return e, horizontal, weight, cos_inc
+        return np.stack([e, horizontal, weight, cos_inc])
 
-    def ping(self, origins: np.ndarray, bearings: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-        """Intensities of pings from sonar positions ``origins`` (P, 2) along world ``bearings`` (P,).
+    def rays(self, origins: np.ndarray, bearings: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The sub-rays of pings from ``origins`` (P, 2) along ``bearings`` (P,): x, y, angle, ping-major."""
+        k = len(self.offsets)
+        return (np.repeat(origins[:, 0], k), np.repeat(origins[:, 1], k), (bearings[:, None] + self.offsets).ravel())
+
+    def ping(
+        self,
+        obstacles: ObstacleBatch,
+        env: np.ndarray,
+        origins: np.ndarray,
+        bearings: np.ndarray,
+        rngs: list[np.random.Generator],
+    ) -> np.ndarray:
+        """Intensities of pings from sonar positions ``origins`` (P, 2) along world ``bearings`` (P,)
+        in the worlds of ``env`` (P,), grouped by env; ``rngs[e]`` draws env ``e``'s speckle.
 
         Returns:
             ``(P, bins)`` uint8 intensities.
         """
-        p = len(origins)
-        hits = self.obstacles.cast(origins, bearings, self.offsets, self.config.range)
-        # Open seabed everywhere, then what the obstacles hide and what they return themselves.
-        echo, area = self._open_echo, self._open_area
-        if hits is not None:
-            d_echo, d_area = self._obstacle_terms(hits, p)
-            echo = echo + d_echo
-            area = area + d_area
-        else:
-            echo = np.broadcast_to(echo, (p, len(echo)))
+        ox, oy, angle = self.rays(origins, bearings)
+        hits = obstacles.cast(np.repeat(env, len(self.offsets)), ox, oy, angle, self.config.range)
+        echo, area = self._surfaces(hits, env)
+        out = np.empty(echo.shape, dtype=np.uint8)
         if self.physical:
-            return self._physical(echo, rng)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            level = np.where(area > 1e-12, echo / area, 0.0)
-        out = (255 * np.minimum(level, 1.0)).astype(np.uint8)
-        out[:, self.blanked] = 0
-        return out
-
-    def _obstacle_terms(self, hits: RayHits, n_pings: int) -> tuple[np.ndarray, np.ndarray]:
-        """Change to each ping's Σ weight·cos(incidence) and Σ weight caused by the obstacles.
-
-        Works on the flat list of (ray, obstacle) crossings, sorted by ray then range, so the cost
-        follows the number of crossings rather than rays × obstacles.
-        """
-        h, a = self.altitude, self.half_aperture
-        seabed_e, seabed_d, seabed_w, seabed_cos = self._seabed
-        k, n_bins = len(self.offsets), self.config.bins
-        ray, d_in, d_out = hits.ray, hits.t_in, hits.t_out
-        rise = hits.height - h
-        low = rise < 0
-        any_low = bool(low.any())
-        top_near = np.arctan2(rise, d_in)  # elevation grazing the near edge of the top
-        # Elevations at or below `block` are stopped by this obstacle for everything behind it.
-        if any_low:
-            top_far = np.arctan2(rise, d_out)  # elevation grazing the far edge of a low top
-            block = np.where(low, top_far, top_near)
+            speckle, noise = self._draws(env, rngs)
+            _physical_bytes(echo, self.loss, speckle, 1.0 / self.config.speckle_looks, noise, self.noise,
+                            self.byte_slope, self.byte_offset, self.blanked, out)
         else:
-            block = top_near
-        # Lowest elevation still open in front of each crossing: -a for the first crossing of a ray,
-        # else the running maximum of the blocks before it on the same ray.
-        first = np.ones(len(ray), dtype=bool)
-        first[1:] = ray[1:] != ray[:-1]
-        single = bool(first.all())
-        prev = np.full(len(ray), -a) if single else np.maximum(_exclusive_running_max(block, first), -a)
-
-        # Vertical face at the entry point, between the seabed, the top and what blocks in front.
-        f_lo = np.maximum(prev, np.arctan2(-h, d_in))
-        f_hi = np.minimum(top_near, a)
-        f_mid = 0.5 * (f_lo + f_hi)
-        width, mid, patch_ray = f_hi - f_lo, f_mid, ray
-        r_a = d_in / np.cos(np.clip(0.0, f_lo, f_hi))
-        r_b = d_in / np.cos(np.maximum(np.abs(f_lo), np.abs(f_hi)))
-        cos_inc = np.cos(f_mid) * hits.cos_incidence
-        if any_low:  # the flat top of a low obstacle, seen from above
-            t_lo = np.maximum(prev[low], top_near[low])
-            t_hi = np.minimum(top_far[low], a)
-            t_mid = 0.5 * (t_lo + t_hi)
-            drop = -rise[low]
-            width, mid = np.concatenate([width, t_hi - t_lo]), np.concatenate([mid, t_mid])
-            patch_ray = np.concatenate([ray, ray[low]])
-            r_a = np.concatenate([r_a, drop / np.maximum(np.sin(-t_lo), 1e-9)])
-            r_b = np.concatenate([r_b, drop / np.maximum(np.sin(-t_hi), 1e-9)])
-            cos_inc = np.concatenate([cos_inc, np.sin(np.maximum(-t_mid, 0.0))])
-        keep = width > 0
-        patch_ray = patch_ray[keep]
-        weight = width[keep] * self._vertical_weight(mid[keep]) * (self.mu_obstacle * self.h_weight[patch_ray % k])
-        echo, area = self._splat(patch_ray // k, r_a[keep], r_b[keep], weight, cos_inc[keep], n_pings)
-
-        # Seabed hidden under an obstacle or in its shadow: for each crossing a run of bins, from the
-        # obstacle's range up to where the seabed rises above its block elevation.
-        start = np.searchsorted(seabed_d, d_in)
-        stop = np.searchsorted(seabed_e, block, side="right")
-        if not single:  # runs of one ray may overlap: cut each to what the runs before it leave
-            start = np.maximum(start, np.maximum(_exclusive_running_max(stop.astype(float), first), 0).astype(int))
-        start = np.minimum(start, stop)
-        row = n_bins + 1
-        where = (ray // k) * row
-        ray_weight = self.h_weight[ray % k]
-        marks = np.bincount(where + start, ray_weight, minlength=n_pings * row)
-        marks -= np.bincount(where + stop, ray_weight, minlength=n_pings * row)
-        lost = np.cumsum(marks.reshape(n_pings, row), axis=1)[:, :n_bins] * seabed_w
-        return echo - lost * seabed_cos, area - lost
-
-    def _splat(
-        self, ping: np.ndarray, r_a: np.ndarray, r_b: np.ndarray, weight: np.ndarray, cos_inc: np.ndarray, n: int
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """Spread each patch's weight uniformly over its slant-range interval ``[r_a, r_b]``, into bins.
-
-        Returns per ping and bin ``Σ weight·cos`` and ``Σ weight``. A patch covers few bins, so its
-        bins are enumerated explicitly and summed with ``bincount``.
-        """
-        length, n_bins = self.config.bin_length, self.config.bins
-        b0 = np.floor(r_a / length).astype(int)
-        b1 = np.minimum(np.floor(r_b / length).astype(int), n_bins - 1)
-        count = np.maximum(b1 - b0 + 1, 0)
-        rep = np.repeat(np.arange(len(b0)), count)
-        bins = b0[rep] + np.arange(len(rep)) - np.repeat(np.cumsum(count) - count, count)
-        lo, hi = r_a[rep], r_b[rep]
-        overlap = np.minimum(self.edges[bins + 1], hi) - np.maximum(self.edges[bins], lo)
-        span = hi - lo
-        # A patch of no extent (a face hit at one range) puts all its weight in its bin.
-        frac = np.where(span > 1e-9, np.maximum(overlap, 0.0) / np.maximum(span, 1e-9), 1.0)
-        where = ping[rep] * n_bins + bins
-        w = weight[rep] * frac
-        size = n * n_bins
-        echo = np.bincount(where, w * cos_inc[rep], minlength=size).reshape(n, n_bins)
-        area = np.bincount(where, w, minlength=size).reshape(n, n_bins)
-        return echo, area
-
-    def _physical(self, echo: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-        looks = self.config.speckle_looks
-        speckle = rng.standard_gamma(looks, size=echo.shape)
-        received = (echo * self.loss) * speckle * (1.0 / looks) + self.noise * rng.standard_exponential(size=echo.shape)
-        out = (self.byte_slope * np.log10(received + 1e-30) + self.byte_offset).clip(0.0, 255.0).astype(np.uint8)
-        out[:, self.blanked] = 0
+            _thesis_bytes(echo, area, self.blanked, out)
         return out
 
+    def _surfaces(self, hits: RayHits, env: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Per ping and bin, Σ weight·cos(incidence) and Σ weight of every surface that returns."""
+        return _surfaces(hits.t_in, hits.t_out, hits.cos_incidence, hits.height, hits.start, env, self.altitude,
+                         self.seabed, self.half_aperture, self.physical, self.mu_obstacle, self.h_weight,
+                         self.config.bin_length, self.edges)
 
-def _exclusive_running_max(values: np.ndarray, first: np.ndarray) -> np.ndarray:
-    """For each entry, the maximum of the earlier entries of its run (``first`` marks run starts).
+    def _draws(self, env: np.ndarray, rngs: list[np.random.Generator]) -> tuple[np.ndarray, np.ndarray]:
+        """Speckle and noise draws, each env from its own generator in ping order (as a lone env)."""
+        bins = self.config.bins
+        speckle = np.empty((len(env), bins))
+        noise = np.empty((len(env), bins))
+        bounds = np.searchsorted(env, np.arange(len(rngs) + 1)).tolist()
+        for e, (lo, hi) in enumerate(zip(bounds[:-1], bounds[1:], strict=True)):
+            if hi > lo:
+                rngs[e].standard_gamma(self.config.speckle_looks, out=speckle[lo:hi])
+                rngs[e].standard_exponential(out=noise[lo:hi])
+        return speckle, noise
 
-    Entries of a run start get -inf. Each run is lifted by 1e6 above the previous so one global
-    running maximum never leaks across runs (values must stay well within ±1e5).
+
+@njit(cache=True)
+def _surfaces(t_in, t_out, cos_incidence, height, start, env, altitude, seabed, a, physical, mu_obstacle, h_weight,
+              bin_length, edges):  # pragma: no cover - compiled
+    """Open seabed everywhere, minus what the obstacles hide, plus what they return themselves.
+
+    Along each sub-ray the crossings come nearest first; ``prev`` is the lowest elevation still open
+    in front of a crossing (the highest block of the crossings before it, at least ``-a``).
     """
-    lift = 1e6 * np.cumsum(first)
-    out = np.empty(len(values))
-    out[1:] = np.maximum.accumulate(values + lift)[:-1] - lift[1:]
-    out[first] = -np.inf
-    return out
+    n_pings = env.shape[0]
+    k = h_weight.shape[0]
+    n_bins = edges.shape[0] - 1
+    echo = np.empty((n_pings, n_bins))
+    area = np.empty((n_pings, n_bins))
+    lost = np.zeros(n_bins + 1)
+    for p in range(n_pings):
+        e = env[p]
+        h = altitude[e]
+        seabed_e, seabed_d, seabed_w, seabed_cos = seabed[e, 0], seabed[e, 1], seabed[e, 2], seabed[e, 3]
+        for b in range(n_bins):
+            echo[p, b] = seabed_w[b] * seabed_cos[b]
+            area[p, b] = seabed_w[b]
+        lost[:] = 0.0
+        for s in range(k):
+            ray = p * k + s
+            prev = -a
+            shadow_end = 0  # first seabed bin not yet counted as hidden on this ray
+            for j in range(start[ray], start[ray + 1]):
+                d_in, d_out = t_in[j], t_out[j]
+                rise = height[j] - h
+                top_near = math.atan2(rise, d_in)  # elevation grazing the near edge of the top
+                low = rise < 0.0
+                top_far = math.atan2(rise, d_out) if low else top_near  # far edge of a low top
+                block = top_far if low else top_near  # elevations at or below are stopped here
+                # Vertical face at the entry point, between the seabed, the top and what blocks in front.
+                f_lo = max(prev, math.atan2(-h, d_in))
+                f_hi = min(top_near, a)
+                if f_hi > f_lo:
+                    mid = 0.5 * (f_lo + f_hi)
+                    w = (f_hi - f_lo) * _vertical_weight(mid, a, physical) * mu_obstacle * h_weight[s]
+                    r_a = d_in / math.cos(min(max(0.0, f_lo), f_hi))
+                    r_b = d_in / math.cos(max(abs(f_lo), abs(f_hi)))
+                    _splat(echo[p], area[p], r_a, r_b, w, math.cos(mid) * cos_incidence[j], bin_length, edges)
+                if low:  # the flat top of a low obstacle, seen from above
+                    t_lo = max(prev, top_near)
+                    t_hi = min(top_far, a)
+                    if t_hi > t_lo:
+                        mid = 0.5 * (t_lo + t_hi)
+                        w = (t_hi - t_lo) * _vertical_weight(mid, a, physical) * mu_obstacle * h_weight[s]
+                        r_a = -rise / max(math.sin(-t_lo), 1e-9)
+                        r_b = -rise / max(math.sin(-t_hi), 1e-9)
+                        _splat(echo[p], area[p], r_a, r_b, w, math.sin(max(-mid, 0.0)), bin_length, edges)
+                # Seabed hidden under the obstacle or in its shadow: from its range up to where the
+                # seabed rises above its block elevation, less what the crossings before it hid.
+                lo = max(np.searchsorted(seabed_d, d_in), shadow_end)
+                hi = np.searchsorted(seabed_e, block, side="right")
+                if hi > lo:
+                    lost[lo] += h_weight[s]
+                    lost[hi] -= h_weight[s]
+                shadow_end = max(shadow_end, hi)
+                prev = max(prev, block)
+        hidden = 0.0
+        for b in range(n_bins):
+            hidden += lost[b]
+            echo[p, b] -= hidden * seabed_w[b] * seabed_cos[b]
+            area[p, b] -= hidden * seabed_w[b]
+    return echo, area
+
+
+@njit(cache=True)
+def _vertical_weight(elevation, a, physical):  # pragma: no cover - compiled
+    if not physical:
+        return 1.0
+    return math.exp(-_FOUR_LN2 * (elevation / (2 * a)) ** 2)
+
+
+@njit(cache=True)
+def _splat(echo, area, r_a, r_b, weight, cos_inc, bin_length, edges):  # pragma: no cover - compiled
+    """Spread a patch's weight uniformly over its slant-range interval ``[r_a, r_b]``, into bins."""
+    n_bins = edges.shape[0] - 1
+    span = r_b - r_a
+    for b in range(int(math.floor(r_a / bin_length)), min(int(math.floor(r_b / bin_length)), n_bins - 1) + 1):
+        # A patch of no extent (a face hit at one range) puts all its weight in its bin.
+        if span > 1e-9:
+            frac = max(min(edges[b + 1], r_b) - max(edges[b], r_a), 0.0) / span
+        else:
+            frac = 1.0
+        echo[b] += weight * frac * cos_inc
+        area[b] += weight * frac
+
+
+@njit(cache=True)
+def _thesis_bytes(echo, area, blanked, out):  # pragma: no cover - compiled
+    for p in range(echo.shape[0]):
+        for b in range(echo.shape[1]):
+            level = echo[p, b] / area[p, b] if area[p, b] > 1e-12 else 0.0
+            out[p, b] = 0 if blanked[b] else np.uint8(255 * min(max(level, 0.0), 1.0))
+
+
+@njit(cache=True)
+def _physical_bytes(echo, loss, speckle, inv_looks, noise, noise_level, slope, offset, blanked,
+                    out):  # pragma: no cover - compiled
+    for p in range(echo.shape[0]):
+        for b in range(echo.shape[1]):
+            received = echo[p, b] * loss[b] * speckle[p, b] * inv_looks + noise_level * noise[p, b]
+            level = slope * math.log10(received + 1e-30) + offset[b]
+            out[p, b] = 0 if blanked[b] else np.uint8(min(max(level, 0.0), 255.0))

@@ -12,8 +12,8 @@ thruster housings at ``x_t`` (aft) carry their own cross-flow drag ``Y_t = −2 
 the vehicle directionally stable. Sway has no actuator, so a cross current drifts the vehicle.
 
 Two horizontal thrusters at ``±arm`` give ``τ_u = T_l + T_r`` and ``τ_r = arm (T_r − T_l)``; they
-saturate (reverse thrust is weaker, and yaw takes priority over surge when both cannot be met) and
-follow their commands with a first-order lag. The controller turns surge-speed and yaw-rate
+saturate (reverse thrust is weaker; see :func:`_allocate` for how a request that does not fit is cut)
+and follow their commands with a first-order lag. The controller turns surge-speed and yaw-rate
 set-points into thruster commands with feed-forward from the damping model plus PI feedback on the
 DVL and gyro readings.
 """
@@ -21,75 +21,131 @@ DVL and gyro readings.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit
 
 from .config import VehicleConfig
 
 __all__ = ["SparusII"]
 
 
-class SparusII:
-    """State and dynamics of one vehicle, integrated with semi-implicit Euler at the physics rate.
+class _Params(NamedTuple):
+    """The model's constants in the form the kernel reads them (see :class:`VehicleConfig`)."""
 
-    Scalar maths in plain Python floats: a handful of operations per step is faster than numpy.
+    mass_surge: float
+    mass_sway: float
+    inertia_yaw: float
+    x_u: float
+    y_v: float
+    n_r: float
+    x_uu: float
+    y_vv: float
+    n_rr: float
+    thruster_x: float
+    thruster_sway_drag: float
+    thrust_forward: float
+    thrust_reverse: float
+    arm: float
+    time_constant: float
+    surge_kp: float
+    surge_ki: float
+    yaw_kp: float
+    yaw_ki: float
+
+
+class SparusII:
+    """State and dynamics of ``n`` vehicles, integrated with semi-implicit Euler at the physics rate.
 
     Args:
         config: Vehicle parameters.
+        n: Number of vehicles (one per env of a batch).
     """
 
-    def __init__(self, config: VehicleConfig) -> None:
+    def __init__(self, config: VehicleConfig, n: int = 1) -> None:
         self.config = config
-        self.u = self.v = self.r = 0.0  # velocity relative to the water, body frame [m/s, m/s, rad/s]
-        self.thrust = [0.0, 0.0]  # actual thrust of the left and right thrusters [N]
-        self._integral = [0.0, 0.0]  # PI integrators of the surge and yaw loops
+        c = config
+        self._params = _Params(
+            c.mass_surge, c.mass_sway, c.inertia_yaw, *map(float, c.damping_linear), *map(float, c.damping_quadratic),
+            c.thruster_x, c.thruster_sway_drag, c.thrust_forward, c.thrust_reverse, c.thruster_arm,
+            c.thruster_time_constant, *map(float, c.surge_gains), *map(float, c.yaw_gains),
+        )
+        self.u = np.zeros(n)  # velocity relative to the water, body frame [m/s]
+        self.v = np.zeros(n)  # [m/s]
+        self.r = np.zeros(n)  # [rad/s]
+        self.thrust = np.zeros((n, 2))  # actual thrust of the left and right thrusters [N]
+        self.integral = np.zeros((n, 2))  # PI integrators of the surge and yaw loops
 
-    def setpoints(self, surge: float, yaw_rate: float) -> tuple[float, float]:
-        """Map a normalised action in [-1, 1]² to surge [m/s] and yaw-rate [rad/s] set-points."""
+    def reset(self, row: int) -> None:
+        """Vehicle ``row`` at rest, thrusters off."""
+        self.u[row] = self.v[row] = self.r[row] = 0.0
+        self.thrust[row] = self.integral[row] = 0.0
+
+    def setpoints(self, surge: np.ndarray, yaw_rate: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Map normalised actions in [-1, 1] to surge [m/s] and yaw-rate [rad/s] set-points."""
         c = self.config
-        u_ref = surge * c.max_surge if surge >= 0 else surge * c.max_reverse
-        return u_ref, yaw_rate * c.max_yaw_rate
+        return np.where(surge >= 0, surge * c.max_surge, surge * c.max_reverse), yaw_rate * c.max_yaw_rate
 
-    def step(self, dt: float, u_ref: float, r_ref: float, u_meas: float, r_meas: float) -> None:
-        """Advance the controller, thrusters and rigid body by ``dt`` seconds.
+    def step(
+        self,
+        dt: float,
+        u_ref: np.ndarray,
+        r_ref: np.ndarray,
+        u_meas: np.ndarray,
+        r_meas: np.ndarray,
+        active: np.ndarray | None = None,
+    ) -> None:
+        """Advance the controller, thrusters and rigid bodies of the ``active`` vehicles by ``dt`` seconds.
 
         Args:
             dt: Time step [s].
-            u_ref: Surge-speed set-point over ground [m/s].
-            r_ref: Yaw-rate set-point [rad/s].
-            u_meas: Measured surge speed over ground (DVL) [m/s].
-            r_meas: Measured yaw rate (gyro) [rad/s].
+            u_ref: Surge-speed set-points over ground [m/s].
+            r_ref: Yaw-rate set-points [rad/s].
+            u_meas: Measured surge speeds over ground (DVL) [m/s].
+            r_meas: Measured yaw rates (gyro) [rad/s].
+            active: Which vehicles move (all if None).
         """
-        c = self.config
-        xl, yl, nl = c.damping_linear
-        xq, yq, nq = c.damping_quadratic
+        if active is None:
+            active = np.ones(len(self.u), dtype=np.bool_)
+        _step(dt, np.asarray(u_ref, dtype=np.float64), np.asarray(r_ref, dtype=np.float64),
+              np.asarray(u_meas, dtype=np.float64), np.asarray(r_meas, dtype=np.float64), active, self._params,
+              self.u, self.v, self.r, self.thrust, self.integral)
+
+
+@njit(cache=True)
+def _step(dt, u_ref, r_ref, u_meas, r_meas, active, p, u_, v_, r_, thrust, integral):  # pragma: no cover - compiled
+    alpha = 1.0 - math.exp(-dt / p.time_constant)
+    for i in range(u_.shape[0]):
+        if not active[i]:
+            continue
         # Feed-forward from the damping model, PI on the measured error.
-        e_u, e_r = u_ref - u_meas, r_ref - r_meas
-        tau_u = (xl + xq * abs(u_ref)) * u_ref + c.surge_gains[0] * e_u + c.surge_gains[1] * self._integral[0]
-        tau_r = (nl + nq * abs(r_ref)) * r_ref + c.yaw_gains[0] * e_r + c.yaw_gains[1] * self._integral[1]
-        mean, diff, saturated = _allocate(0.5 * tau_u, tau_r / (2 * c.thruster_arm), c)
+        e_u, e_r = u_ref[i] - u_meas[i], r_ref[i] - r_meas[i]
+        tau_u = (p.x_u + p.x_uu * abs(u_ref[i])) * u_ref[i] + p.surge_kp * e_u + p.surge_ki * integral[i, 0]
+        tau_r = (p.n_r + p.n_rr * abs(r_ref[i])) * r_ref[i] + p.yaw_kp * e_r + p.yaw_ki * integral[i, 1]
+        mean, diff, saturated = _allocate(0.5 * tau_u, tau_r / (2 * p.arm), p.thrust_forward, p.thrust_reverse)
         if not saturated:  # conditional integration: no wind-up while the thrusters saturate
-            self._integral[0] += e_u * dt
-            self._integral[1] += e_r * dt
-        cmd_l, cmd_r = mean - diff, mean + diff
-        alpha = 1.0 - math.exp(-dt / c.thruster_time_constant)
-        t_l = self.thrust[0] + alpha * (cmd_l - self.thrust[0])
-        t_r = self.thrust[1] + alpha * (cmd_r - self.thrust[1])
-        self.thrust = [t_l, t_r]
+            integral[i, 0] += e_u * dt
+            integral[i, 1] += e_r * dt
+        t_l = thrust[i, 0] + alpha * (mean - diff - thrust[i, 0])
+        t_r = thrust[i, 1] + alpha * (mean + diff - thrust[i, 1])
+        thrust[i, 0], thrust[i, 1] = t_l, t_r
 
-        u, v, r = self.u, self.v, self.r
-        mu, mv, iz = c.mass_surge, c.mass_sway, c.inertia_yaw
-        v_t = v + c.thruster_x * r
-        y_t = -2.0 * c.thruster_sway_drag * abs(v_t) * v_t
-        du = (t_l + t_r + mv * v * r - (xl + xq * abs(u)) * u) / mu
-        dv = (-mu * u * r - (yl + yq * abs(v)) * v + y_t) / mv
-        dr = (c.thruster_arm * (t_r - t_l) - (mv - mu) * u * v - (nl + nq * abs(r)) * r + c.thruster_x * y_t) / iz
-        self.u, self.v, self.r = u + du * dt, v + dv * dt, r + dr * dt
+        u, v, r = u_[i], v_[i], r_[i]
+        mu, mv = p.mass_surge, p.mass_sway
+        v_t = v + p.thruster_x * r
+        y_t = -2.0 * p.thruster_sway_drag * abs(v_t) * v_t
+        du = (t_l + t_r + mv * v * r - (p.x_u + p.x_uu * abs(u)) * u) / mu
+        dv = (-mu * u * r - (p.y_v + p.y_vv * abs(v)) * v + y_t) / mv
+        dr = (p.arm * (t_r - t_l) - (mv - mu) * u * v - (p.n_r + p.n_rr * abs(r)) * r + p.thruster_x * y_t) / p.inertia_yaw
+        u_[i], v_[i], r_[i] = u + du * dt, v + dv * dt, r + dr * dt
 
 
+@njit(cache=True)
+def _allocate(mean, diff, fwd, rev):  # pragma: no cover - compiled
+    """Fit the mean and half-difference thrust into the thruster limits.
 
-def _allocate(mean: float, diff: float, c: VehicleConfig) -> tuple[float, float, bool]:
-    """Fit the mean and half-difference thrust into the thruster limits, yaw first.
-
-    Each thruster gives ``mean ± diff`` within ``[-reverse, forward]``. When both cannot be met, a fast
+    Each thruster gives ``mean ± diff`` within ``[-rev, fwd]``. When both cannot be met, a fast
     vehicle gives up surge thrust to keep yaw authority (down to the mean that leaves the most room),
     while a slow one keeps its surge and turns only as fast as the remaining room allows — a turn in
     place stays in place.
@@ -97,7 +153,6 @@ def _allocate(mean: float, diff: float, c: VehicleConfig) -> tuple[float, float,
     Returns:
         The feasible mean and half-difference, and whether the request was cut.
     """
-    fwd, rev = c.thrust_forward, c.thrust_reverse
     room = min(fwd - mean, mean + rev)
     if abs(diff) <= room:
         return mean, diff, False

@@ -1,115 +1,215 @@
-"""The pymunk world: static collidable obstacles and the Sparus II hull as a capsule."""
+"""The pymunk worlds of a batch: static collidable obstacles and the Sparus II hull as a capsule.
+
+pymunk is the collision oracle: near obstacles each env's hull moves in its own pymunk ``Space``
+and contacts come from pymunk's callbacks. Far from every obstacle — when the farthest the hull can
+sweep in a physics step stays within its exact clearance — the pose is integrated here, exactly as
+pymunk would (``p += v dt``, no forces act), for all envs at once, and no space is stepped.
+"""
 
 from __future__ import annotations
 
+import math
+
+import numpy as np
 import pymunk
+from numba import njit
 
 from .config import VehicleConfig
-from .maps import Circle, Map
+from .geometry import ObstacleBatch, ObstacleSet
 
 __all__ = ["World"]
 
 _VEHICLE, _OBSTACLE = 1, 2
-_HULL_CATEGORY = 0b10
-_OBSTACLES_ONLY = pymunk.ShapeFilter(mask=pymunk.ShapeFilter.ALL_MASKS() ^ _HULL_CATEGORY)
+#: The clearance a sweep must leave, for rounding [m].
+_MARGIN = 0.01
 
 
 class World:
-    """A fresh pymunk ``Space`` holding the collidable obstacles of a map and the vehicle hull.
+    """Hull poses of ``n`` envs, each with a pymunk ``Space`` of its map's collidable obstacles.
 
-    Build one per episode: Chipmunk caches contact impulses between steps, and only a fresh space
-    replays identically. Obstacles lower than the hull's keel are left out — the vehicle passes over
-    them (the sonar still sees them). The hull moves with the velocity the vehicle model computes;
-    pymunk integrates the pose and reports contacts.
+    Each reset builds a fresh space: Chipmunk caches contact impulses between steps, and only a
+    fresh space replays identically. Obstacles lower than the hull's keel are left out — the vehicle
+    passes over them (the sonar still sees them).
 
     Args:
-        world_map: The true map.
         vehicle: Hull dimensions.
-        pose: Initial pose ``(x, y, yaw)``.
+        n: Number of envs.
     """
 
-    def __init__(self, world_map: Map, vehicle: VehicleConfig, pose: tuple[float, float, float]) -> None:
-        self.space = pymunk.Space()
-        static = self.space.static_body
-        for obstacle in world_map.obstacles:
-            if not world_map.collidable(obstacle, vehicle.hull_radius):
-                continue
-            shapes: list[pymunk.Shape]
-            if isinstance(obstacle, Circle):
-                shapes = [pymunk.Circle(static, obstacle.radius, (obstacle.x, obstacle.y))]
+    def __init__(self, vehicle: VehicleConfig, n: int = 1) -> None:
+        self.radius = vehicle.hull_radius
+        self.half = vehicle.length / 2 - self.radius  # half length of the capsule's axis
+        self.reach = vehicle.length / 2  # farthest hull point from the centre, for rotation sweeps
+        self.mass = vehicle.mass_surge
+        self.x, self.y, self.yaw = np.zeros(n), np.zeros(n), np.zeros(n)
+        #: Distance each hull may still sweep without possibly touching anything [m].
+        self.free = np.zeros(n)
+        self.collided = np.zeros(n, dtype=np.bool_)
+        self.spaces: list[pymunk.Space | None] = [None] * n
+        self._bodies: list[pymunk.Body | None] = [None] * n
+        #: Physics steps taken in pymunk and in the free-space integration, for profiling.
+        self.steps = np.zeros(2, dtype=np.int64)
+        # World velocity over ground and heading at the start of the last step, and who needs pymunk.
+        self.vx, self.vy, self.yaw_start = np.zeros(n), np.zeros(n), np.zeros(n)
+        self._near = np.zeros(n, dtype=np.bool_)
+
+    def reset(self, row: int, obstacles: ObstacleSet, pose: tuple[float, float, float]) -> None:
+        """A fresh space for env ``row`` with the collidable ``obstacles`` and the hull at ``pose``."""
+        space = pymunk.Space()
+        static = space.static_body
+        for m in np.flatnonzero(obstacles.collidable):
+            shape: pymunk.Shape
+            if obstacles.kind[m] == 0:
+                x, y, r = obstacles.bound[m]
+                shape = pymunk.Circle(static, float(r), (float(x), float(y)))
             else:
-                shapes = [pymunk.Poly(static, part) for part in obstacle.parts]
-            for shape in shapes:
-                shape.collision_type = _OBSTACLE
-                self.space.add(shape)
-        radius = vehicle.hull_radius
-        half = vehicle.length / 2 - radius
-        mass = vehicle.mass_surge
-        self.body = pymunk.Body(mass, pymunk.moment_for_segment(mass, (-half, 0), (half, 0), radius))
-        self.body.position = pose[0], pose[1]
-        self.body.angle = pose[2]
-        self.hull = pymunk.Segment(self.body, (-half, 0), (half, 0), radius)
-        self.hull.collision_type = _VEHICLE
-        self.hull.filter = pymunk.ShapeFilter(categories=_HULL_CATEGORY)
-        self.space.add(self.body, self.hull)
-        self.collided = False
-        self.space.on_collision(_VEHICLE, _OBSTACLE, begin=self._touch)
-        self._axis = [(-half + 2 * half * i / 4, 0.0) for i in range(5)]
-        self._radius = radius
-        self._reach = vehicle.length / 2  # farthest hull point from the centre, for rotation sweeps
-        self.x, self.y, self.yaw = pose
-        self._free = 0.0  # distance the hull may still sweep without possibly touching anything
+                shape = pymunk.Poly(static, obstacles.vertex[m, : obstacles.n_vert[m]].tolist())
+            shape.collision_type = _OBSTACLE
+            space.add(shape)
+        body = pymunk.Body(self.mass, pymunk.moment_for_segment(self.mass, (-self.half, 0), (self.half, 0), self.radius))
+        body.position = pose[0], pose[1]
+        body.angle = pose[2]
+        hull = pymunk.Segment(body, (-self.half, 0), (self.half, 0), self.radius)
+        hull.collision_type = _VEHICLE
+        space.add(body, hull)
 
-    def _touch(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data: object) -> None:
-        self.collided = True
+        def touch(arbiter: pymunk.Arbiter, space: pymunk.Space, data: object) -> None:
+            self.collided[row] = True
 
-    @property
-    def pose(self) -> tuple[float, float, float]:
-        """True pose ``(x, y, yaw)``."""
-        return self.x, self.y, self.yaw
+        space.on_collision(_VEHICLE, _OBSTACLE, begin=touch)
+        self.spaces[row], self._bodies[row] = space, body
+        self.x[row], self.y[row], self.yaw[row] = pose
+        self.free[row] = 0.0
+        self.collided[row] = False
 
-    def step(self, dt: float, vx: float, vy: float, yaw_rate: float) -> None:
-        """Move the hull for ``dt`` seconds at world velocity ``(vx, vy)`` and ``yaw_rate``.
+    def pose(self, row: int) -> tuple[float, float, float]:
+        """True pose ``(x, y, yaw)`` of env ``row``."""
+        return float(self.x[row]), float(self.y[row]), float(self.yaw[row])
 
-        Far from every obstacle (the sweep since the last :meth:`clearance` stays under it) the pose
-        is integrated here exactly as pymunk would (``p += v dt``, no forces act) and the space is not
-        stepped; near obstacles pymunk steps and detects contacts.
+    def move(
+        self,
+        dt: float,
+        u: np.ndarray,
+        v: np.ndarray,
+        r: np.ndarray,
+        current: tuple[np.ndarray, np.ndarray],
+        active: np.ndarray,
+    ) -> None:
+        """Move the ``active`` hulls for ``dt`` seconds at body velocity ``(u, v, r)`` relative to the
+        water, carried by the world-frame ``current``.
+
+        Sets :attr:`vx`, :attr:`vy` (the world-frame velocity over ground of the step) and
+        :attr:`yaw_start` (the heading the step started from).
         """
-        self._free -= (abs(vx) + abs(vy) + self._reach * abs(yaw_rate)) * dt
-        if self._free > 0.0:
-            self.x += vx * dt
-            self.y += vy * dt
-            self.yaw += yaw_rate * dt
+        vx, vy, near = self.vx, self.vy, self._near
+        n_near = _move(dt, u, v, r, current[0], current[1], active, self.reach, self.x, self.y, self.yaw, self.free,
+                       vx, vy, self.yaw_start, near, self.steps)
+        if n_near == 0:
             return
-        body = self.body
-        body.position = self.x, self.y
-        body.angle = self.yaw
-        body.velocity = vx, vy
-        body.angular_velocity = yaw_rate
-        self.space.step(dt)
-        (self.x, self.y), self.yaw = body.position, body.angle
+        for i in np.flatnonzero(near):
+            body = self._bodies[i]
+            body.position = self.x[i], self.y[i]  # type: ignore[union-attr]
+            body.angle = self.yaw[i]  # type: ignore[union-attr]
+            body.velocity = vx[i], vy[i]  # type: ignore[union-attr]
+            body.angular_velocity = r[i]  # type: ignore[union-attr]
+            self.spaces[i].step(dt)  # type: ignore[union-attr]
+            (self.x[i], self.y[i]), self.yaw[i] = body.position, body.angle  # type: ignore[union-attr]
 
-    def clearance(self, max_distance: float) -> float:
-        """Distance from the hull surface to the nearest collidable obstacle, capped at ``max_distance``.
+    def clearance(self, obstacles: ObstacleBatch, cap: float) -> np.ndarray:
+        """Exact distance from each hull's surface to the nearest collidable obstacle, capped at ``cap``.
 
-        Measured from five points along the hull axis minus the hull radius: exact for the nearest
-        point of the axis within 2 cm for obstacles at least 0.5 m across.
+        Also renews the sweep budget of :meth:`move`.
         """
-        body = self.body
-        body.position = self.x, self.y
-        body.angle = self.yaw
-        best = max_distance + self._radius
-        # One query from the centre rules out the common case of nothing within reach of the hull.
-        half = self._axis[-1][0]
-        if self.space.point_query_nearest(body.position, best + half, _OBSTACLES_ONLY) is None:
-            best = max_distance
+        out = _clearance(self.x, self.y, self.yaw, self.half, self.radius, cap, obstacles.count, obstacles.kind,
+                         obstacles.bound, obstacles.collidable, obstacles.n_vert, obstacles.vertex, obstacles.normal,
+                         obstacles.offset)
+        self.free[:] = out - _MARGIN
+        return out
+
+
+@njit(cache=True)
+def _move(dt, u, v, r, cx, cy, active, reach, x, y, yaw, free, vx, vy, yaw_start, near,
+          steps):  # pragma: no cover - compiled
+    """World velocities of the active hulls; integrate those whose sweep stays inside their budget.
+
+    Marks in ``near`` the hulls that must be stepped in pymunk, and returns how many.
+    """
+    n_near = 0
+    for i in range(x.shape[0]):
+        near[i] = False
+        if not active[i]:
+            continue
+        yaw_start[i] = yaw[i]
+        c, s = math.cos(yaw[i]), math.sin(yaw[i])
+        vx[i] = c * u[i] - s * v[i] + cx[i]
+        vy[i] = s * u[i] + c * v[i] + cy[i]
+        free[i] -= (abs(vx[i]) + abs(vy[i]) + reach * abs(r[i])) * dt
+        if free[i] > 0.0:
+            x[i] += vx[i] * dt
+            y[i] += vy[i] * dt
+            yaw[i] += r[i] * dt
+            steps[1] += 1
         else:
-            for local in self._axis:
-                hit = self.space.point_query_nearest(body.local_to_world(local), best, _OBSTACLES_ONLY)
-                if hit is not None:
-                    best = min(best, hit.distance)
-            best = max(best - self._radius, 0.0)
-        # Sampling the axis every 0.34 m overestimates the distance to a sharp corner between two
-        # samples by up to 0.17 m: the sweep budget keeps that margin.
-        self._free = best - 0.2
-        return best
+            near[i] = True
+            n_near += 1
+    steps[0] += n_near
+    return n_near
+
+
+@njit(cache=True)
+def _point_segment(px, py, ax, ay, bx, by):  # pragma: no cover - compiled
+    """Distance from point p to segment ab."""
+    dx, dy = bx - ax, by - ay
+    length2 = dx * dx + dy * dy
+    t = 0.0 if length2 == 0.0 else min(max(((px - ax) * dx + (py - ay) * dy) / length2, 0.0), 1.0)
+    return math.hypot(px - ax - t * dx, py - ay - t * dy)
+
+
+@njit(cache=True)
+def _segment_convex(ax, ay, bx, by, n, vertex, normal, offset):  # pragma: no cover - compiled
+    """Distance from segment ab to a convex part (0 where they meet)."""
+    # Cyrus–Beck on the segment: it meets the part if some t in [0, 1] is inside every edge.
+    t0, t1 = 0.0, 1.0
+    dx, dy = bx - ax, by - ay
+    for k in range(n):
+        denom = normal[k, 0] * dx + normal[k, 1] * dy
+        num = offset[k] - (normal[k, 0] * ax + normal[k, 1] * ay)
+        if denom == 0.0:
+            if num < 0.0:
+                t0, t1 = 1.0, 0.0
+                break
+        elif denom < 0.0:
+            t0 = max(t0, num / denom)
+        else:
+            t1 = min(t1, num / denom)
+    if t0 <= t1:
+        return 0.0
+    # Apart, the nearest points of two segments include an endpoint of one of them.
+    best = np.inf
+    for k in range(n):
+        px, py = vertex[k, 0], vertex[k, 1]
+        qx, qy = vertex[(k + 1) % n, 0], vertex[(k + 1) % n, 1]
+        best = min(best, _point_segment(px, py, ax, ay, bx, by), _point_segment(ax, ay, px, py, qx, qy),
+                   _point_segment(bx, by, px, py, qx, qy))
+    return best
+
+
+@njit(cache=True)
+def _clearance(x, y, yaw, half, radius, cap, count, kind, bound, collidable, n_vert, vertex, normal,
+               offset):  # pragma: no cover - compiled
+    out = np.empty(x.shape[0])
+    for i in range(x.shape[0]):
+        c, s = math.cos(yaw[i]), math.sin(yaw[i])
+        ax, ay, bx, by = x[i] - half * c, y[i] - half * s, x[i] + half * c, y[i] + half * s
+        best = cap + radius  # distance from the hull's axis
+        for m in range(count[i]):
+            if not collidable[i, m]:
+                continue
+            d = _point_segment(bound[i, m, 0], bound[i, m, 1], ax, ay, bx, by) - bound[i, m, 2]
+            if d >= best:  # the bounding circle is already farther: so is the obstacle
+                continue
+            if kind[i, m] == 1:
+                d = _segment_convex(ax, ay, bx, by, n_vert[i, m], vertex[i, m], normal[i, m], offset[i, m])
+            best = min(best, d)
+        out[i] = max(best - radius, 0.0)
+    return out

@@ -1,0 +1,213 @@
+"""``SparusMSIS-v0`` as a native Gymnasium vector env: ``gym.make_vec("SparusMSIS-v0", num_envs=N)``."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+from gymnasium.utils import seeding
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from ..config import EnvConfig, make_config
+from ..simulation import Simulation, StepResult
+from .sparus_msis import check_actions, row_of
+
+__all__ = ["SparusMSISVectorEnv", "reset_seeds"]
+
+
+class SparusMSISVectorEnv(VectorEnv):
+    """``num_envs`` SparusMSIS-v0 envs stepped together by one simulation core.
+
+    Env ``i`` reset with seed ``s`` follows exactly the trajectory of ``gym.make("SparusMSIS-v0")``
+    reset with seed ``s`` under the same actions: each env draws from its own generator in the same
+    order. ``reset(seed=s)`` seeds env ``i`` with ``s + i`` (a list gives each its own seed), as
+    Gymnasium's sync and async vector envs do.
+
+    Args:
+        num_envs: Number of envs.
+        render_mode: ``"rgb_array"`` renders env 0 (or None).
+        config: As for ``gym.make``; keyword ``overrides`` are applied on top.
+        max_episode_steps: Episodes are truncated after this many steps (``make_vec`` passes the
+            registered 1200).
+        autoreset_mode: Gymnasium's ``NEXT_STEP`` (default: the step after an episode ends resets
+            that env, returns its first observation with reward 0, and ignores its action),
+            ``SAME_STEP`` (reset within the ending step; the last observation and info go to
+            ``infos["final_obs"]`` and ``infos["final_info"]``) or ``DISABLED`` (reset ended envs
+            with ``reset(options={"reset_mask": mask})``).
+
+    ``reset(options=...)`` takes ``map`` and ``map_seed`` (one value for all envs or a list with one
+    per env) and ``reset_mask``. Infos are dicts of arrays with ``_key`` masks; every env reports
+    every key of the single env's info at every step.
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 10, "autoreset_mode": AutoresetMode.NEXT_STEP}
+
+    def __init__(
+        self,
+        num_envs: int = 1,
+        render_mode: str | None = None,
+        config: EnvConfig | dict[str, Any] | None = None,
+        max_episode_steps: int | None = None,
+        autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
+        **overrides: Any,
+    ) -> None:
+        if not isinstance(num_envs, int) or isinstance(num_envs, bool) or num_envs < 1:
+            raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}")
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
+        self.autoreset_mode = AutoresetMode(autoreset_mode)
+        self.metadata = {**self.metadata, "autoreset_mode": self.autoreset_mode}
+        self.num_envs = num_envs
+        self.render_mode = render_mode
+        self.config = make_config(config, **overrides)
+        self.sim = Simulation(self.config, num_envs, max_episode_steps)
+        self.single_observation_space = self.sim.observation.space()
+        self.single_action_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
+        self.observation_space = batch_space(self.single_observation_space, num_envs)
+        self.action_space = batch_space(self.single_action_space, num_envs)
+        self._rngs: list[np.random.Generator | None] = [None] * num_envs
+        self._ended = np.zeros(num_envs, dtype=np.bool_)  # envs whose episode ended at the last step
+        self._started = False
+        self.renderer: Any = None
+
+    def reset(
+        self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[Any, dict[str, Any]]:
+        options = dict(options or {})
+        mask = np.asarray(options.pop("reset_mask", np.ones(self.num_envs, dtype=np.bool_)))
+        if mask.shape != (self.num_envs,) or mask.dtype != np.bool_:
+            raise ValueError(f"reset_mask must be a bool array of shape ({self.num_envs},), got {mask!r}")
+        if not self._started and not mask.all():
+            raise ValueError("the first reset must reset every env (reset_mask all True)")
+        seeds = reset_seeds(seed, self.num_envs)
+        per_env = _per_env_options(options, self.num_envs)
+        for i in np.flatnonzero(mask).tolist():
+            self.reset_env(i, seeds[i], per_env[i])
+        self._started = True
+        self._ended[mask] = False
+        return self.sim.observe(), self._infos(None)
+
+    def reset_env(self, i: int, seed: int | None = None, options: dict[str, Any] | None = None) -> None:
+        """Reset env ``i`` as ``SparusMSISEnv.reset(seed=seed)`` does: a new generator only when seeded."""
+        if seed is not None or self._rngs[i] is None:
+            self._rngs[i], _ = seeding.np_random(seed)
+        self.sim.reset(i, self._rngs[i], options)  # type: ignore[arg-type]
+        self._ended[i] = False
+
+    def step(self, actions: Any) -> tuple[Any, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+        if not self._started:
+            raise RuntimeError("call reset() before step()")
+        act = check_actions(actions, self.num_envs)
+        mode = self.autoreset_mode
+        ended = self._ended.copy()
+        if mode == AutoresetMode.DISABLED and ended.any():
+            raise RuntimeError(f"envs {np.flatnonzero(ended).tolist()} have ended: reset them with reset_mask first")
+        if mode == AutoresetMode.NEXT_STEP:
+            for i in np.flatnonzero(ended).tolist():
+                self.reset_env(i, None, {})
+        result = self.sim.step(act, live=~ended)
+        if mode == AutoresetMode.NEXT_STEP:
+            for values in (result.reward, result.terminated, result.truncated, *result.rewards.values(),
+                           result.success, result.collision, result.out_of_bounds):
+                values[ended] = 0
+        done = result.terminated | result.truncated
+        obs = self.sim.observe()
+        infos = self._infos(result)
+        if mode == AutoresetMode.SAME_STEP and done.any():
+            final_obs = np.array([row_of(obs, i) if done[i] else None for i in range(self.num_envs)], dtype=object)
+            final_info = infos
+            for i in np.flatnonzero(done).tolist():
+                self.reset_env(i, None, {})
+            obs = self.sim.observe()
+            infos = _merge_rows(infos, self._infos(None), done)
+            infos["final_obs"], infos["_final_obs"] = final_obs, done.copy()
+            infos["final_info"], infos["_final_info"] = final_info, done.copy()
+            done[:] = False
+        self._ended = done
+        return obs, result.reward.astype(np.float64), result.terminated.copy(), result.truncated.copy(), infos
+
+    def _infos(self, result: StepResult | None) -> dict[str, Any]:
+        """The single env's info, key by key as arrays over the envs (after a reset if ``result`` is None)."""
+        sim, n = self.sim, self.num_envs
+        every = np.ones(n, dtype=np.bool_)
+        zeros = np.zeros(n, dtype=np.bool_)
+        flags = (zeros, zeros, zeros) if result is None else (result.success, result.collision, result.out_of_bounds)
+        info: dict[str, Any] = {}
+
+        def add(key: str, value: np.ndarray) -> None:
+            info[key], info[f"_{key}"] = value, every
+
+        for key, value in zip(("is_success", "collision", "out_of_bounds"), flags, strict=True):
+            add(key, value.copy())
+        add("distance_to_goal", sim.goal_distance.copy())
+        add("clearance", sim.clearance.copy())
+        add("cost", (sim.clearance < sim.config.reward.safety_distance).astype(np.float64))
+        terms = {} if result is None else {k: v.astype(np.float64) for k, v in result.rewards.items()}
+        rewards: dict[str, Any] = {}
+        for k, v in terms.items():
+            rewards[k], rewards[f"_{k}"] = v, every
+        info["rewards"], info["_rewards"] = rewards, every if terms else zeros
+        add("pose", np.stack([sim.world.x, sim.world.y, sim.world.yaw], axis=1))
+        add("pose_est", np.stack([sim.nav.x, sim.nav.y, sim.nav.yaw], axis=1))
+        add("time", sim.time.astype(np.float64))
+        add("map_name", np.array([m.name for m in sim.maps], dtype=object))  # type: ignore[union-attr]
+        return info
+
+    def render(self) -> np.ndarray | None:
+        """An RGB picture of env 0."""
+        if self.render_mode is None:
+            gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array' to make_vec")
+            return None
+        if self.renderer is None:
+            from ..render import Renderer
+
+            self.renderer = Renderer(self.config, human=False, fps=self.metadata["render_fps"])
+        return self.renderer.draw(self.sim.render_state(0))
+
+    def close_extras(self, **kwargs: Any) -> None:
+        if self.renderer is not None:
+            self.renderer.close()
+            self.renderer = None
+
+
+def _merge_rows(step: dict[str, Any], reset: dict[str, Any], rows: np.ndarray) -> dict[str, Any]:
+    """``step`` infos with the ``rows`` taken from ``reset`` (whose reward terms are absent)."""
+    out: dict[str, Any] = {}
+    for key, value in step.items():
+        if isinstance(value, dict):
+            out[key] = value  # the reward terms of the step: no reset values, masked below
+        elif key.startswith("_"):
+            out[key] = value
+        else:
+            other = reset[key]
+            out[key] = np.where(rows.reshape(-1, *([1] * (value.ndim - 1))), other, value)
+    out["_rewards"] = step["_rewards"] & ~rows
+    return out
+
+
+def reset_seeds(seed: int | list[int | None] | None, n: int) -> list[int | None]:
+    """One seed per env: ``seed + i`` for an int, the list itself, or None for all."""
+    if seed is None:
+        return [None] * n
+    if isinstance(seed, int | np.integer):
+        return [int(seed) + i for i in range(n)]
+    seeds = list(seed)
+    if len(seeds) != n:
+        raise ValueError(f"reset needs {n} seeds, one per env, got {len(seeds)}")
+    return seeds
+
+
+def _per_env_options(options: dict[str, Any], n: int) -> list[dict[str, Any]]:
+    """Split reset options into one dict per env; a list value gives each env its own."""
+    out: list[dict[str, Any]] = [{} for _ in range(n)]
+    for key, value in options.items():
+        values = list(value) if isinstance(value, list | tuple | np.ndarray) else [value] * n
+        if len(values) != n:
+            raise ValueError(f"reset option {key!r} needs one value per env ({n}), got {len(values)}")
+        for d, v in zip(out, values, strict=True):
+            if v is not None:
+                d[key] = v
+    return out

@@ -1,0 +1,261 @@
+"""SparusMSIS-v0 batches as stable-baselines3 ``VecEnv``s (SB3 does not take a Gymnasium ``VectorEnv``).
+
+:class:`BatchedVecEnv` runs ``n`` envs on one simulation core in this process;
+:class:`BatchedSubprocVecEnv` splits them over worker processes, each stepping its share of the
+batch, so the simulation uses several cores. Both follow SB3's conventions: an ended env is reset
+within the step and its next episode's first observation returned, with ``terminal_observation``
+and ``TimeLimit.truncated`` in its info. Env ``i`` behaves exactly like ``gym.make("SparusMSIS-v0")``
+seeded with ``seed + i`` (``VecEnv.seed``), however the batch is split.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import signal
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from gymnasium.vector import AutoresetMode
+from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvObs, VecEnvStepReturn
+
+from . import MAX_EPISODE_STEPS
+from .envs.sparus_msis import check_actions, row_of, step_info
+from .envs.vector import SparusMSISVectorEnv
+
+__all__ = ["BatchedSubprocVecEnv", "BatchedVecEnv"]
+
+
+class BatchedVecEnv(VecEnv):
+    """``num_envs`` SparusMSIS-v0 envs stepped together in this process.
+
+    Args:
+        num_envs: Number of envs.
+        max_episode_steps: Episodes are truncated after this many steps.
+        render_mode: ``"rgb_array"`` to render env pictures with :meth:`get_images`.
+        **env_kwargs: ``gym.make`` keywords (``config``, ``map``, ``obs_mode``, config sections).
+    """
+
+    def __init__(
+        self,
+        num_envs: int,
+        max_episode_steps: int | None = MAX_EPISODE_STEPS,
+        render_mode: str | None = None,
+        **env_kwargs: Any,
+    ) -> None:
+        self.venv = SparusMSISVectorEnv(num_envs, render_mode=render_mode, max_episode_steps=max_episode_steps,
+                                        autoreset_mode=AutoresetMode.DISABLED, **env_kwargs)
+        self.sim = self.venv.sim
+        super().__init__(num_envs, self.venv.single_observation_space, self.venv.single_action_space)
+        self._actions: np.ndarray | None = None
+
+    def reset(self) -> VecEnvObs:
+        for i in range(self.num_envs):
+            self.venv.reset_env(i, self._seeds[i], self._options[i])
+        self.venv._started = True
+        self._reset_seeds()
+        self._reset_options()
+        self.reset_infos = [step_info(self.sim, i, None) for i in range(self.num_envs)]
+        return self.sim.observe()
+
+    def step_async(self, actions: np.ndarray) -> None:
+        self._actions = check_actions(actions, self.num_envs)
+
+    def step_wait(self) -> VecEnvStepReturn:
+        if self._actions is None:
+            raise RuntimeError("step_async() must come before step_wait()")
+        result = self.sim.step(self._actions)
+        self._actions = None
+        obs = self.sim.observe()
+        infos = [step_info(self.sim, i, result) for i in range(self.num_envs)]
+        done = result.terminated | result.truncated
+        if done.any():
+            for i in np.flatnonzero(done).tolist():
+                infos[i]["TimeLimit.truncated"] = bool(result.truncated[i] and not result.terminated[i])
+                infos[i]["terminal_observation"] = row_of(obs, i)
+                self.venv.reset_env(i)
+                self.reset_infos[i] = step_info(self.sim, i, None)
+            obs = self.sim.observe()
+        return obs, result.reward.astype(np.float32), done, infos
+
+    def close(self) -> None:
+        self.venv.close()
+
+    def get_images(self) -> Sequence[np.ndarray | None]:
+        if self.venv.render_mode != "rgb_array":
+            return [None] * self.num_envs
+        from .render import Renderer
+
+        if self.venv.renderer is None:
+            self.venv.renderer = Renderer(self.venv.config, human=False, fps=self.venv.metadata["render_fps"])
+        return [self.venv.renderer.draw(self.sim.render_state(i)) for i in range(self.num_envs)]
+
+    # The envs of a batch are rows of one core, not objects: attributes and methods are the batch's,
+    # the same for every index, except the per-env ones below.
+    _PER_ENV = {"map": lambda self, i: self.sim.maps[i], "np_random": lambda self, i: self.sim.rngs[i]}
+
+    def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
+        rows = self._get_indices(indices)
+        if attr_name in self._PER_ENV:
+            return [self._PER_ENV[attr_name](self, i) for i in rows]
+        value = getattr(self.venv, attr_name)
+        return [value for _ in rows]
+
+    def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
+        if len(list(self._get_indices(indices))) != self.num_envs:
+            raise ValueError(f"{attr_name}: the envs of a batch share their attributes; set it for all of them")
+        setattr(self.venv, attr_name, value)
+
+    def env_method(self, method_name: str, *method_args: Any, indices: VecEnvIndices = None, **method_kwargs: Any
+                   ) -> list[Any]:
+        method = getattr(self.venv, method_name)
+        return [method(*method_args, **method_kwargs) for _ in self._get_indices(indices)]
+
+    def env_is_wrapped(self, wrapper_class: type, indices: VecEnvIndices = None) -> list[bool]:
+        return [False for _ in self._get_indices(indices)]
+
+
+def _worker(remote: Any, num_envs: int, kwargs: dict[str, Any]) -> None:
+    """Serve one share of the batch: a :class:`BatchedVecEnv` in this process."""
+    # Ctrl-C is the main process's to handle (it saves a checkpoint, then stops the workers).
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    env = BatchedVecEnv(num_envs, **kwargs)
+    try:
+        while True:
+            cmd, data = remote.recv()
+            if cmd == "step":
+                env.step_async(data)
+                remote.send(env.step_wait())
+            elif cmd == "reset":
+                env._seeds, env._options = data
+                obs = env.reset()
+                remote.send((obs, env.reset_infos))
+            elif cmd == "get_attr":
+                remote.send(env.get_attr(data))
+            elif cmd == "set_attr":
+                remote.send(env.set_attr(*data))
+            elif cmd == "env_method":
+                name, args, kw = data
+                remote.send(env.env_method(name, *args, indices=[0], **kw)[0])
+            elif cmd == "get_images":
+                remote.send(env.get_images())
+            elif cmd == "close":
+                env.close()
+                remote.send(None)
+                return
+    except (EOFError, KeyboardInterrupt):
+        return
+
+
+class BatchedSubprocVecEnv(VecEnv):
+    """``num_envs`` SparusMSIS-v0 envs split over ``workers`` processes, each a :class:`BatchedVecEnv`.
+
+    Args:
+        num_envs: Number of envs.
+        workers: Number of worker processes (one per core is the point).
+        start_method: multiprocessing start method (``spawn`` by default: safe with threads).
+        **kwargs: As for :class:`BatchedVecEnv`.
+    """
+
+    def __init__(self, num_envs: int, workers: int = 2, start_method: str = "spawn", **kwargs: Any) -> None:
+        if not 1 <= workers <= num_envs:
+            raise ValueError(f"workers must be between 1 and num_envs ({num_envs}), got {workers}")
+        sizes = [num_envs // workers + (k < num_envs % workers) for k in range(workers)]
+        self.bounds = np.cumsum([0, *sizes])
+        ctx = mp.get_context(start_method)
+        self.remotes, self.processes = [], []
+        for size in sizes:
+            parent, child = ctx.Pipe()
+            process = ctx.Process(target=_worker, args=(child, size, kwargs), daemon=True)
+            process.start()
+            child.close()
+            self.remotes.append(parent)
+            self.processes.append(process)
+        self.remotes[0].send(("get_attr", "single_observation_space"))
+        obs_space = self.remotes[0].recv()[0]
+        self.remotes[0].send(("get_attr", "single_action_space"))
+        act_space = self.remotes[0].recv()[0]
+        self.closed = False
+        super().__init__(num_envs, obs_space, act_space)
+
+    def _shares(self) -> list[slice]:
+        return [slice(int(a), int(b)) for a, b in zip(self.bounds[:-1], self.bounds[1:], strict=True)]
+
+    def reset(self) -> VecEnvObs:
+        for remote, share in zip(self.remotes, self._shares(), strict=True):
+            remote.send(("reset", (self._seeds[share], self._options[share])))
+        results = [remote.recv() for remote in self.remotes]
+        self._reset_seeds()
+        self._reset_options()
+        self.reset_infos = [info for _, infos in results for info in infos]
+        return _concat([obs for obs, _ in results])
+
+    def step_async(self, actions: np.ndarray) -> None:
+        actions = check_actions(actions, self.num_envs)
+        for remote, share in zip(self.remotes, self._shares(), strict=True):
+            remote.send(("step", actions[share]))
+
+    def step_wait(self) -> VecEnvStepReturn:
+        results = [remote.recv() for remote in self.remotes]
+        obs = _concat([r[0] for r in results])
+        return (obs, np.concatenate([r[1] for r in results]), np.concatenate([r[2] for r in results]),
+                [info for r in results for info in r[3]])
+
+    def close(self) -> None:
+        if self.closed:
+            return
+        for remote in self.remotes:
+            remote.send(("close", None))
+        for remote in self.remotes:
+            remote.recv()
+        for process in self.processes:
+            process.join()
+        self.closed = True
+
+    def terminate(self) -> None:
+        """Stop the workers without waiting for them (after an interrupt a reply may be pending)."""
+        for process in self.processes:
+            process.terminate()
+            process.join()
+        self.closed = True
+
+    def _owner(self, i: int) -> int:
+        return int(np.searchsorted(self.bounds, i, side="right") - 1)
+
+    def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
+        rows = list(self._get_indices(indices))
+        for remote in self.remotes:
+            remote.send(("get_attr", attr_name))
+        values = [v for remote in self.remotes for v in remote.recv()]
+        return [values[i] for i in rows]
+
+    def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
+        if len(list(self._get_indices(indices))) != self.num_envs:
+            raise ValueError(f"{attr_name}: the envs of a batch share their attributes; set it for all of them")
+        for remote in self.remotes:
+            remote.send(("set_attr", (attr_name, value)))
+        for remote in self.remotes:
+            remote.recv()
+
+    def env_method(self, method_name: str, *method_args: Any, indices: VecEnvIndices = None, **method_kwargs: Any
+                   ) -> list[Any]:
+        out = []
+        for i in self._get_indices(indices):
+            remote = self.remotes[self._owner(i)]
+            remote.send(("env_method", (method_name, method_args, method_kwargs)))
+            out.append(remote.recv())
+        return out
+
+    def env_is_wrapped(self, wrapper_class: type, indices: VecEnvIndices = None) -> list[bool]:
+        return [False for _ in self._get_indices(indices)]
+
+    def get_images(self) -> Sequence[np.ndarray | None]:
+        for remote in self.remotes:
+            remote.send(("get_images", None))
+        return [image for remote in self.remotes for image in remote.recv()]
+
+
+def _concat(parts: list[Any]) -> Any:
+    if isinstance(parts[0], dict):
+        return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+    return np.concatenate(parts)
