@@ -51,6 +51,7 @@ __all__ = [
 
 _NUMBER = re.compile(r"^[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?$")
 _ACTIVATIONS = {"tanh": "Tanh", "relu": "ReLU", "elu": "ELU", "leaky_relu": "LeakyReLU"}
+_VEC_ENVS = ("batched", "subproc", "dummy")
 _POLICIES = {"MlpPolicy", "MultiInputPolicy", "MlpLstmPolicy", "MultiInputLstmPolicy"}
 
 
@@ -75,7 +76,9 @@ class TrainConfig:
     env_id: str = "sparus_gym:SparusMSIS-v0"
     env_kwargs: dict[str, Any] = field(default_factory=dict)  # gym.make keywords (map, obs_mode, config sections)
     n_envs: int = 8
-    vec_env: str = "subproc"  # subproc or dummy
+    # batched (one simulation core for all envs, see sparus_gym.sb3), subproc (one process per env) or dummy
+    vec_env: str = "batched"
+    workers: int = 1  # batched: processes the batch is split over (one per core lets the simulation use them all)
     total_timesteps: int = 1_000_000
     policy: str = "MlpPolicy"
     hyperparams: dict[str, Any] = field(default_factory=dict)  # keyword arguments of the algorithm
@@ -88,8 +91,14 @@ class TrainConfig:
     def __post_init__(self) -> None:
         if self.algo not in ALGOS:
             raise TrainingError(f"algo must be one of {', '.join(ALGOS)}, got {self.algo!r}")
-        if self.vec_env not in ("subproc", "dummy"):
-            raise TrainingError(f"vec_env must be 'subproc' or 'dummy', got {self.vec_env!r}")
+        if self.vec_env not in _VEC_ENVS:
+            raise TrainingError(f"vec_env must be one of {', '.join(_VEC_ENVS)}, got {self.vec_env!r}")
+        if not isinstance(self.workers, int) or isinstance(self.workers, bool) or not 1 <= self.workers <= self.n_envs:
+            raise TrainingError(f"workers must be an integer between 1 and n_envs ({self.n_envs}), got {self.workers!r}")
+        if self.vec_env == "batched" and self.env_id not in ("SparusMSIS-v0", "sparus_gym:SparusMSIS-v0"):
+            raise TrainingError(f"vec_env: batched runs SparusMSIS-v0 only; use subproc or dummy for {self.env_id!r}")
+        if self.workers > 1 and self.vec_env != "batched":
+            raise TrainingError("workers applies to vec_env: batched; subproc runs one process per env already")
         if self.policy not in _POLICIES:
             raise TrainingError(f"policy must be one of {sorted(_POLICIES)}, got {self.policy!r}")
         for name in ("n_envs", "total_timesteps", "checkpoint_freq"):
@@ -172,7 +181,7 @@ def _from_dict(data: dict[str, Any], source: str) -> TrainConfig:
         if key not in valid:
             raise TrainingError(f"{source}: unknown key {key!r}; valid keys: {', '.join(valid)}")
     data = dict(data)
-    for name in ("n_envs", "total_timesteps", "checkpoint_freq", "seed"):
+    for name in ("n_envs", "workers", "total_timesteps", "checkpoint_freq", "seed"):
         if name in data:
             data[name] = _integral(data[name])
     if "eval" in data:
@@ -290,6 +299,10 @@ def _check_env(cfg: TrainConfig) -> gym.Space:
     except (ValueError, TypeError, gym.error.Error) as exc:
         raise TrainingError(f"env_kwargs: {exc}") from exc
     space = env.observation_space
+    # One reset and step compile (or load from numba's cache) every kernel this config uses, here,
+    # before any worker starts: workers then only read the cache.
+    env.reset(seed=0)
+    env.step(env.action_space.sample())
     env.close()
     dict_obs = isinstance(space, gym.spaces.Dict)
     if dict_obs != cfg.policy.startswith("MultiInput"):
@@ -300,8 +313,15 @@ def _check_env(cfg: TrainConfig) -> gym.Space:
 
 def _make_vec_env(cfg: TrainConfig, seed: int) -> Any:
     from stable_baselines3.common.env_util import make_vec_env
-    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecMonitor
 
+    if cfg.vec_env == "batched":
+        from .sb3 import BatchedSubprocVecEnv, BatchedVecEnv
+
+        venv = (BatchedSubprocVecEnv(cfg.n_envs, cfg.workers, **cfg.env_kwargs) if cfg.workers > 1
+                else BatchedVecEnv(cfg.n_envs, **cfg.env_kwargs))
+        venv.seed(seed)
+        return VecMonitor(venv)
     if cfg.vec_env == "subproc":
         return make_vec_env(cfg.env_id, cfg.n_envs, seed, env_kwargs=cfg.env_kwargs, vec_env_cls=SubprocVecEnv,
                             vec_env_kwargs={"start_method": "spawn"}, wrapper_class=_ignore_sigint)
@@ -507,9 +527,14 @@ def _close(venv: Any, interrupted: bool) -> None:
     two workers' replies, and a polite close would wait for a reply that was already read."""
     from stable_baselines3.common.vec_env import SubprocVecEnv
 
+    from .sb3 import BatchedSubprocVecEnv
+
     inner = venv
-    while not isinstance(inner, SubprocVecEnv) and hasattr(inner, "venv"):
+    while not isinstance(inner, SubprocVecEnv | BatchedSubprocVecEnv) and hasattr(inner, "venv"):
         inner = inner.venv
+    if interrupted and isinstance(inner, BatchedSubprocVecEnv):
+        inner.terminate()
+        return
     if interrupted and isinstance(inner, SubprocVecEnv):
         for process in inner.processes:
             process.terminate()

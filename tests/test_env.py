@@ -168,7 +168,7 @@ def test_out_of_range_actions_are_clipped():
         oa = a.step(np.array([5.0, -7.0]))[0]
         ob = b.step(np.array([1.0, -1.0]))[0]
     assert np.array_equal(oa, ob)
-    assert np.array_equal(a.prev_action, [1.0, -1.0])
+    assert np.array_equal(a.sim.prev_action[0], [1.0, -1.0])
 
 
 def test_wrong_action_shape_raises():

@@ -8,24 +8,32 @@ import numpy as np
 import pytest
 
 from sparus_gym.config import MemoryConfig, make_config
+from sparus_gym.envs.sparus_msis import row_of
 from sparus_gym.memory import DetectionMemory
 from sparus_gym.observation import NAV_FIELDS, DictObservation, SectorsObservation, Snapshot
 from sparus_gym.sonar import Pings
 
 
 def snapshot(points, pose=(10.0, 20.0, math.pi / 2), goal=(10.0, 60.0, 2.0), pings=None) -> Snapshot:
+    """A batch of one vehicle that remembers detections at ``points``, seen 5 s ago."""
     xy = np.array(points, dtype=float).reshape(-1, 2)
+    memory = DetectionMemory(MemoryConfig())
+    memory.add(xy, xy, np.full(len(xy), 95.0), np.full(len(xy), 200, dtype=np.uint8))
     return Snapshot(
-        pose_est=pose,
-        velocity_est=(0.5, -0.1, 0.25),
-        goal=goal,
-        head_angle=math.radians(30.0),
-        prev_action=np.array([0.5, -0.5], dtype=np.float32),
-        time=100.0,
-        image=np.zeros((67, 100), dtype=np.uint8),
-        detections=(xy, np.full(len(xy), 95.0), np.full(len(xy), 200, dtype=np.uint8)),
+        pose_est=np.array([pose]),
+        velocity_est=np.array([(0.5, -0.1, 0.25)]),
+        goal=np.array([goal]),
+        head_angle=np.array([math.radians(30.0)]),
+        prev_action=np.array([[0.5, -0.5]], dtype=np.float32),
+        time=np.array([100.0]),
+        image=np.zeros((1, 67, 100), dtype=np.uint8),
+        memory=memory,
         pings=pings,
     )
+
+
+def observe_one(obs, snap: Snapshot):
+    return row_of(obs.observe(snap), 0)
 
 
 def polar(pose, bearing_deg, rng):
@@ -38,7 +46,7 @@ def test_sectors_hold_the_nearest_detection_per_bearing_sector():
     obs = SectorsObservation(make_config())
     pose = (10.0, 20.0, math.pi / 2)
     points = [polar(pose, 30.0, 10.0), polar(pose, 31.0, 20.0), polar(pose, -90.0, 5.0), polar(pose, 180.0, 80.0)]
-    out = obs.observe(snapshot(points, pose))
+    out = observe_one(obs, snapshot(points, pose))
     sectors = out[:24]
     # 15° sectors counter-clockwise from dead ahead: 30° is sector 2, -90° is sector 18, 180° is 12.
     assert sectors[2] == pytest.approx(10.0 / 50.0)
@@ -50,7 +58,7 @@ def test_sectors_hold_the_nearest_detection_per_bearing_sector():
 
 def test_navigation_vector():
     obs = SectorsObservation(make_config())
-    nav = obs.observe(snapshot([]))[24:]
+    nav = observe_one(obs, snapshot([]))[24:]
     f = dict(zip(NAV_FIELDS, nav, strict=True))
     # Goal 40 m straight ahead of a vehicle heading +y.
     assert f["goal_distance"] == pytest.approx(0.4)
@@ -66,6 +74,7 @@ def test_dict_mode_lists_detections_in_the_body_frame_nearest_first_and_the_beam
     obs = DictObservation(config, max_beams=8)
     pose = (10.0, 20.0, math.pi / 2)
     pings = Pings(
+        env=np.array([0, 0]),
         time=np.array([99.9, 100.0]),
         head=np.array([10, 11]),
         angle=np.radians([0.0, 1.8]),
@@ -75,7 +84,7 @@ def test_dict_mode_lists_detections_in_the_body_frame_nearest_first_and_the_beam
         beam=np.array([1]),
         bin=np.array([23]),
     )
-    out = obs.observe(snapshot([polar(pose, 0.0, 12.0), polar(pose, 90.0, 3.0)], pose, pings=pings))
+    out = observe_one(obs, snapshot([polar(pose, 0.0, 12.0), polar(pose, 90.0, 3.0)], pose, pings=pings))
     assert out["detections_count"][0] == 2
     # Body frame: x forward, y to port. The nearer (3 m to port) comes first.
     assert out["detections"][0, :2] == pytest.approx([0.0, 3.0], abs=1e-5)

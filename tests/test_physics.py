@@ -17,7 +17,7 @@ from sparus_gym.vehicle import SparusII
 
 def run_vehicle(surge: float, yaw: float, seconds: float = 60.0, dt: float = 0.1) -> SparusII:
     v = SparusII(VehicleConfig())
-    u_ref, r_ref = v.setpoints(surge, yaw)
+    u_ref, r_ref = v.setpoints(np.array([surge]), np.array([yaw]))
     for _ in range(round(seconds / dt)):
         v.step(dt, u_ref, r_ref, v.u, v.r)
     return v
@@ -35,7 +35,7 @@ def test_surge_response_shows_acceleration_limits():
     # speed after 1 s can be at most 60 / 54.1 * (1 - 0.8 * (1 - exp(-1 / 0.8))) ≈ 0.35 m/s.
     v = SparusII(VehicleConfig())
     for _ in range(10):
-        v.step(0.1, 1.0, 0.0, v.u, v.r)
+        v.step(0.1, np.array([1.0]), np.array([0.0]), v.u, v.r)
     bound = 60 / 54.1 * (1 - 0.8 * (1 - math.exp(-1 / 0.8)))
     assert 0.05 < v.u <= bound
 
@@ -82,7 +82,7 @@ def test_cross_current_makes_the_vehicle_drift_sideways():
     env = make_env(flow=Current(0.3, math.pi / 2), current={"speed_sigma": 0.0, "direction_sigma": 0.0})
     for _ in range(60):  # 30 s heading +x at 0.5 m/s with a 0.3 m/s current towards +y
         env.step(np.array([0.5, 0.0]))
-    x, y, yaw = env.world.pose
+    x, y, yaw = env.sim.world.pose(0)
     # Unactuated sway: the hull is carried with the water at 0.3 m/s towards +y (about 9 m in 30 s),
     # while the yaw controller holds the heading.
     assert y - 50.0 == pytest.approx(0.3 * 30, rel=0.1)
@@ -94,7 +94,7 @@ def test_no_current_no_drift():
     env = make_env(flow=Current(0.0, 0.0), current={"speed_sigma": 0.0})
     for _ in range(40):
         env.step(np.array([1.0, 0.0]))
-    x, y, _ = env.world.pose
+    x, y, _ = env.sim.world.pose(0)
     assert y == pytest.approx(50.0, abs=1e-6)
     assert x > 35.0
 
@@ -105,7 +105,7 @@ def test_full_speed_into_a_thin_column_collides_and_never_passes_through():
     env = make_env([column], flow=Current(0.8, 0.0), current={"speed_sigma": 0.0, "direction_sigma": 0.0})
     for _ in range(200):
         _, _, terminated, _, info = env.step(np.array([1.0, 0.0]))
-        x = env.world.pose[0]
+        x = env.sim.world.pose(0)[0]
         assert x < 40.0, "the hull's centre got past the column"
         if terminated:
             break
@@ -119,17 +119,18 @@ def test_low_rock_is_not_collidable():
     for _ in range(80):
         _, _, terminated, _, info = env.step(np.array([1.0, 0.0]))
         assert not terminated
-    assert env.world.pose[0] > 45.0 and not info["collision"]
+    assert env.sim.world.pose(0)[0] > 45.0 and not info["collision"]
 
 
 def test_gauss_markov_current_is_stationary():
     rng = np.random.default_rng(1)
     cfg = CurrentConfig(speed_sigma=0.05, direction_sigma=10.0, time_constant=20.0)
-    current = OceanCurrent(cfg, 0.3, 0.0, rng)
+    current = OceanCurrent(cfg)
+    current.reset(0, 0.3, 0.0, rng)
     speeds = []
     for n in rng.standard_normal((20000, 2)):
-        current.advance(1.0, float(n[0]), float(n[1]))
-        speeds.append(current.speed)
+        current.advance(1.0, n[:1], n[1:])
+        speeds.append(current.speed[0])
     assert np.mean(speeds) == pytest.approx(0.3, abs=0.01)
     assert np.std(speeds) == pytest.approx(0.05, rel=0.15)
 
@@ -138,10 +139,12 @@ def test_dead_reckoning_drift_is_about_one_percent_of_distance():
     errors = []
     for seed in range(200):
         rng = np.random.default_rng(seed)
-        nav = DeadReckoning(NavigationConfig(drift=0.01, velocity_noise=0.0), (0.0, 0.0, 0.0), rng)
+        nav = DeadReckoning(NavigationConfig(drift=0.01, velocity_noise=0.0))
+        nav.reset(0, (0.0, 0.0, 0.0), rng)
+        zero, one = np.zeros(1), np.ones(1)
         for _ in range(1000):  # 100 m straight at 1 m/s
-            nav.update(0.1, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0)
-        errors.append(math.hypot(nav.x - 100.0, nav.y))
+            nav.update(0.1, zero, zero, one, zero, zero, zero, zero)
+        errors.append(math.hypot(nav.x[0] - 100.0, nav.y[0]))
     assert np.sqrt(np.mean(np.square(errors))) == pytest.approx(1.0, rel=0.2)
 
 
@@ -149,7 +152,7 @@ def test_zero_drift_navigation_is_exact():
     env = make_env(flow=Current(0.2, 1.0))
     for _ in range(40):
         env.step(np.array([0.7, 0.3]))
-    assert env.nav.pose == pytest.approx(env.world.pose, abs=1e-9)
+    assert env.sim.nav.pose(0) == pytest.approx(env.sim.world.pose(0), abs=1e-9)
 
 
 def test_physics_period_must_divide_control_period():
@@ -161,7 +164,7 @@ def test_physics_period_must_divide_control_period():
 def test_heading_holds_against_a_yaw_disturbance_at_speed(speed):
     # The Munk moment (m_v - m_u) u v destabilises a finless hull; the yaw loop must win at full speed.
     v = run_vehicle(speed, 0.0)
-    v.r = -0.08
+    v.r[:] = -0.08
     for _ in range(100):  # 10 s
-        v.step(0.1, speed, 0.0, v.u, v.r)
+        v.step(0.1, np.array([speed]), np.array([0.0]), v.u, v.r)
     assert abs(v.r) < 0.01 and v.u == pytest.approx(speed, abs=0.02)

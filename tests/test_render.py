@@ -45,7 +45,7 @@ def test_rgb_array_frame(env):
     assert frame.shape == (SIZE[1], SIZE[0], 3)
     assert frame.dtype == np.uint8
     assert len(np.unique(frame.reshape(-1, 3), axis=0)) > 20
-    x, y, _ = env.unwrapped.world.pose
+    x, y, _ = env.unwrapped.sim.world.pose(0)
     col, row = env.unwrapped.renderer.to_pixel(x, y)
     assert tuple(frame[row, col]) == COLOURS["hull"]
 
@@ -88,13 +88,13 @@ def test_missing_pygame_is_reported(monkeypatch):
 def test_sonar_fan_puts_a_cell_where_the_beam_points(env):
     env.reset(seed=0)
     u = env.unwrapped
-    u.image[:] = 0
+    u.sim.image[:] = 0
     blank = env.render().astype(int)
-    head, bin_ = len(u.head_angles) // 3, 40
-    u.image[head, bin_] = 255
+    head, bin_ = len(u.sim.head_angles) // 3, 40
+    u.sim.image[0, head, bin_] = 255
     frame = env.render().astype(int)
-    x, y, yaw = u.world.pose
-    bearing = yaw + u.head_angles[head]
+    x, y, yaw = u.sim.world.pose(0)
+    bearing = yaw + u.sim.head_angles[head]
     reach = (bin_ + 0.5) * u.config.sonar.bin_length
     mount = u.config.vehicle.sonar_mount
     expected = u.renderer.to_pixel(

@@ -10,8 +10,8 @@ import pytest
 from sparus_gym.config import DetectorConfig, SonarConfig
 from sparus_gym.detector import ThesisDetector, ThresholdDetector
 from sparus_gym.envs.sparus_msis import SparusMSISEnv
-from sparus_gym.geometry import ObstacleSet
-from sparus_gym.maps import Circle, Current, Goal, Map, Start, make_polygon
+from sparus_gym.geometry import ObstacleBatch, ObstacleSet
+from sparus_gym.maps import HULL_RADIUS, Circle, Current, Goal, Map, Start, make_polygon
 from sparus_gym.sonar import Sonar, SonarHead
 
 ALTITUDE = 4.0
@@ -30,11 +30,36 @@ def world(*obstacles, altitude=ALTITUDE) -> Map:
     )
 
 
-def sonar_for(m: Map, model: str, **kw) -> Sonar:
-    return Sonar(SonarConfig(intensity_model=model, **kw), ObstacleSet(m), m.altitude)
+def batch_of(m: Map) -> ObstacleBatch:
+    obstacles = ObstacleBatch(1)
+    obstacles.set(0, ObstacleSet(m, HULL_RADIUS))
+    return obstacles
 
 
-def ping(sonar: Sonar, bearing: float, origin=(100.0, 100.0), seed=0) -> np.ndarray:
+class OneWorld:
+    """The sonar of a batch of one env, over the map ``m``."""
+
+    def __init__(self, config: SonarConfig, m: Map) -> None:
+        self.sonar = Sonar(config)
+        self.sonar.set_altitude(0, m.altitude)
+        self.obstacles = batch_of(m)
+        self.config, self.centres = config, self.sonar.centres
+
+    def ping(self, origins: np.ndarray, bearings: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        return self.sonar.ping(self.obstacles, np.zeros(len(bearings), dtype=np.int64), origins, bearings, [rng])
+
+
+def sonar_for(m: Map, model: str, **kw) -> OneWorld:
+    return OneWorld(SonarConfig(intensity_model=model, **kw), m)
+
+
+def take(head: SonarHead, until: float) -> tuple[np.ndarray, np.ndarray]:
+    """Ping times and head positions of the one sonar of ``head``."""
+    _, times, index, _ = head.take(np.array([until]))
+    return times, index
+
+
+def ping(sonar: OneWorld, bearing: float, origin=(100.0, 100.0), seed=0) -> np.ndarray:
     return sonar.ping(np.array([origin]), np.array([bearing]), np.random.default_rng(seed))[0]
 
 
@@ -151,8 +176,8 @@ def test_ping_period_and_sweep_time_follow_the_range():
         config = SonarConfig(range=rng_m)
         period = 1.1 * 2 * rng_m / 1500 + 0.00025
         assert config.ping_period == pytest.approx(period)
-        head = SonarHead(config, max_batch=1000)
-        times, index = head.take(10.0)
+        head = SonarHead(config)
+        times, index = take(head, 10.0)
         assert len(times) == math.floor(10.0 / period) + 1
         assert np.allclose(np.diff(times), period)
         # Ping-pong over 67 head positions: one sweep from limit to limit takes 66 periods.
@@ -166,19 +191,19 @@ def test_env_pings_on_the_sonar_clock_not_the_agent_clock():
     env.reset(seed=0)
     for _ in range(20):  # 10 s
         env.step(np.zeros(2))
-    assert env.head.next_ping == math.floor(10.0 / env.config.sonar.ping_period) + 1
-    assert len(env.last_pings) in (6, 7)
-    assert np.all(np.diff(env.last_pings.time) > 0)
+    assert env.sim.head.next_ping[0] == math.floor(10.0 / env.config.sonar.ping_period) + 1
+    assert len(env.sim.last_pings) in (6, 7)
+    assert np.all(np.diff(env.sim.last_pings.time) > 0)
 
 
 def test_continuous_scan_and_step_validation():
     config = SonarConfig(scan="continuous", step=0.9)
     assert len(config.head_angles) == 400
-    head = SonarHead(config, max_batch=400)
+    head = SonarHead(config)
     assert [head.index(k) for k in (0, 399, 400)] == [0, 399, 0]
-    _, index = head.take(399.5 * config.ping_period)
+    _, index = take(head, 399.5 * config.ping_period)
     assert len(index) == 400 and index[0] == 0 and index[-1] == 399
-    _, index = head.take(400.5 * config.ping_period)
+    _, index = take(head, 400.5 * config.ping_period)
     assert index.tolist() == [0]
     with pytest.raises(ValueError, match="does not divide"):
         SonarConfig(sector=(-60.0, 60.0), step=1.8)
@@ -201,7 +226,7 @@ def test_ray_casting_matches_pymunk_segment_queries(family):
         for p in parts:
             shape = pymunk.Circle(space.static_body, p.radius, (p.x, p.y)) if isinstance(p, Circle) else None
             space.add(shape if shape is not None else pymunk.Poly(space.static_body, p))
-    obstacles = ObstacleSet(m)
+    obstacles = batch_of(m)
     offsets = np.radians(np.linspace(-1.5, 1.5, 7))
     rng = np.random.default_rng(0)
     checked = 0
@@ -209,14 +234,17 @@ def test_ray_casting_matches_pymunk_segment_queries(family):
         origin = np.array([rng.uniform(5, 115), rng.uniform(5, 55)])
         origins = origin + np.cumsum(rng.normal(0, 0.07, (7, 2)), axis=0)
         bearings = rng.uniform(-np.pi, np.pi) + 0.0314 * np.arange(7)
-        hits = obstacles.cast(origins, bearings, offsets, 50.0)
+        k = len(offsets)
+        angles = (bearings[:, None] + offsets).ravel()
+        hits = obstacles.cast(np.zeros(7 * k, dtype=np.int64), np.repeat(origins[:, 0], k), np.repeat(origins[:, 1], k),
+                              angles, 50.0)
         for ray in range(49):
             p, k = divmod(ray, 7)
             a = bearings[p] + offsets[k]
             end = origins[p] + 50.0 * np.array([math.cos(a), math.sin(a)])
             expected = sorted(h.alpha * 50.0 for h in space.segment_query(tuple(origins[p]), tuple(end), 0.0,
                                                                           pymunk.ShapeFilter()))
-            got = [] if hits is None else hits.t_in[hits.ray == ray].tolist()
+            got = hits.t_in[hits.ray == ray].tolist()
             assert got == pytest.approx(expected, abs=1e-6)
             checked += len(expected)
     assert checked > 100
