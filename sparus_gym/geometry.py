@@ -45,37 +45,39 @@ class ObstacleSet:
 
     def __init__(self, world_map: Map, hull_radius: float) -> None:
         circles = [o for o in world_map.obstacles if isinstance(o, Circle)]
-        parts = [(np.asarray(p, dtype=float), o) for o in world_map.obstacles if isinstance(o, Polygon)
-                 for p in o.parts]
-        m = len(circles) + len(parts)
-        self.n_vert_max = max((len(p) for p, _ in parts), default=3)
-        v = self.n_vert_max
+        polygons = [o for o in world_map.obstacles if isinstance(o, Polygon)]
+        parts = [part for o in polygons for part in o.parts]
+        nc, m = len(circles), len(circles) + len(parts)
+        counts = np.array([len(p) for p in parts], dtype=np.int64)
+        v = self.n_vert_max = int(counts.max(initial=3))
         self.kind = np.zeros(m, dtype=np.int64)  # 0 circle, 1 convex part
-        self.bound = np.zeros((m, 3))  # bounding circle x, y, r [m]
-        self.height = np.zeros(m)
-        self.collidable = np.zeros(m, dtype=np.bool_)
+        self.kind[nc:] = 1
         self.n_vert = np.zeros(m, dtype=np.int64)
+        self.n_vert[nc:] = counts
+        self.height = np.array([o.height for o in circles] + [o.height for o in polygons for _ in o.parts], dtype=float)
+        self.collidable = self.height > world_map.altitude - hull_radius  # as Map.collidable: the keel touches it
+        self.bound = np.zeros((m, 3))  # bounding circle x, y, r [m]
+        self.bound[:nc] = np.array([(c.x, c.y, c.radius) for c in circles]).reshape(nc, 3)
         self.vertex = np.zeros((m, v, 2))  # counter-clockwise vertices of a part
         self.normal = np.zeros((m, v, 2))  # outward unit normal of the edge from vertex k to k + 1
         self.offset = np.zeros((m, v))  # normal · vertex: inside a part, normal · x <= offset on every edge
-        for i, c in enumerate(circles):
-            self.bound[i] = c.x, c.y, c.radius
-            self.height[i] = c.height
-            self.collidable[i] = world_map.collidable(c, hull_radius)
-        for j, (pts, polygon) in enumerate(parts):
-            i = len(circles) + j
-            edges = np.roll(pts, -1, axis=0) - pts
-            normals = np.stack([edges[:, 1], -edges[:, 0]], axis=1)  # outward for CCW vertices
-            normals /= np.linalg.norm(normals, axis=1, keepdims=True)
-            n = len(pts)
-            self.kind[i] = 1
-            self.n_vert[i] = n
-            self.vertex[i, :n], self.normal[i, :n] = pts, normals
-            self.offset[i, :n] = np.einsum("vk,vk->v", normals, pts)
-            centre = pts.mean(axis=0)
-            self.bound[i] = centre[0], centre[1], np.linalg.norm(pts - centre, axis=1).max()
-            self.height[i] = polygon.height
-            self.collidable[i] = world_map.collidable(polygon, hull_radius)
+        if parts:
+            flat = np.array([xy for part in parts for xy in part], dtype=float)
+            first = np.cumsum(counts) - counts
+            k = np.arange(v)
+            real = k < counts[:, None]
+            at = first[:, None] + np.minimum(k, counts[:, None] - 1)
+            after = first[:, None] + (k + 1) % counts[:, None]
+            pts = flat[at]
+            edges = flat[after] - pts
+            normals = np.stack([edges[..., 1], -edges[..., 0]], axis=-1)  # outward for CCW vertices
+            normals /= np.maximum(np.linalg.norm(normals, axis=-1, keepdims=True), 1e-300)
+            pts[~real], normals[~real] = 0.0, 0.0
+            self.vertex[nc:], self.normal[nc:] = pts, normals
+            self.offset[nc:] = np.einsum("mvk,mvk->mv", normals, pts)
+            centre = pts.sum(axis=1) / counts[:, None]
+            spread = np.where(real, np.linalg.norm(pts - centre[:, None], axis=-1), 0.0)
+            self.bound[nc:, :2], self.bound[nc:, 2] = centre, spread.max(axis=1)
 
     def __len__(self) -> int:
         return len(self.kind)

@@ -33,7 +33,7 @@ from numba import njit
 from .config import SonarConfig
 from .geometry import ObstacleBatch, RayHits
 
-__all__ = ["Pings", "Sonar", "SonarHead"]
+__all__ = ["Pings", "Sonar", "SonarHead", "SpeckleTable"]
 
 _FOUR_LN2 = 4.0 * math.log(2.0)
 
@@ -128,6 +128,58 @@ class Pings:
                      self.pose_est[rows], self.intensity[rows], self.beam[det] - lo, self.bin[det])
 
 
+class SpeckleTable:
+    """Inverse CDF of the speckle, Gamma(L, 1/L) (mean 1), tabulated so a draw costs one uniform.
+
+    Drawing Gamma variates was half the cost of a step. The inverse CDF is tabulated at ``2¹²``
+    points of ``u`` and interpolated linearly; the tails beyond ``2⁻¹²`` from either end are
+    tabulated in ``-log2`` of the tail probability, 64 points per halving, down to ``2⁻⁴⁰``; beyond
+    that (one draw in 10¹²) the draw is clamped.
+
+    Args:
+        looks: Number of looks ``L``.
+    """
+
+    BULK, TAIL_FROM, TAIL_TO, PER_OCTAVE = 4096, 12, 40, 64
+
+    def __init__(self, looks: float) -> None:
+        from scipy.special import gammaincinv, gammainccinv
+
+        def ppf(u: np.ndarray) -> np.ndarray:
+            return gammaincinv(looks, u) / looks
+
+        self.bulk = ppf(np.arange(self.BULK + 1) / self.BULK)
+        octaves = self.TAIL_FROM + np.arange((self.TAIL_TO - self.TAIL_FROM) * self.PER_OCTAVE + 1) / self.PER_OCTAVE
+        self.upper = gammainccinv(looks, 2.0**-octaves) / looks  # quantile 1 - 2^-s, s from TAIL_FROM on
+        self.lower = ppf(2.0**-octaves)  # quantile 2^-s
+
+    def __call__(self, u: np.ndarray) -> np.ndarray:
+        """Speckle factors for uniforms ``u`` in [0, 1)."""
+        out = np.empty(len(u))
+        for i, x in enumerate(u.tolist()):
+            out[i] = _speckle(x, self.bulk, self.upper, self.lower)
+        return out
+
+
+@njit(cache=True)
+def _speckle(u, bulk, upper, lower):  # pragma: no cover - compiled
+    """The speckle factor of uniform ``u``, from :class:`SpeckleTable`'s tables."""
+    n = bulk.shape[0] - 1
+    t = u * n
+    i = int(t)
+    if 1 <= i < n - 1:
+        return bulk[i] + (t - i) * (bulk[i + 1] - bulk[i])
+    table, tail = (lower, u) if i < 1 else (upper, 1.0 - u)
+    # Tail probability 2^-s, with s from TAIL_FROM (12) on, 64 table points per unit of s.
+    s = (-math.log2(max(tail, 1e-300)) - 12.0) * 64.0
+    if s <= 0.0:
+        return table[0]
+    j = int(s)
+    if j >= table.shape[0] - 1:
+        return table[-1]
+    return table[j] + (s - j) * (table[j + 1] - table[j])
+
+
 class Sonar:
     """Ensonifies beams against the true maps of a batch of envs and turns the echoes into 8-bit
     intensities.
@@ -164,6 +216,7 @@ class Sonar:
         self.byte_slope = 2550.0 / config.ad_span
         tvg_db = config.tvg_spreading * np.log10(r) + two_way_absorption
         self.byte_offset = (tvg_db - config.ad_low) * (255.0 / config.ad_span)
+        self.speckle = SpeckleTable(config.speckle_looks)
         self.altitude = np.zeros(n)
         #: Per env and bin: seabed depression angle, horizontal range, weight and cos(incidence).
         self.seabed = np.zeros((n, 4, config.bins))
@@ -221,9 +274,10 @@ class Sonar:
         echo, area = self._surfaces(hits, env)
         out = np.empty(echo.shape, dtype=np.uint8)
         if self.physical:
-            speckle, noise = self._draws(env, rngs)
-            _physical_bytes(echo, self.loss, speckle, 1.0 / self.config.speckle_looks, noise, self.noise,
-                            self.byte_slope, self.byte_offset, self.blanked, out)
+            uniform, noise = self._draws(env, rngs)
+            t = self.speckle
+            _physical_bytes(echo, self.loss, uniform, t.bulk, t.upper, t.lower, noise, self.noise, self.byte_slope,
+                            self.byte_offset, self.blanked, out)
         else:
             _thesis_bytes(echo, area, self.blanked, out)
         return out
@@ -235,16 +289,17 @@ class Sonar:
                          self.config.bin_length, self.edges)
 
     def _draws(self, env: np.ndarray, rngs: list[np.random.Generator]) -> tuple[np.ndarray, np.ndarray]:
-        """Speckle and noise draws, each env from its own generator in ping order (as a lone env)."""
+        """Uniform draws for the speckle and exponential ones for the noise, each env from its own
+        generator in ping order (as a lone env)."""
         bins = self.config.bins
-        speckle = np.empty((len(env), bins))
+        uniform = np.empty((len(env), bins))
         noise = np.empty((len(env), bins))
         bounds = np.searchsorted(env, np.arange(len(rngs) + 1)).tolist()
         for e, (lo, hi) in enumerate(zip(bounds[:-1], bounds[1:], strict=True)):
             if hi > lo:
-                rngs[e].standard_gamma(self.config.speckle_looks, out=speckle[lo:hi])
+                rngs[e].random(out=uniform[lo:hi])
                 rngs[e].standard_exponential(out=noise[lo:hi])
-        return speckle, noise
+        return uniform, noise
 
 
 @njit(cache=True)
@@ -346,10 +401,11 @@ def _thesis_bytes(echo, area, blanked, out):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
-def _physical_bytes(echo, loss, speckle, inv_looks, noise, noise_level, slope, offset, blanked,
+def _physical_bytes(echo, loss, uniform, bulk, upper, lower, noise, noise_level, slope, offset, blanked,
                     out):  # pragma: no cover - compiled
     for p in range(echo.shape[0]):
         for b in range(echo.shape[1]):
-            received = echo[p, b] * loss[b] * speckle[p, b] * inv_looks + noise_level * noise[p, b]
+            speckle = _speckle(uniform[p, b], bulk, upper, lower)
+            received = echo[p, b] * loss[b] * speckle + noise_level * noise[p, b]
             level = slope * math.log10(received + 1e-30) + offset[b]
             out[p, b] = 0 if blanked[b] else np.uint8(min(max(level, 0.0), 255.0))
