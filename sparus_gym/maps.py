@@ -14,6 +14,8 @@ training episode ever sees a validation or evaluation map, and model selection n
 from __future__ import annotations
 
 import dataclasses
+import functools
+import itertools
 import math
 import os
 from collections.abc import Callable, Iterable, Iterator, Sequence
@@ -24,7 +26,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import yaml
 from scipy import ndimage
-from scipy.sparse import coo_matrix
+from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from .resources import shipped_file, shipped_names
@@ -325,14 +327,17 @@ def make_polygon(points: Iterable[Sequence[float]], height: float) -> Polygon:
     return Polygon(tuple(pts), float(height), _convex_parts(pts))
 
 
-def _convex_hull(points: np.ndarray) -> list[Point]:
+def _convex_hull(points: Iterable[Point]) -> list[Point]:
     """Andrew's monotone chain: strictly convex hull, counter-clockwise."""
-    pts = sorted({(float(x), float(y)) for x, y in points})
+    pts = sorted(set(points))
 
     def chain(seq: Iterable[Point]) -> list[Point]:
         out: list[Point] = []
         for p in seq:
-            while len(out) >= 2 and _cross(out[-2], out[-1], p) <= _EPS:
+            while len(out) >= 2:
+                (ox, oy), (ax, ay) = out[-2], out[-1]
+                if (ax - ox) * (p[1] - oy) - (ay - oy) * (p[0] - ox) > _EPS:  # _cross, inlined: hot in generation
+                    break
                 out.pop()
             out.append(p)
         return out
@@ -619,42 +624,55 @@ def _grid_shape(m: Map, resolution: float) -> tuple[int, int]:
     return math.ceil(m.size[1] / resolution - 1e-9), math.ceil(m.size[0] / resolution - 1e-9)
 
 
-def _window(
-    shape: tuple[int, int], resolution: float, bounds: tuple[float, float, float, float]
-) -> tuple[slice, slice, np.ndarray, np.ndarray] | None:
-    """Cells whose centres lie in ``bounds``: row and column slices and the centres' x (1, n) and y (m, 1)."""
-    xmin, ymin, xmax, ymax = bounds
-    j0, j1 = (
-        max(0, math.ceil(xmin / resolution - 0.5)),
-        min(shape[1], math.floor(xmax / resolution - 0.5) + 1),
-    )
-    i0, i1 = (
-        max(0, math.ceil(ymin / resolution - 0.5)),
-        min(shape[0], math.floor(ymax / resolution - 0.5) + 1),
-    )
-    if j0 >= j1 or i0 >= i1:
-        return None
-    xs = (np.arange(j0, j1) + 0.5) * resolution
-    ys = (np.arange(i0, i1) + 0.5) * resolution
-    return slice(i0, i1), slice(j0, j1), xs[None, :], ys[:, None]
+def _window_cells(
+    shape: tuple[int, int], resolution: float, lo: np.ndarray, hi: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The cells whose centres lie in boxes ``lo`` = (xmin, ymin) .. ``hi`` = (xmax, ymax), one box per row.
+
+    Returns, for all boxes' cells in one list: the box's index, the cell's row and column, and the
+    x and y of its centre.
+    """
+    first = np.ceil(lo / resolution - 0.5)
+    last = np.floor(hi / resolution - 0.5) + 1
+    # Clipping both ends to the grid keeps every non-empty window as it is and every empty one empty.
+    ny, nx = shape
+    i0, i1 = np.clip(first[:, 1], 0, ny).astype(np.intp), np.clip(last[:, 1], 0, ny).astype(np.intp)
+    j0, j1 = np.clip(first[:, 0], 0, nx).astype(np.intp), np.clip(last[:, 0], 0, nx).astype(np.intp)
+    cols = np.maximum(j1 - j0, 0)
+    count = np.maximum(i1 - i0, 0) * cols
+    k = np.repeat(np.arange(count.size), count)
+    r, c = np.divmod(np.arange(k.size) - np.repeat(np.cumsum(count) - count, count), cols[k])
+    i, j = i0[k] + r, j0[k] + c
+    return k, i, j, (j + 0.5) * resolution, (i + 0.5) * resolution
 
 
-def _fill_circle(grid: np.ndarray, resolution: float, c: Circle) -> None:
-    window = _window(grid.shape, resolution, _bounds(c))
-    if window is not None:
-        rows, cols, xs, ys = window
-        grid[rows, cols] |= (xs - c.x) ** 2 + (ys - c.y) ** 2 <= c.radius**2
+# The fills test the cells of all shapes at once; per cell they compute exactly what filling one
+# shape at a time over its own window did.
 
 
-def _fill_convex(grid: np.ndarray, resolution: float, part: Sequence[Point]) -> None:
-    p = np.asarray(part)
-    window = _window(grid.shape, resolution, (*p.min(axis=0), *p.max(axis=0)))
-    if window is not None:
-        rows, cols, xs, ys = window
-        ex, ey = (np.roll(p, -1, axis=0) - p).T[..., None, None]
-        px, py = p.T[..., None, None]
-        # Counter-clockwise parts: the inside lies left of every edge.
-        grid[rows, cols] |= np.all(ex * (ys - py) - ey * (xs - px) >= 0, axis=0)
+def _fill_circles(grid: np.ndarray, resolution: float, circles: Sequence[Circle]) -> None:
+    c = np.array([(o.x, o.y, o.radius) for o in circles], dtype=float)
+    r2 = np.array([o.radius**2 for o in circles], dtype=float)  # Python's power, as one circle at a time
+    k, i, j, x, y = _window_cells(grid.shape, resolution, c[:, :2] - c[:, 2:], c[:, :2] + c[:, 2:])
+    inside = (x - c[k, 0]) ** 2 + (y - c[k, 1]) ** 2 <= r2[k]
+    grid[i[inside], j[inside]] = True
+
+
+def _fill_convex(grid: np.ndarray, resolution: float, parts: Sequence[Sequence[Point]]) -> None:
+    """Fill counter-clockwise convex polygons."""
+    sizes = np.array([len(part) for part in parts])
+    vertices = np.array(list(itertools.chain.from_iterable(itertools.chain.from_iterable(parts))), dtype=float)
+    # Every part padded to n vertices by repeating its last one: the added edges have length 0, and
+    # their test (0 >= 0) passes everywhere.
+    n = int(sizes.max())
+    first = np.cumsum(sizes) - sizes
+    p = vertices.reshape(-1, 2)[first[:, None] + np.minimum(np.arange(n), sizes[:, None] - 1)]  # (parts, n, 2)
+    k, i, j, x, y = _window_cells(grid.shape, resolution, p.min(axis=1), p.max(axis=1))
+    e = (np.roll(p, -1, axis=1) - p)[k]
+    q = p[k]
+    # The inside lies left of every edge: ex (y - py) - ey (x - px) >= 0.
+    inside = np.all(e[:, :, 0] * (y[:, None] - q[:, :, 1]) - e[:, :, 1] * (x[:, None] - q[:, :, 0]) >= 0, axis=1)
+    grid[i[inside], j[inside]] = True
 
 
 def rasterize(m: Map, resolution: float, hull_radius: float = HULL_RADIUS, collidable_only: bool = True) -> np.ndarray:
@@ -670,14 +688,13 @@ def rasterize(m: Map, resolution: float, hull_radius: float = HULL_RADIUS, colli
         Bool array ``(ny, nx)``, True where an obstacle covers the cell centre.
     """
     grid = np.zeros(_grid_shape(m, resolution), dtype=bool)
-    for obstacle in m.obstacles:
-        if collidable_only and not m.collidable(obstacle, hull_radius):
-            continue
-        if isinstance(obstacle, Circle):
-            _fill_circle(grid, resolution, obstacle)
-        else:
-            for part in obstacle.parts:
-                _fill_convex(grid, resolution, part)
+    obstacles = [o for o in m.obstacles if not collidable_only or m.collidable(o, hull_radius)]
+    circles = [o for o in obstacles if isinstance(o, Circle)]
+    parts = [part for o in obstacles if not isinstance(o, Circle) for part in o.parts]
+    if circles:
+        _fill_circles(grid, resolution, circles)
+    if parts:
+        _fill_convex(grid, resolution, parts)
     return grid
 
 
@@ -688,31 +705,113 @@ def clearance_grid(m: Map, resolution: float, hull_radius: float = HULL_RADIUS) 
     the map, so paths over it stay inside. Distances are between cell centres, so they overestimate
     the true clearance by up to one cell.
     """
-    occupied = rasterize(m, resolution, hull_radius)
+    return _distances(rasterize(m, resolution, hull_radius), resolution)
+
+
+def _distances(occupied: np.ndarray, resolution: float) -> np.ndarray:
     if not occupied.any():
         return np.full(occupied.shape, np.inf)
     return ndimage.distance_transform_edt(~occupied) * resolution
 
 
+_MAX_DISC = 64  # [cells]; wider clearances fall back to the distance transform
+
+
+@functools.lru_cache(maxsize=32)
+def _disc(clearance: float, resolution: float) -> tuple[tuple[int, int], ...] | None:
+    """Offsets ``(di, dj)`` between cells whose :func:`clearance_grid` distance is <= ``clearance``.
+
+    That distance is ``sqrt(di² + dj²) * resolution``, computed here with the same floating-point
+    operations as the distance transform; the offsets come as rows, ``(di, w)`` for ``|dj| <= w``.
+    None when the disc is more than ``_MAX_DISC`` cells wide (or ``clearance`` is not a number).
+    """
+    if clearance < 0:
+        return ()
+    if not clearance / resolution <= _MAX_DISC:
+        return None
+    reach = int(clearance / resolution) + 1
+    rows = []
+    for di in range(-reach, reach + 1):
+        w = -1
+        while w < reach and math.sqrt(di * di + (w + 1) ** 2) * resolution <= clearance:
+            w += 1
+        if w >= 0:
+            rows.append((di, w))
+    return tuple(rows)
+
+
+def _dilate(occupied: np.ndarray, disc: tuple[tuple[int, int], ...]) -> np.ndarray:
+    """Cells within ``disc`` (rows ``(di, w)`` of offsets, as from :func:`_disc`) of an occupied cell."""
+    ny, nx = occupied.shape
+    out = np.zeros_like(occupied)
+    if not occupied.any():
+        return out
+    widened: dict[int, np.ndarray] = {}  # occupied grown sideways by w cells, per half width w
+    grown, done = occupied.copy(), 0
+    for w in sorted({w for _, w in disc}):
+        for d in range(done + 1, min(w, nx) + 1):
+            grown[:, d:] |= occupied[:, :-d]
+            grown[:, :-d] |= occupied[:, d:]
+        widened[w], done = grown.copy(), w
+    for di, w in disc:
+        if abs(di) < ny:
+            out[max(0, -di) : ny - max(0, di)] |= widened[w][max(0, di) : ny - max(0, -di)]
+    return out
+
+
+def _blocked(m: Map, clearance: float, resolution: float) -> np.ndarray:
+    """Cells that are not free with ``clearance``: exactly ``clearance_grid(m, resolution) <= clearance``.
+
+    Dilating the raster by the disc of cell offsets within ``clearance`` gives the same cells as the
+    distance transform, for a fraction of its cost.
+    """
+    occupied = rasterize(m, resolution)
+    disc = _disc(clearance, resolution)
+    if disc is None:
+        return _distances(occupied, resolution) <= clearance
+    return _dilate(occupied, disc)
+
+
 def _route_cells(m: Map, shape: tuple[int, int], resolution: float) -> tuple[int, np.ndarray]:
-    """Flat index of the start's cell, and the mask of cells whose centres lie in the goal circle."""
+    """Flat index of the start's cell; flat indices (ascending) of the cells with centres in the goal circle."""
     ny, nx = shape
     si = min(max(int(m.start.y / resolution), 0), ny - 1)
     sj = min(max(int(m.start.x / resolution), 0), nx - 1)
-    xs = (np.arange(nx) + 0.5) * resolution
-    ys = (np.arange(ny) + 0.5) * resolution
-    goal = (xs[None, :] - m.goal.x) ** 2 + (ys[:, None] - m.goal.y) ** 2 <= m.goal.radius**2
-    # A goal smaller than a cell may contain no centre; its own cell stands in.
-    goal[min(int(m.goal.y / resolution), ny - 1), min(int(m.goal.x / resolution), nx - 1)] = True
-    return si * nx + sj, goal
+    g, r = m.goal, m.goal.radius
+    # Only cells up to one cell beyond the circle's bounding box can have their centres in it.
+    i0, i1 = max(0, math.floor((g.y - r) / resolution) - 1), min(ny, math.ceil((g.y + r) / resolution) + 1)
+    j0, j1 = max(0, math.floor((g.x - r) / resolution) - 1), min(nx, math.ceil((g.x + r) / resolution) + 1)
+    xs = (np.arange(j0, j1) + 0.5) * resolution
+    ys = (np.arange(i0, i1) + 0.5) * resolution
+    rows, cols = np.nonzero((xs[None, :] - g.x) ** 2 + (ys[:, None] - g.y) ** 2 <= g.radius**2)
+    # A goal smaller than a cell may contain no centre; its own cell stands in (indices wrap as numpy's do).
+    gi, gj = min(int(g.y / resolution), ny - 1) % ny, min(int(g.x / resolution), nx - 1) % nx
+    return si * nx + sj, np.union1d((rows + i0) * nx + cols + j0, gi * nx + gj)
 
 
 def _connected(m: Map, free: np.ndarray, resolution: float) -> bool:
     start, goal = _route_cells(m, free.shape, resolution)
-    if not free.flat[start]:
+    goal = goal[free.flat[goal]]
+    if not free.flat[start] or not goal.size:
         return False
-    labels, _ = ndimage.label(free, structure=np.ones((3, 3), dtype=int))
-    return bool(np.any(labels[goal & free] == labels.flat[start]))
+    blocked_rows = np.flatnonzero(~free.all(axis=1))
+    if not blocked_rows.size:
+        return True
+    blocked_cols = np.flatnonzero(~free.all(axis=0))
+    # Only the box around the blocked cells, one cell wider on every side, is labelled. Every cell
+    # outside it is free, and so is the box's outer ring on every side where the grid goes on: a path
+    # through the outside can follow that ring instead, so cells of the box are connected in the grid
+    # exactly when they are in the box, and an outside cell joins the nearest cell of the ring.
+    ny, nx = free.shape
+    i0, i1 = max(blocked_rows[0] - 1, 0), min(blocked_rows[-1] + 2, ny)
+    j0, j1 = max(blocked_cols[0] - 1, 0), min(blocked_cols[-1] + 2, nx)
+    labels, _ = ndimage.label(free[i0:i1, j0:j1], structure=np.ones((3, 3), dtype=int))
+
+    def label(cells: np.ndarray) -> np.ndarray:
+        i, j = np.divmod(cells, nx)
+        return labels[np.clip(i, i0, i1 - 1) - i0, np.clip(j, j0, j1 - 1) - j0]
+
+    return bool(np.any(label(goal) == label(np.array([start]))))
 
 
 def is_feasible(m: Map, clearance: float = 0.6, resolution: float = 0.25) -> bool:
@@ -721,41 +820,70 @@ def is_feasible(m: Map, clearance: float = 0.6, resolution: float = 0.25) -> boo
     Free cells are those whose :func:`clearance_grid` value exceeds ``clearance``; they connect
     8-ways, and the start's cell must be free and connected to a free cell inside the goal circle.
     """
-    return _connected(m, clearance_grid(m, resolution) > clearance, resolution)
+    return _connected(m, ~_blocked(m, clearance, resolution), resolution)
 
 
-def _grid_graph(free: np.ndarray, resolution: float) -> coo_matrix:
-    """8-connected graph over free cells, edges weighted by the distance between centres [m]."""
+def _grid_graph(free: np.ndarray, resolution: float) -> csr_matrix:
+    """8-connected graph over free cells, edges weighted by the distance between centres [m].
+
+    Each edge appears once, from a cell to its right, down-left, down or down-right neighbour (so
+    search it with ``directed=False``). Built straight as CSR, cell by cell and in that order of
+    the neighbours' indices: the matrix ``coo_matrix.tocsr`` makes from the same edges.
+    """
     ny, nx = free.shape
-    ids = np.arange(ny * nx).reshape(ny, nx)
-    rows, cols, weights = [], [], []
-    for di, dj in ((0, 1), (1, 0), (1, 1), (1, -1)):
+    straight, diagonal = resolution * math.hypot(0, 1), resolution * math.hypot(1, 1)
+    steps = ((0, 1, straight), (1, -1, diagonal), (1, 0, straight), (1, 1, diagonal))
+    has = np.zeros((ny, nx, 4), dtype=bool)  # whether a cell has an edge in each of the 4 steps
+    for k, (di, dj, _) in enumerate(steps):
         src = (slice(0, ny - di), slice(max(0, -dj), nx - max(0, dj)))
         dst = (slice(di, ny), slice(max(0, dj), nx + min(0, dj)))
-        both = free[src] & free[dst]
-        rows.append(ids[src][both])
-        cols.append(ids[dst][both])
-        weights.append(np.full(rows[-1].size, resolution * math.hypot(di, dj)))
-    return coo_matrix((np.concatenate(weights), (np.concatenate(rows), np.concatenate(cols))), shape=(ny * nx,) * 2)
+        has[(*src, k)] = free[src] & free[dst]
+    edges = np.flatnonzero(has)  # 4 * cell + step, by cell and then by step: the CSR order
+    cells, k = edges >> 2, edges & 3
+    offsets = np.array([di * nx + dj for di, dj, _ in steps])
+    weights = np.array([w for _, _, w in steps])
+    counts = np.zeros(ny * nx, dtype=np.intp)  # edges per cell
+    for step_has in has.reshape(ny * nx, 4).T:
+        counts += step_has
+    indptr = np.concatenate([[0], np.cumsum(counts)])
+    return csr_matrix((weights[k], cells + offsets[k], indptr), shape=(ny * nx,) * 2)
 
 
-def _grid_route(m: Map, clearance: float, resolution: float) -> tuple[float, list[int], int]:
-    """Length of the shortest free-cell path, its cells (flat indices) and the grid width."""
-    free = clearance_grid(m, resolution) > clearance
+_NO_CELLS = np.zeros(0, dtype=np.intp)
+_NO_CELLS.flags.writeable = False
+
+
+def _grid_route(m: Map, clearance: float, resolution: float) -> tuple[float, np.ndarray, int]:
+    """Length of the shortest free-cell path, its cells (flat indices, read-only) and the grid width."""
+    free = ~_blocked(m, clearance, resolution)
     start, goal = _route_cells(m, free.shape, resolution)
-    targets = np.flatnonzero(goal & free)
+    targets = goal[free.flat[goal]]
     if not free.flat[start] or not targets.size:
-        return math.inf, [], free.shape[1]
-    dist, pred = dijkstra(
-        _grid_graph(free, resolution).tocsr(), directed=False, indices=start, return_predecessors=True
-    )
+        return math.inf, _NO_CELLS, free.shape[1]
+    dist, pred = dijkstra(_grid_graph(free, resolution), directed=False, indices=start, return_predecessors=True)
     best = int(targets[np.argmin(dist[targets])])
     if not math.isfinite(dist[best]):
-        return math.inf, [], free.shape[1]
+        return math.inf, _NO_CELLS, free.shape[1]
     cells = [best]
     while cells[-1] != start:
         cells.append(int(pred[cells[-1]]))
-    return float(dist[best]), cells[::-1], free.shape[1]
+    path = np.array(cells[::-1], dtype=np.intp)
+    path.flags.writeable = False
+    return float(dist[best]), path, free.shape[1]
+
+
+@functools.lru_cache(maxsize=256)
+def _cached_route(m: Map, clearance: float, resolution: float) -> tuple[float, np.ndarray, int]:
+    return _grid_route(m, clearance, resolution)
+
+
+def _route(m: Map, clearance: float, resolution: float) -> tuple[float, np.ndarray, int]:
+    """:func:`_grid_route`, computed once per map: maps are frozen, so equal maps share the result."""
+    try:
+        hash(m)
+    except TypeError:  # a hand-built map holding a list: nothing to key a cache on
+        return _grid_route(m, clearance, resolution)
+    return _cached_route(m, clearance, resolution)
 
 
 def shortest_path_length(m: Map, clearance: float = 0.6, resolution: float = 0.25) -> float:
@@ -764,11 +892,12 @@ def shortest_path_length(m: Map, clearance: float = 0.6, resolution: float = 0.2
     Free cells are as in :func:`is_feasible`. The path moves between cell centres in the grid's 8
     directions, so it is an upper bound of the Euclidean shortest path with the same clearance, up to
     the cell size (legs off those directions cost up to 8 % more): good enough as the reference of SPL.
+    Results are cached per (map, clearance, resolution), 256 of them.
 
     Returns:
         The length, or inf when the goal cannot be reached.
     """
-    return _grid_route(m, clearance, resolution)[0]
+    return _route(m, clearance, resolution)[0]
 
 
 def shortest_path(m: Map, clearance: float = 0.6, resolution: float = 0.25) -> np.ndarray:
@@ -777,18 +906,18 @@ def shortest_path(m: Map, clearance: float = 0.6, resolution: float = 0.25) -> n
     They are the centres of the path's cells, from the start's cell to the first cell in the goal
     circle; empty ``(0, 2)`` when the goal cannot be reached.
     """
-    _, cells, nx = _grid_route(m, clearance, resolution)
-    i, j = np.divmod(np.asarray(cells, dtype=int), nx)
+    _, cells, nx = _route(m, clearance, resolution)
+    i, j = np.divmod(cells, nx)
     return np.column_stack([(j + 0.5) * resolution, (i + 0.5) * resolution]).reshape(-1, 2)
 
 
-def _line_blocked(m: Map, clear: np.ndarray, clearance: float, resolution: float) -> bool:
-    """Whether the straight start→goal segment comes within ``clearance`` of a collidable obstacle."""
+def _line_blocked(m: Map, blocked: np.ndarray, resolution: float) -> bool:
+    """Whether the straight start→goal segment passes a blocked cell (within the clearance of an obstacle)."""
     length = math.hypot(m.goal.x - m.start.x, m.goal.y - m.start.y)
     t = np.linspace(0.0, 1.0, max(2, math.ceil(2 * length / resolution)))
-    i = np.clip(((m.start.y + t * (m.goal.y - m.start.y)) / resolution).astype(int), 0, clear.shape[0] - 1)
-    j = np.clip(((m.start.x + t * (m.goal.x - m.start.x)) / resolution).astype(int), 0, clear.shape[1] - 1)
-    return bool(np.any(clear[i, j] <= clearance))
+    i = np.clip(((m.start.y + t * (m.goal.y - m.start.y)) / resolution).astype(int), 0, blocked.shape[0] - 1)
+    j = np.clip(((m.start.x + t * (m.goal.x - m.start.x)) / resolution).astype(int), 0, blocked.shape[1] - 1)
+    return bool(np.any(blocked[i, j]))
 
 
 # -- generators ----------------------------------------------------------------------------------
@@ -1010,7 +1139,7 @@ def _line_y(start: Start, goal: Goal, x: Any) -> Any:
     return start.y + (goal.y - start.y) * (x - start.x) / (goal.x - start.x)
 
 
-def _blob(rng: np.random.Generator, centre: np.ndarray, radius: float) -> list[Point]:
+def _blob(rng: np.random.Generator, centre: Point, radius: float) -> list[Point]:
     """Convex hull of 5–9 points at jittered, evenly spread angles around ``centre``.
 
     Angular gaps stay below 180°, so the hull contains ``centre``.
@@ -1018,25 +1147,28 @@ def _blob(rng: np.random.Generator, centre: np.ndarray, radius: float) -> list[P
     n = int(rng.integers(5, 10))
     angles = (np.arange(n) + rng.uniform(-0.3, 0.3, n)) * (2 * np.pi / n) + rng.uniform(0, 2 * np.pi)
     radii = radius * rng.uniform(0.6, 1.0, n)
-    pts = centre + radii[:, None] * np.column_stack([np.cos(angles), np.sin(angles)])
-    return _convex_hull(np.round(pts, _DECIMALS))
+    xs = (centre[0] + radii * np.cos(angles)).round(_DECIMALS).tolist()
+    ys = (centre[1] + radii * np.sin(angles)).round(_DECIMALS).tolist()
+    return _convex_hull(zip(xs, ys, strict=True))
 
 
 _BLOB_OFFSET = (0.4, 0.9)  # extra blobs' centres, as a fraction of the way to a vertex of the first
 _BLOB_SCALE = (0.5, 0.8)  # extra blobs' radii relative to the first
 
 
-def _rock(rng: np.random.Generator, centre: np.ndarray, size: float, height: float) -> list[Polygon]:
+def _rock(rng: np.random.Generator, centre: Point, size: float, height: float) -> list[Polygon]:
     """1–3 overlapping convex blobs inside the disc of diameter ``size`` around ``centre``."""
     n_blobs = int(rng.integers(1, 4))
     reach = 1.0 if n_blobs == 1 else _BLOB_OFFSET[1] + _BLOB_SCALE[1]
     radius = size / 2 / reach
     first = _blob(rng, centre, radius)
     blobs = [first]
+    cx, cy = centre
     for _ in range(n_blobs - 1):
         # A centre between the first blob's centre and one of its vertices lies inside it: they overlap.
-        vertex = np.asarray(first[int(rng.integers(len(first)))])
-        inner = centre + rng.uniform(*_BLOB_OFFSET) * (vertex - centre)
+        vx, vy = first[int(rng.integers(len(first)))]
+        t = rng.uniform(*_BLOB_OFFSET)
+        inner = (cx + t * (vx - cx), cy + t * (vy - cy))
         blobs.append(_blob(rng, inner, radius * rng.uniform(*_BLOB_SCALE)))
     # A strictly convex CCW hull is already what make_polygon would return; skipping its validation
     # makes a rocks map several times cheaper to generate, which every training reset pays.
@@ -1067,12 +1199,13 @@ def _draw_rocks(rng: np.random.Generator, cfg: RocksParams, start: Start, goal: 
     sizes = rng.uniform(*cfg.rock_size, n)
     heights = _rock_heights(rng, cfg, n)
     obstacles: list[Obstacle] = []
-    for centre, size, height in zip(centres, sizes, heights, strict=True):
-        near = min(math.hypot(*(centre - (start.x, start.y))), math.hypot(*(centre - (goal.x, goal.y))))
+    # Python floats from here on: the same arithmetic as on numpy scalars, without their overhead.
+    for (cx, cy), size, height in zip(centres.tolist(), sizes.tolist(), heights.tolist(), strict=True):
+        near = min(math.hypot(cx - start.x, cy - start.y), math.hypot(cx - goal.x, cy - goal.y))
         # Dropped, not redrawn: the default band never reaches the keep-out discs.
         if near < cfg.keep_out + size / 2:
             continue
-        obstacles.extend(_rock(rng, centre, float(size), float(height)))
+        obstacles.extend(_rock(rng, (cx, cy), size, height))
     return tuple(obstacles)
 
 
@@ -1103,39 +1236,60 @@ def _draw_columns(rng: np.random.Generator, cfg: ColumnsParams, start: Start, go
     return tuple(columns)
 
 
-def _generate(family: str, seed: int, cfg: RouteParams, draw: Callable[..., tuple[Obstacle, ...]]) -> Map:
+def _check_seed(seed: int) -> None:
     if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
         raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
+
+
+def _generate(family: str, seed: int, cfg: RouteParams, draw: Callable[..., tuple[Obstacle, ...]]) -> Map:
+    _check_seed(seed)
     rng = np.random.default_rng(seed)
     for _ in range(_MAX_ATTEMPTS):
         start, goal = _draw_route(rng, cfg)
         m = Map(f"{family}-{seed}", cfg.size, cfg.altitude, start, goal, draw(rng, cfg, start, goal))
-        clear = clearance_grid(m, _GEN_RESOLUTION)
+        blocked = _blocked(m, cfg.clearance, _GEN_RESOLUTION)
         # A map whose straight route is open would test nothing.
-        if _connected(m, clear > cfg.clearance, _GEN_RESOLUTION) and _line_blocked(
-            m, clear, cfg.clearance, _GEN_RESOLUTION
-        ):
+        if _connected(m, ~blocked, _GEN_RESOLUTION) and _line_blocked(m, blocked, _GEN_RESOLUTION):
             return m
     raise RuntimeError(
         f"no feasible {family} map with a blocked straight route for seed {seed} in {_MAX_ATTEMPTS} draws"
     )
 
 
+@functools.lru_cache(maxsize=256)
+def _cached_map(family: str, seed: int, cfg: RouteParams) -> Map:
+    """A generated map, kept for later calls: maps are frozen, so callers can share them.
+
+    The key is the validated parameters, so spellings that mean the same (``[0.5, 1]`` and
+    ``(0.5, 1.0)``) share an entry. A rocks map takes some 85 kB, so a full cache about 20 MB.
+    """
+    return _generate(family, seed, cfg, _FAMILIES[family][1])
+
+
+def _clear_caches() -> None:
+    """Forget cached maps and shortest paths (tests that patch the generator's internals need this)."""
+    _cached_map.cache_clear()
+    _cached_route.cache_clear()
+
+
 def generate_rocks(seed: int, cfg: RocksParams | None = None) -> Map:
     """A field of rocks, reproducible from ``seed``.
 
     Layouts are redrawn from the same generator until the map is feasible (:func:`is_feasible` with
-    ``cfg.clearance``) and the straight start→goal line is blocked.
+    ``cfg.clearance``) and the straight start→goal line is blocked. Like :func:`generate_map`, this
+    returns a cached map when it has made the same one before.
 
     Raises:
         RuntimeError: No acceptable map in 50 draws.
     """
-    return _generate("rocks", seed, cfg or RocksParams(), _draw_rocks)
+    _check_seed(seed)
+    return _cached_map("rocks", seed, cfg or RocksParams())
 
 
 def generate_columns(seed: int, cfg: ColumnsParams | None = None) -> Map:
     """A breakwater of columns, reproducible from ``seed``; redrawn like :func:`generate_rocks`."""
-    return _generate("columns", seed, cfg or ColumnsParams(), _draw_columns)
+    _check_seed(seed)
+    return _cached_map("columns", seed, cfg or ColumnsParams())
 
 
 _FAMILIES: dict[str, tuple[type[RouteParams], Callable[..., tuple[Obstacle, ...]]]] = {
@@ -1161,11 +1315,17 @@ def map_params(family: str, params: dict[str, Any]) -> RouteParams:
 def generate_map(family: str, seed: int, **params: Any) -> Map:
     """A generated map of ``family`` ("rocks" or "columns") with generator parameters ``params``.
 
+    The last 256 maps made are cached, keyed by family, seed and the validated parameters, so
+    generating a map again (an evaluation suite, say) returns the very same object at once.
+
     Raises:
         ValueError: Unknown family, unknown or impossible parameter, bad seed.
         RuntimeError: No acceptable map in 50 draws.
     """
-    return _generate(family, seed, map_params(family, params), _FAMILIES[family][1])
+    cfg = map_params(family, params)
+    # Before the cache: True == 1 and 1.0 == 1 as keys, but they are not seeds.
+    _check_seed(seed)
+    return _cached_map(family, seed, cfg)
 
 
 # -- shipped maps and suites ---------------------------------------------------------------------

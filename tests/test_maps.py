@@ -2,17 +2,21 @@
 
 from __future__ import annotations
 
+import dataclasses
+import hashlib
 import itertools
 import math
 import re
 import time
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
 import yaml
+from scipy import ndimage
+from scipy.sparse import coo_matrix
 
 from sparus_gym import maps
 from sparus_gym.maps import (
@@ -43,6 +47,14 @@ from sparus_gym.maps import (
 )
 
 SEEDS = range(10)
+
+
+@pytest.fixture(autouse=True)
+def fresh_caches() -> Iterator[None]:
+    """Every test starts without cached maps and paths (one patches the generator's internals)."""
+    maps._clear_caches()
+    yield
+    maps._clear_caches()
 
 
 def shoelace(points: Any) -> float:
@@ -204,6 +216,189 @@ def test_generator_gives_up_after_50_draws(monkeypatch: pytest.MonkeyPatch) -> N
     with pytest.raises(RuntimeError, match=r"columns.*seed 7"):
         generate_map("columns", 7)
     assert len(calls) == 50
+
+
+# Maps the generators made before they were sped up; their reprs pin every float.
+PINNED = [
+    *[("rocks", s, {}) for s in range(3)],
+    *[("columns", s, {}) for s in range(3)],
+    ("rocks", 2_000_000_000, {}),
+    ("columns", 2_000_000_000, {}),
+    ("rocks", 1_000_000_000, {}),
+    ("columns", 1_000_000_000, {}),
+    ("columns", 0, {"rows": 3}),
+]
+
+
+def test_generated_maps_are_unchanged() -> None:
+    """Evaluation suites are defined by seeds: the generators must keep making the very same maps."""
+    digest = hashlib.sha256()
+    for family, seed, params in PINNED:
+        digest.update(repr(generate_map(family, seed, **params)).encode())
+    assert digest.hexdigest()[:16] == "22837a1420222c0e"
+
+
+def test_generation_is_reproducible_without_the_cache() -> None:
+    for family in ("rocks", "columns"):
+        first = generate_map(family, 11)
+        maps._clear_caches()
+        again = generate_map(family, 11)
+        assert again == first and again is not first
+        cfg = maps.map_params(family, {})
+        assert maps._generate(family, 11, cfg, maps._FAMILIES[family][1]) == first
+
+
+def test_generated_maps_are_cached_per_family_seed_and_params() -> None:
+    m = generate_map("rocks", 5)
+    assert generate_map("rocks", 5) is m
+    assert generate_map("rocks", np.int64(5)) is m
+    assert maps.generate_rocks(5) is m
+    assert generate_map("rocks", 6) != m and generate_map("rocks", 6) is generate_map("rocks", 6)
+    assert generate_map("columns", 5) != m
+    denser = generate_map("rocks", 5, density=9.0)
+    assert denser != m and generate_map("rocks", 5, density=9.0) is denser
+    # The key is the validated parameters: different spellings of one generator share an entry.
+    small = generate_map("rocks", 5, rock_size=[0.5, 1])
+    assert small != m and generate_map("rocks", 5, rock_size=(0.5, 1.0)) is small
+    assert generate_map("columns", 5, rows=2, spacing=4) is generate_map("columns", 5, spacing=4.0, rows=2)
+    assert maps.generate_columns(5, maps.ColumnsParams(rows=2)) is generate_map("columns", 5, rows=2)
+    # Keys that equal a cached seed are still not seeds, and bad parameters still fail.
+    for seed in (True, 1.0):
+        generate_map("rocks", 1)
+        with pytest.raises(ValueError, match="seed"):
+            generate_map("rocks", seed)
+    with pytest.raises(ValueError, match="rows"):
+        generate_map("columns", 5, rows=2.0)
+
+
+def test_shortest_paths_are_cached_per_map() -> None:
+    m = generate_map("columns", 4)
+    hits = maps._cached_route.cache_info().hits
+    length = shortest_path_length(m, clearance=maps.HULL_RADIUS)
+    assert shortest_path_length(m, clearance=maps.HULL_RADIUS) == length
+    path = shortest_path(m, clearance=maps.HULL_RADIUS)
+    assert maps._cached_route.cache_info().hits == hits + 2
+    assert np.hypot(*np.diff(path, axis=0).T).sum() == pytest.approx(length)
+    # Another clearance is another entry; equal maps, even loaded twice, share one.
+    assert shortest_path_length(m) > length
+    assert shortest_path_length(shipped_map("breakwater")) == shortest_path_length(shipped_map("breakwater"))
+    assert maps._cached_route.cache_info().hits == hits + 3
+    # A hand-built map holding a list cannot be a key; it is measured all the same.
+    assert shortest_path_length(dataclasses.replace(m, size=list(m.size)), clearance=maps.HULL_RADIUS) == length
+
+
+# -- the fast paths against the plain computations ------------------------------------------------
+
+
+def reference_rasterize(
+    m: Map, resolution: float, hull_radius: float = maps.HULL_RADIUS, collidable_only: bool = True
+) -> np.ndarray:
+    """One shape at a time over its own window: the plain version of rasterize."""
+    grid = np.zeros(maps._grid_shape(m, resolution), dtype=bool)
+    for o in m.obstacles:
+        if collidable_only and not m.collidable(o, hull_radius):
+            continue
+        shapes: list[Any] = [o] if isinstance(o, Circle) else list(o.parts)
+        for shape in shapes:
+            if isinstance(shape, Circle):
+                r = shape.radius
+                xmin, ymin, xmax, ymax = shape.x - r, shape.y - r, shape.x + r, shape.y + r
+            else:
+                xmin, ymin, xmax, ymax = (*np.min(shape, axis=0), *np.max(shape, axis=0))
+            ny, nx = grid.shape
+            j0, j1 = max(0, math.ceil(xmin / resolution - 0.5)), min(nx, math.floor(xmax / resolution - 0.5) + 1)
+            i0, i1 = max(0, math.ceil(ymin / resolution - 0.5)), min(ny, math.floor(ymax / resolution - 0.5) + 1)
+            if j0 >= j1 or i0 >= i1:
+                continue
+            xs = ((np.arange(j0, j1) + 0.5) * resolution)[None, :]
+            ys = ((np.arange(i0, i1) + 0.5) * resolution)[:, None]
+            if isinstance(shape, Circle):
+                inside = (xs - shape.x) ** 2 + (ys - shape.y) ** 2 <= shape.radius**2
+            else:
+                p = np.asarray(shape)
+                ex, ey = (np.roll(p, -1, axis=0) - p).T[..., None, None]
+                px, py = p.T[..., None, None]
+                inside = np.all(ex * (ys - py) - ey * (xs - px) >= 0, axis=0)
+            grid[i0:i1, j0:j1] |= inside
+    return grid
+
+
+def reference_connected(m: Map, free: np.ndarray, resolution: float) -> bool:
+    """Labels over the whole grid."""
+    start, goal = maps._route_cells(m, free.shape, resolution)
+    labels, _ = ndimage.label(free, structure=np.ones((3, 3), dtype=int))
+    return bool(free.flat[start] and np.any(labels.flat[goal[free.flat[goal]]] == labels.flat[start]))
+
+
+def odd_map() -> Map:
+    """Shapes over the edges, a tiny circle, a concave polygon, a low one and a goal in a corner."""
+    obstacles = [
+        Circle(-0.3, 5.0, 0.5, 9.0),
+        Circle(10.0, 10.2, 0.4, 9.0),
+        Circle(5.0, 5.0, 0.01, 9.0),
+        Circle(7.0, 2.0, 1.3, 9.0),
+        make_polygon([(12, 1), (16, 1), (16, 5), (14, 3), (12, 5)], 9.0),
+        make_polygon([(18.5, -1), (21, -1), (21, 3)], 9.0),
+        make_polygon([(3, 7), (4, 7), (4, 7.2)], 1.0),
+    ]
+    return Map("odd", (20.0, 10.0), 4.0, Start(1.0, 5.0, 0.0), Goal(19.9, 9.95, 0.05), tuple(obstacles))
+
+
+def test_fast_raster_blocked_cells_and_connectivity_match_the_plain_computations() -> None:
+    for m in (generate_map("rocks", 3), generate_map("columns", 3, rows=2), shipped_map("stone-field"), odd_map()):
+        for resolution in (0.25, 0.1, 0.37):
+            for hull_radius, collidable_only in ((maps.HULL_RADIUS, True), (0.5, True), (maps.HULL_RADIUS, False)):
+                fast = rasterize(m, resolution, hull_radius, collidable_only)
+                assert np.array_equal(fast, reference_rasterize(m, resolution, hull_radius, collidable_only))
+            clear = clearance_grid(m, resolution)
+            for clearance in (0.0, maps.HULL_RADIUS, 0.3, 0.6, 1.0, 2.5, -1.0, 100.0, math.inf):
+                blocked = maps._blocked(m, clearance, resolution)
+                assert np.array_equal(blocked, clear <= clearance), (m.name, resolution, clearance)
+                assert maps._connected(m, ~blocked, resolution) == reference_connected(m, ~blocked, resolution)
+
+
+def test_connectivity_in_the_box_around_blocked_cells_matches_the_whole_grid() -> None:
+    rng = np.random.default_rng(0)
+    ny, nx = 16, 24  # a 6 m x 4 m map at 0.25 m
+    outcomes = set()
+    for _ in range(400):
+        (sy, gy), (sx, gx) = rng.uniform(0.1, 3.9, 2), rng.uniform(0.1, 5.9, 2)
+        m = empty_map(size=(6.0, 4.0), start=Start(sx, sy, 0.0), goal=Goal(gx, gy, rng.uniform(0.05, 0.6)))
+        free = np.ones((ny, nx), dtype=bool)
+        i0, i1 = np.sort(rng.integers(0, ny + 1, 2))
+        j0, j1 = np.sort(rng.integers(0, nx + 1, 2))
+        free[i0:i1, j0:j1] = rng.random((i1 - i0, j1 - j0)) > rng.uniform(0.2, 0.7)
+        want = reference_connected(m, free, 0.25)
+        assert maps._connected(m, free, 0.25) == want
+        outcomes.add(want)
+    assert outcomes == {True, False}
+
+
+def reference_graph(free: np.ndarray, resolution: float) -> Any:
+    """The grid graph as COO triplets, converted by scipy."""
+    ny, nx = free.shape
+    ids = np.arange(ny * nx).reshape(ny, nx)
+    rows, cols, weights = [], [], []
+    for di, dj in ((0, 1), (1, 0), (1, 1), (1, -1)):
+        src = (slice(0, ny - di), slice(max(0, -dj), nx - max(0, dj)))
+        dst = (slice(di, ny), slice(max(0, dj), nx + min(0, dj)))
+        both = free[src] & free[dst]
+        rows.append(ids[src][both])
+        cols.append(ids[dst][both])
+        weights.append(np.full(rows[-1].size, resolution * math.hypot(di, dj)))
+    shape = (ny * nx,) * 2
+    return coo_matrix((np.concatenate(weights), (np.concatenate(rows), np.concatenate(cols))), shape=shape).tocsr()
+
+
+def test_grid_graph_is_the_csr_of_its_edges() -> None:
+    rng = np.random.default_rng(1)
+    masks = [rng.random(shape) < 0.7 for shape in ((1, 1), (1, 5), (5, 1), (2, 2), (3, 2), (2, 3), (7, 9))]
+    masks.append(~maps._blocked(generate_map("rocks", 2), maps.HULL_RADIUS, 0.25))
+    for free in masks:
+        fast, plain = maps._grid_graph(free, 0.25), reference_graph(free, 0.25)
+        for name in ("indptr", "indices", "data"):
+            assert np.array_equal(getattr(fast, name), getattr(plain, name)), (free.shape, name)
+            assert getattr(fast, name).dtype == getattr(plain, name).dtype
 
 
 # -- YAML ----------------------------------------------------------------------------------------
