@@ -9,6 +9,8 @@ from __future__ import annotations
 
 from gymnasium.envs.registration import register, registry
 
+from .jit import align_stamps
+
 __version__ = "0.1.0"
 __all__ = ["MAX_EPISODE_STEPS", "__version__"]
 
@@ -27,4 +29,5 @@ def _register() -> None:
         )
 
 
+align_stamps()
 _register()

@@ -137,7 +137,7 @@ class ObstacleBatch:
         while True:
             out = _empty_hits(capacity)
             start = np.zeros(n_rays + 1, dtype=np.int64)
-            found = _cast(env, ox, oy, np.cos(angle), np.sin(angle), max_range, self.count, self.kind, self.bound,
+            found = cast_rays(env, ox, oy, np.cos(angle), np.sin(angle), max_range, self.count, self.kind, self.bound,
                           self.n_vert, self.normal, self.offset, self.height, *out, start)
             if found >= 0:
                 return RayHits(out[0][:found], out[1][:found], out[2][:found], out[3][:found], out[4][:found], start)
@@ -150,7 +150,7 @@ def _empty_hits(capacity: int) -> tuple[np.ndarray, ...]:
 
 
 @njit(cache=True)
-def _cast(env, ox, oy, dx, dy, max_range, count, kind, bound, n_vert, normal, offset, height,
+def cast_rays(env, ox, oy, dx, dy, max_range, count, kind, bound, n_vert, normal, offset, height,
           out_ray, out_in, out_out, out_cos, out_h, start):  # pragma: no cover - compiled
     """Crossings of every ray with the obstacles of its env, sorted per ray by entry distance.
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit
 
@@ -51,6 +53,27 @@ class DetectionMemory:
             env = np.zeros(len(time), dtype=np.int64)
         _add(env, xy, origin, time, intensity, self.xy, self.origin, self.time, self.intensity, self.next)
 
+    def add_detections(
+        self,
+        env: np.ndarray,
+        pose: np.ndarray,
+        angle: np.ndarray,
+        ranges: np.ndarray,
+        mount: float,
+        time: np.ndarray,
+        intensity: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Place and store detections seen at ``ranges`` [m] along head ``angle`` [rad] by sonars
+        ``mount`` metres ahead of the vehicle poses ``pose`` (x, y, yaw) of their pings.
+
+        Returns:
+            The detections' positions and the sonar positions they were seen from [m].
+        """
+        xy, origin = np.empty((len(env), 2)), np.empty((len(env), 2))
+        _place(pose, angle, ranges, mount, xy, origin)
+        self.add(xy, origin, time, intensity, env)
+        return xy, origin
+
     def _live(self, now: float, row: int) -> np.ndarray:
         return self.time[row] > now - self.lifetime
 
@@ -63,6 +86,15 @@ class DetectionMemory:
     def origins(self, now: float, row: int = 0) -> np.ndarray:
         """Where the sonar was when it saw each of :meth:`recent`'s detections, in the same order."""
         return self.origin[row, self._live(now, row)]
+
+
+@njit(cache=True)
+def _place(pose, angle, ranges, mount, xy, origin):  # pragma: no cover - compiled
+    for j in range(pose.shape[0]):
+        c, s = math.cos(pose[j, 2]), math.sin(pose[j, 2])
+        origin[j, 0], origin[j, 1] = pose[j, 0] + mount * c, pose[j, 1] + mount * s
+        c, s = math.cos(pose[j, 2] + angle[j]), math.sin(pose[j, 2] + angle[j])
+        xy[j, 0], xy[j, 1] = origin[j, 0] + ranges[j] * c, origin[j, 1] + ranges[j] * s
 
 
 @njit(cache=True)

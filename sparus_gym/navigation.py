@@ -79,15 +79,22 @@ class DeadReckoning:
 def _update(dt, yaw_start, yaw_end, vx, vy, r, n_u, n_v, active, noise, bias, scale, x, y, yaw, u, v,
             r_meas):  # pragma: no cover - compiled
     for i in range(x.shape[0]):
-        if not active[i]:
-            continue
-        # The DVL sees the velocity over ground in the body frame of the step.
-        c, s = math.cos(yaw_start[i]), math.sin(yaw_start[i])
-        u_ground = c * vx[i] + s * vy[i] + noise * n_u[i]
-        v_ground = c * vy[i] - s * vx[i] + noise * n_v[i]
-        u[i], v[i], r_meas[i] = scale[i] * u_ground, scale[i] * v_ground, r[i]
-        heading = yaw_start[i] + bias[i]
-        c, s = math.cos(heading), math.sin(heading)
-        x[i] += (c * u[i] - s * v[i]) * dt
-        y[i] += (s * u[i] + c * v[i]) * dt
-        yaw[i] = yaw_end[i] + bias[i]
+        if active[i]:
+            update_one(i, dt, yaw_start[i], yaw_end[i], vx[i], vy[i], r[i], n_u[i], n_v[i], noise, bias, scale, x, y,
+                       yaw, u, v, r_meas)
+
+
+@njit(cache=True)
+def update_one(i, dt, yaw_start, yaw_end, vx, vy, r, n_u, n_v, noise, bias, scale, x, y, yaw, u, v,
+               r_meas):  # pragma: no cover - compiled
+    """Integrate vehicle ``i``'s DVL and AHRS readings of one step (see :meth:`DeadReckoning.update`)."""
+    # The DVL sees the velocity over ground in the body frame of the step.
+    c, s = math.cos(yaw_start), math.sin(yaw_start)
+    u_ground = c * vx + s * vy + noise * n_u
+    v_ground = c * vy - s * vx + noise * n_v
+    u[i], v[i], r_meas[i] = scale[i] * u_ground, scale[i] * v_ground, r
+    heading = yaw_start + bias[i]
+    c, s = math.cos(heading), math.sin(heading)
+    x[i] += (c * u[i] - s * v[i]) * dt
+    y[i] += (s * u[i] + c * v[i]) * dt
+    yaw[i] = yaw_end + bias[i]

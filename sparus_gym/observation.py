@@ -86,8 +86,10 @@ class _Nav:
     def space(self) -> spaces.Box:
         return spaces.Box(-1.0, 1.0, (len(NAV_FIELDS),), np.float32)
 
-    def observe(self, snap: Snapshot) -> np.ndarray:
-        out = np.empty((len(snap.time), len(NAV_FIELDS)), dtype=np.float32)
+    def observe(self, snap: Snapshot, out: np.ndarray | None = None) -> np.ndarray:
+        """The navigation vectors of the batch, written into ``out`` (N, 10) if given."""
+        if out is None:
+            out = np.empty((len(snap.time), len(NAV_FIELDS)), dtype=np.float32)
         _nav(snap.pose_est, snap.goal, snap.velocity_est, snap.head_angle, snap.prev_action, self.scales, out)
         return out
 
@@ -121,14 +123,19 @@ class SectorsObservation:
     def space(self) -> spaces.Box:
         return spaces.Box(-1.0, 1.0, (self.n + len(NAV_FIELDS),), np.float32)
 
-    def sectors(self, snap: Snapshot) -> np.ndarray:
-        out = np.ones((len(snap.time), self.n), dtype=np.float32)
+    def sectors(self, snap: Snapshot, out: np.ndarray | None = None) -> np.ndarray:
+        """The sectors of the batch, written into ``out`` (N, sectors) if given."""
+        if out is None:
+            out = np.empty((len(snap.time), self.n), dtype=np.float32)
         m = snap.memory
         _sectors(m.xy, m.time, snap.time - m.lifetime, snap.pose_est, self.range, out)
         return out
 
     def observe(self, snap: Snapshot) -> np.ndarray:
-        return np.concatenate([self.sectors(snap), self.nav.observe(snap)], axis=1)
+        out = np.empty((len(snap.time), self.n + len(NAV_FIELDS)), dtype=np.float32)
+        self.sectors(snap, out[:, : self.n])
+        self.nav.observe(snap, out[:, self.n :])
+        return out
 
 
 @njit(cache=True)
@@ -136,6 +143,7 @@ def _sectors(xy, time, oldest, pose, max_range, out):  # pragma: no cover - comp
     n = out.shape[1]
     width = 2 * math.pi / n
     for i in range(out.shape[0]):
+        out[i, :] = 1.0
         x, y, yaw = pose[i, 0], pose[i, 1], pose[i, 2]
         for j in range(time.shape[1]):
             if time[i, j] <= oldest[i]:

@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 from numba import njit
 
+from . import navigation, vehicle, world
 from .config import ConfigError, EnvConfig
 from .current import OceanCurrent
 from .detector import make_detector
@@ -30,10 +31,14 @@ from .sonar import Pings, Sonar, SonarHead
 from .vehicle import SparusII
 from .world import World
 
-__all__ = ["CLEARANCE_CAP", "RESET_OPTIONS", "RenderState", "Simulation", "StepResult"]
+__all__ = ["CLEARANCE_CAP", "REWARD_TERMS", "RESET_OPTIONS", "RenderState", "Simulation", "StepResult"]
 
 #: True clearance is measured up to this distance [m]; farther obstacles read as this value.
 CLEARANCE_CAP = 10.0
+#: Terms of the reward, in ``info["rewards"]``.
+REWARD_TERMS = ("progress", "success", "collision", "time", "proximity", "action_change")
+#: What ``RenderState.status`` says of each code of ``Simulation._status``.
+_STATUS = ("under way", "goal reached", "collision", "out of bounds")
 #: Keys of ``reset(options=...)``.
 RESET_OPTIONS = ("map", "map_seed")
 
@@ -144,7 +149,9 @@ class Simulation:
         self.last_detections = (np.zeros(0, dtype=np.int64), np.zeros((0, 2)))  # env and xy of the last step's
         # Poses during the last step, at each physics tick: true x, y, yaw then estimated x, y, yaw.
         self._poses = np.zeros((n, c.substeps + 1, 6))
-        self._status = ["under way"] * n
+        self._status = np.zeros(n, dtype=np.int64)  # index into _STATUS
+        # Uniforms each env draws per step: current and DVL innovations, then per ping speckle and noise.
+        self._draws = 2 + 2 * c.substeps + self.max_beams * 2 * c.sonar.bins
         self._step_start = np.zeros(n, dtype=np.int64)  # ticks at the start of the last step
 
     @property
@@ -196,7 +203,7 @@ class Simulation:
         self.goal[row] = world_map.goal.x, world_map.goal.y, world_map.goal.radius
         self.size[row] = world_map.size
         self.trails[row] = [start[:2]]
-        self._status[row] = "under way"
+        self._status[row] = 0
         self.goal_distance[row] = math.hypot(world_map.goal.x - start[0], world_map.goal.y - start[1])
         self.head_angle[row] = self.head_angles[self.head.index(0, row)]
         rows = np.array([row])
@@ -233,99 +240,82 @@ class Simulation:
         checked and clipped. The others keep their state and draw nothing; their entries of the result
         mean nothing."""
         live = np.ones(self.n, dtype=np.bool_) if live is None else live
-        collided, outside = self._simulate(actions, live)
-        self._scan(live)
-        action_change = self._action_change(actions)
-        self.prev_action[live] = actions[live]
+        uniforms = self._draw(live)
+        collided, outside = self._simulate(actions, live, uniforms)
+        self._scan(live, uniforms)
         self.clearance = self.world.clearance(self.obstacles, CLEARANCE_CAP)
-        distance = np.hypot(self.goal[:, 0] - self.world.x, self.goal[:, 1] - self.world.y)
-        success = (distance <= self.goal[:, 2]) & ~collided
-        rewards = self._rewards(distance, success, collided | outside, action_change)
-        self.goal_distance = distance
-        self.steps += live
-        terminated = success | collided | outside
-        limit = self.max_episode_steps
-        truncated = (self.steps >= limit) & ~terminated if limit is not None else np.zeros(self.n, dtype=np.bool_)
-        reward = sum(rewards.values())
-        for i in np.flatnonzero(terminated):
-            self._status[i] = "collision" if collided[i] else "out of bounds" if outside[i] else "goal reached"
-        return StepResult(reward, rewards, success, collided.copy(), outside, terminated, truncated)
+        r = self.config.reward
+        weights = np.array([r.progress, r.success, r.collision, r.time * self.config.control_period,
+                            r.proximity * self.config.control_period, r.proximity_distance, r.action_change])
+        terms = np.empty((self.n, len(REWARD_TERMS)))
+        outcome = np.empty((self.n, 5), dtype=np.bool_)
+        _outcome(actions, live, self.prev_action, self.world.x, self.world.y, self.goal, self.goal_distance,
+                 self.clearance, collided, outside, self.steps, -1 if self.max_episode_steps is None else
+                 self.max_episode_steps, weights, terms, outcome, self._status)
+        rewards = {name: terms[:, k] for k, name in enumerate(REWARD_TERMS)}
+        success, terminated, truncated = outcome[:, 0], outcome[:, 3], outcome[:, 4]
+        return StepResult(terms.sum(axis=1), rewards, success, outcome[:, 1], outcome[:, 2], terminated, truncated)
 
-    def _simulate(self, actions: np.ndarray, live: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _draw(self, live: np.ndarray) -> np.ndarray:
+        """Every random number of a step, per live env in one call of its own generator (as a lone env
+        draws them): the current's and the DVL's innovations, then the speckle and the noise of the
+        pings that fit in a step, unused ones left over."""
+        uniforms = np.empty((self.n, self._draws))
+        for i in np.flatnonzero(live).tolist():
+            self.rngs[i].random(out=uniforms[i])  # type: ignore[union-attr]
+        return uniforms
+
+    def _simulate(self, actions: np.ndarray, live: np.ndarray, uniforms: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Run the controllers and physics for one control period; record the poses for the sonar."""
         c = self.config
-        dt, substeps = c.physics_period, c.substeps
+        normals = _box_muller(uniforms[:, : 2 + 2 * c.substeps])
         u_ref, r_ref = self.vehicle.setpoints(actions[:, 0], actions[:, 1])
-        # Per env, as a lone env draws them: the current's and the DVL's innovations of the step.
-        noise = np.zeros((self.n, 2 + 2 * substeps))
-        for i in np.flatnonzero(live).tolist():
-            noise[i] = self.rngs[i].standard_normal(2 + 2 * substeps)  # type: ignore[union-attr]
         # The current varies over minutes: one Gauss–Markov step per control period is exact enough.
-        self.current.advance(c.control_period, noise[:, 0], noise[:, 1], live)
-        current = self.current.velocity
+        self.current.advance(c.control_period, normals[:, 0], normals[:, 1], live)
+        cx, cy = self.current.velocity
         world, nav, vehicle = self.world, self.nav, self.vehicle
         self._step_start = self.ticks.copy()
-        active = live.copy()
         outside = np.zeros(self.n, dtype=np.bool_)
-        _record(self._poses, 0, active, world.x, world.y, world.yaw, nav.x, nav.y, nav.yaw)
-        for i in range(substeps):
-            vehicle.step(dt, u_ref, r_ref, nav.u, nav.r, active)
-            world.move(dt, vehicle.u, vehicle.v, vehicle.r, current, active)
-            nav.update(dt, world.yaw_start, world.yaw, world.vx, world.vy, vehicle.r, noise[:, 2 + 2 * i],
-                       noise[:, 3 + 2 * i], active)
-            _record(self._poses, i + 1, active, world.x, world.y, world.yaw, nav.x, nav.y, nav.yaw)
-            if not _advance(active, self.ticks, outside, world.collided, world.x, world.y, self.size):
-                break
+        substep = np.zeros(self.n, dtype=np.int64)
+        active = live.copy()
+        # Far from obstacles every substep of every env runs in one call; an env whose hull may touch
+        # something stops there until pymunk has stepped it, then the call resumes where it stopped.
+        while _physics(c.physics_period, c.substeps, u_ref, r_ref, cx, cy, normals, active, substep, outside,
+                       self.ticks, self.size, self._poses, vehicle.params, vehicle.u, vehicle.v, vehicle.r,
+                       vehicle.thrust, vehicle.integral, world.reach, world.x, world.y, world.yaw, world.free,
+                       world.vx, world.vy, world.yaw_start, world.near, world.collided, world.steps, nav.noise,
+                       nav.heading_bias, nav.scale, nav.x, nav.y, nav.yaw, nav.u, nav.v, nav.r):
+            world.step_near(c.physics_period, vehicle.r)
         for i in np.flatnonzero(live).tolist():
             self.trails[i].append((float(world.x[i]), float(world.y[i])))
         return world.collided, outside
 
-    def _scan(self, live: np.ndarray) -> None:
+    def _scan(self, live: np.ndarray, uniforms: np.ndarray) -> None:
         """Fire the pings due in the last control period, detect, and remember."""
         c = self.config
-        env, ping_t, head, _ = self.head.take(np.where(live, self.time, -1.0))
+        env, ping_t, head, count = self.head.take(np.where(live, self.time, -1.0))
         self.head_angle = self.head_angles[self.head.index(self.head.next_ping, np.arange(self.n))]
         if len(env) == 0:
             self.last_pings = None
             self.last_detections = (np.zeros(0, dtype=np.int64), np.zeros((0, 2)))
             return
-        poses = _interpolate(ping_t, env, self._step_start * c.physics_period, c.physics_period, self._poses,
-                             self.ticks - self._step_start)
-        pose_true, pose_est = poses[:, :3], poses[:, 3:]
         angle = self.head_angles[head]
-        origins = _sonar_origins(pose_true, self.mount)
-        intensity = self.sonar.ping(self.obstacles, env, origins, pose_true[:, 2] + angle, self.rngs)  # type: ignore[arg-type]
+        poses = np.empty((len(env), 6))
+        origins = np.empty((len(env), 2))
+        _ping_poses(ping_t, env, self._step_start, self.ticks, c.physics_period, self._poses, angle, self.mount,
+                    poses, origins)
+        pose_true, pose_est = poses[:, :3], poses[:, 3:]
+        # Ping k of an env this step takes the k-th block of its draws.
+        slot = np.arange(len(env)) - (np.cumsum(count) - count)[env]
+        draws = uniforms[:, 2 + 2 * c.substeps :].reshape(self.n, self.max_beams, 2, c.sonar.bins)[env, slot]
+        intensity = self.sonar.ping(self.obstacles, env, origins, pose_true[:, 2] + angle, draws)
         self.image[env, head] = intensity
         beam, bins = self.detector.detect(intensity)
         self.last_pings = Pings(env, ping_t, head, angle, pose_true, pose_est, intensity, beam, bins)
         # Each detection is placed with the estimated pose of its own ping: motion compensation.
-        origin = _sonar_origins(pose_est[beam], self.mount)
-        bearing = pose_est[beam, 2] + angle[beam]
-        ranges = self.sonar.centres[bins]
-        xy = origin + ranges[:, None] * np.stack([np.cos(bearing), np.sin(bearing)], axis=1)
-        self.memory.add(xy, origin, ping_t[beam], intensity[beam, bins], env[beam])
+        xy, seen_from = self.memory.add_detections(env[beam], pose_est[beam], angle[beam], self.sonar.centres[bins],
+                                                   self.mount, ping_t[beam], intensity[beam, bins])
         self.last_detections = env[beam], xy
-
-    def _action_change(self, actions: np.ndarray) -> np.ndarray:
-        """The action-change reward term; nothing to compute when its weight is 0 (the default)."""
-        weight = self.config.reward.action_change
-        if not weight:
-            return np.zeros(self.n)
-        return weight * np.sum((actions - self.prev_action) ** 2, axis=1)
-
-    def _rewards(self, distance: np.ndarray, success: np.ndarray, failed: np.ndarray,
-                 action_change: np.ndarray) -> dict[str, np.ndarray]:
-        r = self.config.reward
-        period = self.config.control_period
-        near = np.maximum(0.0, 1.0 - self.clearance / r.proximity_distance)
-        return {
-            "progress": r.progress * (self.goal_distance - distance),
-            "success": np.where(success, r.success, 0.0),
-            "collision": np.where(failed, r.collision, 0.0),
-            "time": np.full(self.n, r.time * period),
-            "proximity": r.proximity * near * near * period,
-            "action_change": action_change,
-        }
 
     # -- what the vehicles know ------------------------------------------------------------------
     def snapshot(self) -> Snapshot:
@@ -367,54 +357,114 @@ class Simulation:
             clearance=float(self.clearance[row]),
             current_speed=float(self.current.speed[row]),
             current_direction=float(self.current.direction[row]),
-            status=self._status[row],
+            status=_STATUS[self._status[row]],
         )
 
 
 @njit(cache=True)
-def _record(poses, tick, active, x, y, yaw, x_est, y_est, yaw_est):  # pragma: no cover - compiled
-    """Keep the true and estimated poses of the active envs at physics tick ``tick`` of the step."""
-    for i in range(poses.shape[0]):
-        if active[i]:
-            poses[i, tick, 0], poses[i, tick, 1], poses[i, tick, 2] = x[i], y[i], yaw[i]
-            poses[i, tick, 3], poses[i, tick, 4], poses[i, tick, 5] = x_est[i], y_est[i], yaw_est[i]
+def _box_muller(u):  # pragma: no cover - compiled
+    """Standard normals from pairs of uniforms in [0, 1), exactly (Box–Muller)."""
+    out = np.empty(u.shape)
+    for i in range(u.shape[0]):
+        for k in range(0, u.shape[1] - 1, 2):
+            radius = math.sqrt(-2.0 * math.log1p(-u[i, k]))
+            out[i, k], out[i, k + 1] = radius * math.cos(2 * math.pi * u[i, k + 1]), radius * math.sin(
+                2 * math.pi * u[i, k + 1])
+    return out
 
 
 @njit(cache=True)
-def _advance(active, ticks, outside, collided, x, y, size):  # pragma: no cover - compiled
-    """Count the tick of the active envs and stop those that left their map or touched an obstacle.
+def _physics(dt, substeps, u_ref, r_ref, cx, cy, normals, active, substep, outside, ticks, size, poses, p, u, v, r,
+             thrust, integral, reach, x, y, yaw, free, vx, vy, yaw_start, near, collided, steps, dvl_noise, bias,
+             scale, x_est, y_est, yaw_est, u_est, v_est, r_est):  # pragma: no cover - compiled
+    """The substeps of the active envs: controller and vehicle, hull motion, dead reckoning.
 
-    Returns whether any env is still active.
+    An env whose hull must be stepped in pymunk stops before its dead reckoning, marked ``near``;
+    the next call, after pymunk, resumes it there. Returns how many envs are waiting for pymunk.
     """
-    any_active = False
-    for i in range(active.shape[0]):
-        if not active[i]:
-            continue
-        ticks[i] += 1
-        outside[i] = not (0.0 <= x[i] <= size[i, 0] and 0.0 <= y[i] <= size[i, 1])
-        active[i] = not (outside[i] or collided[i])
-        any_active |= active[i]
-    return any_active
+    waiting = 0
+    for i in range(u.shape[0]):
+        if substep[i] == 0 and active[i] and not near[i]:
+            _keep_pose(poses, i, 0, x, y, yaw, x_est, y_est, yaw_est)
+        while active[i] and substep[i] < substeps:
+            if not near[i]:  # near: pymunk has just moved the hull
+                vehicle.step_one(i, dt, u_ref[i], r_ref[i], u_est[i], r_est[i], p, u, v, r, thrust, integral)
+                if world.move_one(i, dt, u[i], v[i], r[i], cx[i], cy[i], reach, x, y, yaw, free, vx, vy, yaw_start):
+                    near[i] = True
+                    waiting += 1
+                    steps[0] += 1
+                    break
+                steps[1] += 1
+            near[i] = False
+            k = substep[i]
+            navigation.update_one(i, dt, yaw_start[i], yaw[i], vx[i], vy[i], r[i], normals[i, 2 + 2 * k],
+                                  normals[i, 3 + 2 * k], dvl_noise, bias, scale, x_est, y_est, yaw_est, u_est, v_est,
+                                  r_est)
+            ticks[i] += 1
+            substep[i] += 1
+            _keep_pose(poses, i, substep[i], x, y, yaw, x_est, y_est, yaw_est)
+            outside[i] = not (0.0 <= x[i] <= size[i, 0] and 0.0 <= y[i] <= size[i, 1])
+            active[i] = not (outside[i] or collided[i])
+    return waiting
 
 
-def _interpolate(t: np.ndarray, env: np.ndarray, t0: np.ndarray, dt: float, poses: np.ndarray,
-                 ticks: np.ndarray) -> np.ndarray:
-    """Poses of env ``env[j]`` at time ``t[j]``, linearly interpolated between its ``ticks + 1`` recorded
-    poses ``poses[env]``, sampled every ``dt`` from ``t0[env]``.
+@njit(cache=True)
+def _keep_pose(poses, i, tick, x, y, yaw, x_est, y_est, yaw_est):  # pragma: no cover - compiled
+    """Keep env ``i``'s true and estimated poses at physics tick ``tick`` of the step."""
+    poses[i, tick, 0], poses[i, tick, 1], poses[i, tick, 2] = x[i], y[i], yaw[i]
+    poses[i, tick, 3], poses[i, tick, 4], poses[i, tick, 5] = x_est[i], y_est[i], yaw_est[i]
+
+
+@njit(cache=True)
+def _ping_poses(t, env, start_tick, end_tick, dt, poses, angle, mount, out, origins):  # pragma: no cover - compiled
+    """Each ping's true and estimated pose, linearly interpolated between the poses its env kept at
+    the ticks of the step, and where its sonar head was (``mount`` ahead of the true pose).
 
     Headings are continuous (never wrapped) along an episode, so they interpolate like positions.
     """
-    s = (t - t0[env]) * (1.0 / dt)
-    last = ticks[env]
-    i = np.minimum(s.astype(np.intp), last - 1)
-    w = (s - i)[:, None]
-    a = poses[env, i]
-    return a + w * (poses[env, np.minimum(i + 1, last)] - a)
+    for j in range(t.shape[0]):
+        e = env[j]
+        s = (t[j] - start_tick[e] * dt) * (1.0 / dt)
+        last = end_tick[e] - start_tick[e]
+        i = min(int(s), last - 1)
+        w = s - i
+        for k in range(6):
+            out[j, k] = poses[e, i, k] + w * (poses[e, min(i + 1, last), k] - poses[e, i, k])
+        origins[j, 0] = out[j, 0] + mount * math.cos(out[j, 2])
+        origins[j, 1] = out[j, 1] + mount * math.sin(out[j, 2])
 
 
-def _sonar_origins(poses: np.ndarray, mount: float) -> np.ndarray:
-    """Positions of the sonar head, ``mount`` metres ahead of the vehicle poses ``(n, 3)``."""
-    out = poses[:, :2].copy()
-    out[:, 0] += mount * np.cos(poses[:, 2])
-    out[:, 1] += mount * np.sin(poses[:, 2])
-    return out
+@njit(cache=True)
+def _outcome(actions, live, prev_action, x, y, goal, goal_distance, clearance, collided, outside, steps, limit, w,
+             terms, outcome, status):  # pragma: no cover - compiled
+    """Rewards and episode ends of the live envs (see the env card); ``w`` holds the reward weights:
+    progress, success, collision, time and proximity per step, proximity distance, action change.
+
+    ``outcome`` columns: success, collision, out of bounds, terminated, truncated.
+    """
+    for i in range(x.shape[0]):
+        if not live[i]:
+            terms[i, :] = 0.0
+            outcome[i, :] = False
+            continue
+        distance = math.hypot(goal[i, 0] - x[i], goal[i, 1] - y[i])
+        success = distance <= goal[i, 2] and not collided[i]
+        near = max(0.0, 1.0 - clearance[i] / w[5])
+        change = 0.0
+        if w[6] != 0.0:  # the action-change term, off by default
+            change = w[6] * ((actions[i, 0] - prev_action[i, 0]) ** 2 + (actions[i, 1] - prev_action[i, 1]) ** 2)
+        terms[i, 0] = w[0] * (goal_distance[i] - distance)
+        terms[i, 1] = w[1] if success else 0.0
+        terms[i, 2] = w[2] if collided[i] or outside[i] else 0.0
+        terms[i, 3] = w[3]
+        terms[i, 4] = w[4] * near * near
+        terms[i, 5] = change
+        goal_distance[i] = distance
+        prev_action[i, 0], prev_action[i, 1] = actions[i, 0], actions[i, 1]
+        steps[i] += 1
+        terminated = success or collided[i] or outside[i]
+        outcome[i, 0], outcome[i, 1], outcome[i, 2] = success, collided[i], outside[i]
+        outcome[i, 3] = terminated
+        outcome[i, 4] = limit >= 0 and steps[i] >= limit and not terminated
+        if terminated:
+            status[i] = 1 if success else 2 if collided[i] else 3

@@ -25,15 +25,17 @@ Everything works on a batch of envs: pings are a flat list, each with the env it
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 from numba import njit
 
 from .config import SonarConfig
-from .geometry import ObstacleBatch, RayHits
+from . import geometry
+from .geometry import ObstacleBatch
 
-__all__ = ["Pings", "Sonar", "SonarHead", "SpeckleTable"]
+__all__ = ["Pings", "QuantileTable", "Sonar", "SonarHead"]
 
 _FOUR_LN2 = 4.0 * math.log(2.0)
 
@@ -128,49 +130,78 @@ class Pings:
                      self.pose_est[rows], self.intensity[rows], self.beam[det] - lo, self.bin[det])
 
 
-class SpeckleTable:
-    """Inverse CDF of the speckle, Gamma(L, 1/L) (mean 1), tabulated so a draw costs one uniform.
+class QuantileTable:
+    """A distribution's quantile function, tabulated so that a draw costs one uniform and a lookup.
 
-    Drawing Gamma variates was half the cost of a step. The inverse CDF is tabulated at ``2¹²``
-    points of ``u`` and interpolated linearly; the tails beyond ``2⁻¹²`` from either end are
-    tabulated in ``-log2`` of the tail probability, 64 points per halving, down to ``2⁻⁴⁰``; beyond
-    that (one draw in 10¹²) the draw is clamped.
+    Drawing Gamma and exponential variates one by one was half the cost of a step. The quantile is
+    tabulated at ``2¹²`` points of ``u`` and interpolated linearly; the tails beyond ``2⁻¹²`` from
+    either end are tabulated in ``-log2`` of the tail probability, 64 points per halving, down to
+    ``2⁻⁴⁰``; beyond that (one draw in 10¹²) the draw is clamped.
 
     Args:
-        looks: Number of looks ``L``.
+        ppf: The quantile function.
+        isf: The inverse survival function (quantile of ``1 - q``, accurate for small ``q``).
     """
 
     BULK, TAIL_FROM, TAIL_TO, PER_OCTAVE = 4096, 12, 40, 64
 
-    def __init__(self, looks: float) -> None:
-        from scipy.special import gammaincinv, gammainccinv
-
-        def ppf(u: np.ndarray) -> np.ndarray:
-            return gammaincinv(looks, u) / looks
-
-        self.bulk = ppf(np.arange(self.BULK + 1) / self.BULK)
+    def __init__(self, ppf: Callable[[np.ndarray], np.ndarray], isf: Callable[[np.ndarray], np.ndarray]) -> None:
+        with np.errstate(divide="ignore"):  # the quantile of 1, never used, may be infinite
+            self.bulk = ppf(np.arange(self.BULK + 1) / self.BULK)
         octaves = self.TAIL_FROM + np.arange((self.TAIL_TO - self.TAIL_FROM) * self.PER_OCTAVE + 1) / self.PER_OCTAVE
-        self.upper = gammainccinv(looks, 2.0**-octaves) / looks  # quantile 1 - 2^-s, s from TAIL_FROM on
+        self.upper = isf(2.0**-octaves)  # quantile 1 - 2^-s, s from TAIL_FROM on
         self.lower = ppf(2.0**-octaves)  # quantile 2^-s
 
+    @classmethod
+    def speckle(cls, looks: float) -> QuantileTable:
+        """Gamma(L, 1/L): fully developed speckle averaged over ``looks`` independent looks (mean 1)."""
+        from scipy.special import gammainccinv, gammaincinv
+
+        return cls(lambda u: gammaincinv(looks, u) / looks, lambda q: gammainccinv(looks, q) / looks)
+
+    @classmethod
+    def exponential(cls) -> QuantileTable:
+        """The standard exponential: the intensity of Gaussian (Rayleigh-amplitude) noise."""
+        return cls(lambda u: -np.log1p(-u), lambda q: -np.log(q))
+
     def __call__(self, u: np.ndarray) -> np.ndarray:
-        """Speckle factors for uniforms ``u`` in [0, 1)."""
-        out = np.empty(len(u))
-        for i, x in enumerate(u.tolist()):
-            out[i] = _speckle(x, self.bulk, self.upper, self.lower)
+        """Draws for uniforms ``u`` in [0, 1)."""
+        out = np.empty(u.shape)
+        _quantiles(u.ravel(), self.bulk, self.upper, self.lower, out.reshape(-1))
         return out
 
 
 @njit(cache=True)
-def _speckle(u, bulk, upper, lower):  # pragma: no cover - compiled
-    """The speckle factor of uniform ``u``, from :class:`SpeckleTable`'s tables."""
+def _quantiles(u, bulk, upper, lower, out):  # pragma: no cover - compiled
+    for i in range(u.shape[0]):
+        # The common path written out in the loop, the tail called in its branch: one function
+        # holding both cost 4 times more per draw.
+        out[i] = _bulk(u[i], bulk)
+        if out[i] < 0.0:
+            out[i] = _tail(u[i], upper, lower)
+
+
+@njit(cache=True, inline="always")
+def _bulk(u, bulk):  # pragma: no cover - compiled
+    """Interpolated draw of ``u`` in the bulk of the table, or -1 (no draw is negative) in a tail."""
     n = bulk.shape[0] - 1
     t = u * n
     i = int(t)
-    if 1 <= i < n - 1:
-        return bulk[i] + (t - i) * (bulk[i + 1] - bulk[i])
-    table, tail = (lower, u) if i < 1 else (upper, 1.0 - u)
-    # Tail probability 2^-s, with s from TAIL_FROM (12) on, 64 table points per unit of s.
+    if i < 1 or i >= n - 1:
+        return -1.0
+    return bulk[i] + (t - i) * (bulk[i + 1] - bulk[i])
+
+
+@njit(cache=True)
+def _tail(u, upper, lower):  # pragma: no cover - compiled
+    """A draw in either tail, by the tail probability ``2^-s``, ``PER_OCTAVE`` (64) table points per
+    unit of ``s`` from ``TAIL_FROM`` (12) on."""
+    if u < 0.5:
+        table = lower
+        tail = u
+    else:
+        table = upper
+        tail = 1.0 - u
     s = (-math.log2(max(tail, 1e-300)) - 12.0) * 64.0
     if s <= 0.0:
         return table[0]
@@ -216,7 +247,8 @@ class Sonar:
         self.byte_slope = 2550.0 / config.ad_span
         tvg_db = config.tvg_spreading * np.log10(r) + two_way_absorption
         self.byte_offset = (tvg_db - config.ad_low) * (255.0 / config.ad_span)
-        self.speckle = SpeckleTable(config.speckle_looks)
+        self.speckle = QuantileTable.speckle(config.speckle_looks)
+        self.exponential = QuantileTable.exponential()
         self.altitude = np.zeros(n)
         #: Per env and bin: seabed depression angle, horizontal range, weight and cos(incidence).
         self.seabed = np.zeros((n, 4, config.bins))
@@ -250,56 +282,62 @@ class Sonar:
         cos_inc = np.where(visible, h / np.maximum(self.centres, 1e-9), 0.0)
         return np.stack([e, horizontal, weight, cos_inc])
 
-    def rays(self, origins: np.ndarray, bearings: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """The sub-rays of pings from ``origins`` (P, 2) along ``bearings`` (P,): x, y, angle, ping-major."""
-        k = len(self.offsets)
-        return (np.repeat(origins[:, 0], k), np.repeat(origins[:, 1], k), (bearings[:, None] + self.offsets).ravel())
-
     def ping(
         self,
         obstacles: ObstacleBatch,
         env: np.ndarray,
         origins: np.ndarray,
         bearings: np.ndarray,
-        rngs: list[np.random.Generator],
+        uniforms: np.ndarray,
     ) -> np.ndarray:
         """Intensities of pings from sonar positions ``origins`` (P, 2) along world ``bearings`` (P,)
-        in the worlds of ``env`` (P,), grouped by env; ``rngs[e]`` draws env ``e``'s speckle.
+        in the worlds of ``env`` (P,), grouped by env; ``uniforms`` (P, 2, bins) in [0, 1) draw the
+        speckle and the noise of each bin.
 
         Returns:
             ``(P, bins)`` uint8 intensities.
         """
-        ox, oy, angle = self.rays(origins, bearings)
-        hits = obstacles.cast(np.repeat(env, len(self.offsets)), ox, oy, angle, self.config.range)
-        echo, area = self._surfaces(hits, env)
-        out = np.empty(echo.shape, dtype=np.uint8)
-        if self.physical:
-            uniform, noise = self._draws(env, rngs)
-            t = self.speckle
-            _physical_bytes(echo, self.loss, uniform, t.bulk, t.upper, t.lower, noise, self.noise, self.byte_slope,
-                            self.byte_offset, self.blanked, out)
-        else:
-            _thesis_bytes(echo, area, self.blanked, out)
-        return out
+        o, s, x = obstacles, self.speckle, self.exponential
+        return _ping(env, origins, bearings, uniforms, self.offsets, self.config.range, o.count, o.kind, o.bound,
+                     o.n_vert, o.normal, o.offset, o.height, self.altitude, self.seabed, self.half_aperture,
+                     self.physical, self.mu_obstacle, self.h_weight, self.config.bin_length, self.edges, self.loss,
+                     s.bulk, s.upper, s.lower, x.bulk, x.upper, x.lower, self.noise, self.byte_slope / math.log(10.0),
+                     self.byte_offset, self.blanked)
 
-    def _surfaces(self, hits: RayHits, env: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Per ping and bin, Σ weight·cos(incidence) and Σ weight of every surface that returns."""
-        return _surfaces(hits.t_in, hits.t_out, hits.cos_incidence, hits.height, hits.start, env, self.altitude,
-                         self.seabed, self.half_aperture, self.physical, self.mu_obstacle, self.h_weight,
-                         self.config.bin_length, self.edges)
 
-    def _draws(self, env: np.ndarray, rngs: list[np.random.Generator]) -> tuple[np.ndarray, np.ndarray]:
-        """Uniform draws for the speckle and exponential ones for the noise, each env from its own
-        generator in ping order (as a lone env)."""
-        bins = self.config.bins
-        uniform = np.empty((len(env), bins))
-        noise = np.empty((len(env), bins))
-        bounds = np.searchsorted(env, np.arange(len(rngs) + 1)).tolist()
-        for e, (lo, hi) in enumerate(zip(bounds[:-1], bounds[1:], strict=True)):
-            if hi > lo:
-                rngs[e].random(out=uniform[lo:hi])
-                rngs[e].standard_exponential(out=noise[lo:hi])
-        return uniform, noise
+@njit(cache=True)
+def _ping(env, origins, bearings, uniforms, offsets, max_range, count, kind, bound, n_vert, normal, offset, height,
+          altitude, seabed, a, physical, mu_obstacle, h_weight, bin_length, edges, loss, s_bulk, s_upper, s_lower,
+          n_bulk, n_upper, n_lower, noise_level, slope, byte_offset, blanked):  # pragma: no cover - compiled
+    """Cast the sub-rays of every ping, gather the surfaces that return, and turn them into bytes."""
+    k = offsets.shape[0]
+    n_rays = env.shape[0] * k
+    ray_env = np.empty(n_rays, dtype=np.int64)
+    ox, oy, dx, dy = np.empty(n_rays), np.empty(n_rays), np.empty(n_rays), np.empty(n_rays)
+    for p in range(env.shape[0]):
+        for s in range(k):
+            r = p * k + s
+            ray_env[r], ox[r], oy[r] = env[p], origins[p, 0], origins[p, 1]
+            dx[r], dy[r] = math.cos(bearings[p] + offsets[s]), math.sin(bearings[p] + offsets[s])
+    capacity = 8 * n_rays + 64
+    start = np.zeros(n_rays + 1, dtype=np.int64)
+    while True:
+        ray, t_in, t_out = np.empty(capacity, dtype=np.int64), np.empty(capacity), np.empty(capacity)
+        cos_inc, hit_height = np.empty(capacity), np.empty(capacity)
+        found = geometry.cast_rays(ray_env, ox, oy, dx, dy, max_range, count, kind, bound, n_vert, normal, offset,
+                                   height, ray, t_in, t_out, cos_inc, hit_height, start)
+        if found >= 0:
+            break
+        capacity *= 4  # more crossings than room: rare (dense fields at long range), cast again
+    echo, area = _surfaces(t_in, t_out, cos_inc, hit_height, start, env, altitude, seabed, a, physical, mu_obstacle,
+                           h_weight, bin_length, edges)
+    out = np.empty(echo.shape, dtype=np.uint8)
+    if physical:
+        _physical_bytes(echo, loss, uniforms, s_bulk, s_upper, s_lower, n_bulk, n_upper, n_lower, noise_level, slope,
+                        byte_offset, blanked, out)
+    else:
+        _thesis_bytes(echo, area, blanked, out)
+    return out
 
 
 @njit(cache=True)
@@ -401,11 +439,16 @@ def _thesis_bytes(echo, area, blanked, out):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
-def _physical_bytes(echo, loss, uniform, bulk, upper, lower, noise, noise_level, slope, offset, blanked,
-                    out):  # pragma: no cover - compiled
+def _physical_bytes(echo, loss, uniforms, s_bulk, s_upper, s_lower, n_bulk, n_upper, n_lower, noise_level, slope,
+                    offset, blanked, out):  # pragma: no cover - compiled
     for p in range(echo.shape[0]):
         for b in range(echo.shape[1]):
-            speckle = _speckle(uniform[p, b], bulk, upper, lower)
-            received = echo[p, b] * loss[b] * speckle + noise_level * noise[p, b]
-            level = slope * math.log10(received + 1e-30) + offset[b]
+            speckle = _bulk(uniforms[p, 0, b], s_bulk)  # the common path in the loop, as in _quantiles
+            if speckle < 0.0:
+                speckle = _tail(uniforms[p, 0, b], s_upper, s_lower)
+            noise = _bulk(uniforms[p, 1, b], n_bulk)
+            if noise < 0.0:
+                noise = _tail(uniforms[p, 1, b], n_upper, n_lower)
+            received = echo[p, b] * loss[b] * speckle + noise_level * noise
+            level = slope * math.log(received + 1e-30) + offset[b]  # slope per neper: log is 2x log10's speed
             out[p, b] = 0 if blanked[b] else np.uint8(min(max(level, 0.0), 255.0))

@@ -66,7 +66,7 @@ class SparusII:
     def __init__(self, config: VehicleConfig, n: int = 1) -> None:
         self.config = config
         c = config
-        self._params = _Params(
+        self.params = _Params(
             c.mass_surge, c.mass_sway, c.inertia_yaw, *map(float, c.damping_linear), *map(float, c.damping_quadratic),
             c.thruster_x, c.thruster_sway_drag, c.thrust_forward, c.thrust_reverse, c.thruster_arm,
             c.thruster_time_constant, *map(float, c.surge_gains), *map(float, c.yaw_gains),
@@ -109,36 +109,41 @@ class SparusII:
         if active is None:
             active = np.ones(len(self.u), dtype=np.bool_)
         _step(dt, np.asarray(u_ref, dtype=np.float64), np.asarray(r_ref, dtype=np.float64),
-              np.asarray(u_meas, dtype=np.float64), np.asarray(r_meas, dtype=np.float64), active, self._params,
+              np.asarray(u_meas, dtype=np.float64), np.asarray(r_meas, dtype=np.float64), active, self.params,
               self.u, self.v, self.r, self.thrust, self.integral)
 
 
 @njit(cache=True)
-def _step(dt, u_ref, r_ref, u_meas, r_meas, active, p, u_, v_, r_, thrust, integral):  # pragma: no cover - compiled
-    alpha = 1.0 - math.exp(-dt / p.time_constant)
-    for i in range(u_.shape[0]):
-        if not active[i]:
-            continue
-        # Feed-forward from the damping model, PI on the measured error.
-        e_u, e_r = u_ref[i] - u_meas[i], r_ref[i] - r_meas[i]
-        tau_u = (p.x_u + p.x_uu * abs(u_ref[i])) * u_ref[i] + p.surge_kp * e_u + p.surge_ki * integral[i, 0]
-        tau_r = (p.n_r + p.n_rr * abs(r_ref[i])) * r_ref[i] + p.yaw_kp * e_r + p.yaw_ki * integral[i, 1]
-        mean, diff, saturated = _allocate(0.5 * tau_u, tau_r / (2 * p.arm), p.thrust_forward, p.thrust_reverse)
-        if not saturated:  # conditional integration: no wind-up while the thrusters saturate
-            integral[i, 0] += e_u * dt
-            integral[i, 1] += e_r * dt
-        t_l = thrust[i, 0] + alpha * (mean - diff - thrust[i, 0])
-        t_r = thrust[i, 1] + alpha * (mean + diff - thrust[i, 1])
-        thrust[i, 0], thrust[i, 1] = t_l, t_r
+def _step(dt, u_ref, r_ref, u_meas, r_meas, active, p, u, v, r, thrust, integral):  # pragma: no cover - compiled
+    for i in range(u.shape[0]):
+        if active[i]:
+            step_one(i, dt, u_ref[i], r_ref[i], u_meas[i], r_meas[i], p, u, v, r, thrust, integral)
 
-        u, v, r = u_[i], v_[i], r_[i]
-        mu, mv = p.mass_surge, p.mass_sway
-        v_t = v + p.thruster_x * r
-        y_t = -2.0 * p.thruster_sway_drag * abs(v_t) * v_t
-        du = (t_l + t_r + mv * v * r - (p.x_u + p.x_uu * abs(u)) * u) / mu
-        dv = (-mu * u * r - (p.y_v + p.y_vv * abs(v)) * v + y_t) / mv
-        dr = (p.arm * (t_r - t_l) - (mv - mu) * u * v - (p.n_r + p.n_rr * abs(r)) * r + p.thruster_x * y_t) / p.inertia_yaw
-        u_[i], v_[i], r_[i] = u + du * dt, v + dv * dt, r + dr * dt
+
+@njit(cache=True)
+def step_one(i, dt, u_ref, r_ref, u_meas, r_meas, p, u_, v_, r_, thrust, integral):  # pragma: no cover - compiled
+    """Advance vehicle ``i``'s controller, thrusters and rigid body by ``dt`` (see :meth:`SparusII.step`)."""
+    # Feed-forward from the damping model, PI on the measured error.
+    e_u, e_r = u_ref - u_meas, r_ref - r_meas
+    tau_u = (p.x_u + p.x_uu * abs(u_ref)) * u_ref + p.surge_kp * e_u + p.surge_ki * integral[i, 0]
+    tau_r = (p.n_r + p.n_rr * abs(r_ref)) * r_ref + p.yaw_kp * e_r + p.yaw_ki * integral[i, 1]
+    mean, diff, saturated = _allocate(0.5 * tau_u, tau_r / (2 * p.arm), p.thrust_forward, p.thrust_reverse)
+    if not saturated:  # conditional integration: no wind-up while the thrusters saturate
+        integral[i, 0] += e_u * dt
+        integral[i, 1] += e_r * dt
+    alpha = 1.0 - math.exp(-dt / p.time_constant)
+    t_l = thrust[i, 0] + alpha * (mean - diff - thrust[i, 0])
+    t_r = thrust[i, 1] + alpha * (mean + diff - thrust[i, 1])
+    thrust[i, 0], thrust[i, 1] = t_l, t_r
+
+    u, v, r = u_[i], v_[i], r_[i]
+    mu, mv = p.mass_surge, p.mass_sway
+    v_t = v + p.thruster_x * r
+    y_t = -2.0 * p.thruster_sway_drag * abs(v_t) * v_t
+    du = (t_l + t_r + mv * v * r - (p.x_u + p.x_uu * abs(u)) * u) / mu
+    dv = (-mu * u * r - (p.y_v + p.y_vv * abs(v)) * v + y_t) / mv
+    dr = (p.arm * (t_r - t_l) - (mv - mu) * u * v - (p.n_r + p.n_rr * abs(r)) * r + p.thruster_x * y_t) / p.inertia_yaw
+    u_[i], v_[i], r_[i] = u + du * dt, v + dv * dt, r + dr * dt
 
 
 @njit(cache=True)

@@ -51,7 +51,7 @@ class World:
         self.steps = np.zeros(2, dtype=np.int64)
         # World velocity over ground and heading at the start of the last step, and who needs pymunk.
         self.vx, self.vy, self.yaw_start = np.zeros(n), np.zeros(n), np.zeros(n)
-        self._near = np.zeros(n, dtype=np.bool_)
+        self.near = np.zeros(n, dtype=np.bool_)  # hulls whose last move needs a pymunk step
 
     def reset(self, row: int, obstacles: ObstacleSet, pose: tuple[float, float, float]) -> None:
         """A fresh space for env ``row`` with the collidable ``obstacles`` and the hull at ``pose``."""
@@ -101,12 +101,17 @@ class World:
         Sets :attr:`vx`, :attr:`vy` (the world-frame velocity over ground of the step) and
         :attr:`yaw_start` (the heading the step started from).
         """
-        vx, vy, near = self.vx, self.vy, self._near
+        vx, vy, near = self.vx, self.vy, self.near
         n_near = _move(dt, u, v, r, current[0], current[1], active, self.reach, self.x, self.y, self.yaw, self.free,
                        vx, vy, self.yaw_start, near, self.steps)
-        if n_near == 0:
-            return
-        for i in np.flatnonzero(near):
+        if n_near:
+            self.step_near(dt, r)
+
+    def step_near(self, dt: float, r: np.ndarray) -> None:
+        """Step in pymunk the hulls marked near an obstacle by the last move, at velocity
+        (:attr:`vx`, :attr:`vy`) and yaw rate ``r``."""
+        vx, vy = self.vx, self.vy
+        for i in np.flatnonzero(self.near).tolist():
             body = self._bodies[i]
             body.position = self.x[i], self.y[i]  # type: ignore[union-attr]
             body.angle = self.yaw[i]  # type: ignore[union-attr]
@@ -130,30 +135,35 @@ class World:
 @njit(cache=True)
 def _move(dt, u, v, r, cx, cy, active, reach, x, y, yaw, free, vx, vy, yaw_start, near,
           steps):  # pragma: no cover - compiled
-    """World velocities of the active hulls; integrate those whose sweep stays inside their budget.
-
-    Marks in ``near`` the hulls that must be stepped in pymunk, and returns how many.
-    """
+    """Move the active hulls; mark in ``near`` those that must be stepped in pymunk, and return how many."""
     n_near = 0
     for i in range(x.shape[0]):
         near[i] = False
-        if not active[i]:
-            continue
-        yaw_start[i] = yaw[i]
-        c, s = math.cos(yaw[i]), math.sin(yaw[i])
-        vx[i] = c * u[i] - s * v[i] + cx[i]
-        vy[i] = s * u[i] + c * v[i] + cy[i]
-        free[i] -= (abs(vx[i]) + abs(vy[i]) + reach * abs(r[i])) * dt
-        if free[i] > 0.0:
-            x[i] += vx[i] * dt
-            y[i] += vy[i] * dt
-            yaw[i] += r[i] * dt
-            steps[1] += 1
-        else:
-            near[i] = True
-            n_near += 1
+        if active[i]:
+            near[i] = move_one(i, dt, u[i], v[i], r[i], cx[i], cy[i], reach, x, y, yaw, free, vx, vy, yaw_start)
+            n_near += near[i]
     steps[0] += n_near
+    steps[1] += active.sum() - n_near
     return n_near
+
+
+@njit(cache=True)
+def move_one(i, dt, u, v, r, cx, cy, reach, x, y, yaw, free, vx, vy, yaw_start):  # pragma: no cover - compiled
+    """World velocity of hull ``i``; integrate its pose if its sweep stays inside its budget.
+
+    Returns whether the hull must be stepped in pymunk instead.
+    """
+    yaw_start[i] = yaw[i]
+    c, s = math.cos(yaw[i]), math.sin(yaw[i])
+    vx[i] = c * u - s * v + cx
+    vy[i] = s * u + c * v + cy
+    free[i] -= (abs(vx[i]) + abs(vy[i]) + reach * abs(r)) * dt
+    if free[i] <= 0.0:
+        return True
+    x[i] += vx[i] * dt
+    y[i] += vy[i] * dt
+    yaw[i] += r * dt
+    return False
 
 
 @njit(cache=True)

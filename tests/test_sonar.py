@@ -46,7 +46,8 @@ class OneWorld:
         self.config, self.centres = config, self.sonar.centres
 
     def ping(self, origins: np.ndarray, bearings: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-        return self.sonar.ping(self.obstacles, np.zeros(len(bearings), dtype=np.int64), origins, bearings, [rng])
+        uniforms = rng.random((len(bearings), 2, self.config.bins))
+        return self.sonar.ping(self.obstacles, np.zeros(len(bearings), dtype=np.int64), origins, bearings, uniforms)
 
 
 def sonar_for(m: Map, model: str, **kw) -> OneWorld:
