@@ -1,39 +1,50 @@
-"""Steps per second of SparusMSIS-v0 beside BipedalWalker-v3 and beside the floor it can approach.
+"""Throughput of SparusMSIS-v0: single env, native vector env, BipedalWalker-v3, the floor, resets, training.
 
-Run in one process, one after the other, so the figures are comparable:
+Everything runs in this one process, one measurement after the other, so the figures compare:
 
-    python scripts/benchmark.py --seconds 20
+    python scripts/benchmark.py --seconds 10
 
-* ``SparusMSIS-v0``: ``gym.make`` with the default config (rocks or columns each episode), uniform
-  random actions, resets included (map generation is part of the cost of an episode).
-* ``BipedalWalker-v3``: the nearest standard peer, a Box2D world with a 10-ray lidar (needs ``box2d``:
+* single env: ``gym.make("SparusMSIS-v0")`` with the default config (a map family drawn each
+  episode), uniform random actions, resets included.
+* vector env: ``gym.make_vec("SparusMSIS-v0", num_envs=N)`` (the native vector env), same actions.
+* ``BipedalWalker-v3``: the nearest standard peer, a Box2D world with a 10-ray lidar (``box2d``:
   ``pip install "sparus-gym[bench]"``).
-* floor: what every SparusMSIS step must do at least — the pymunk steps of one control period plus
-  the ray casts of the pings that fall in it (our batched numpy caster, and pymunk's own segment
-  queries for comparison), on the same maps.
+* floor: what every step must do however it is written, batched as the vector env at N = 64 runs
+  it: the physics substeps (controller, vehicle, hull motion with pymunk near obstacles, dead
+  reckoning), the ray casts of the pings that fall in the step, and the clearance query. No
+  intensities, detection, memory, observation or random speckle.
+* reset: one env's reset (map drawn, its obstacle arrays, a fresh pymunk space), for a new map and
+  for a map met before (the evaluation suites reuse theirs).
+* training: ``sparus-gym train --config mixed`` for ``--train-steps`` steps, no validation or
+  checkpoints in between, with the config's batched vec env and with ``vec_env: subproc``.
 """
 
 from __future__ import annotations
 
 import argparse
+import platform
+import sys
+import tempfile
 import time
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
-import pymunk
+import yaml
 
 import sparus_gym
 from sparus_gym.config import make_config
-from sparus_gym.geometry import ObstacleSet
-from sparus_gym.maps import generate_map
-from sparus_gym.world import World
+from sparus_gym.simulation import CLEARANCE_CAP, Simulation, _ping_poses
 
 
-def steps_per_second(env_id: str, seconds: float, seed: int = 0, **kwargs) -> tuple[float, int]:
-    env = gym.make(env_id, **kwargs)
+def single(env_id: str, seconds: float, seed: int = 0) -> tuple[float, int]:
+    env = gym.make(env_id)
     env.reset(seed=seed)
     env.action_space.seed(seed)
-    n, episodes = 0, 0
+    for _ in range(50):  # compile / warm up
+        if any(env.step(env.action_space.sample())[2:4]):
+            env.reset()
+    n = episodes = 0
     start = time.perf_counter()
     while time.perf_counter() - start < seconds:
         for _ in range(100):
@@ -45,61 +56,107 @@ def steps_per_second(env_id: str, seconds: float, seed: int = 0, **kwargs) -> tu
     return n / (time.perf_counter() - start), episodes
 
 
-def floor(seconds: float, seed: int = 0) -> tuple[float, float]:
-    """Per control period: the pymunk steps plus the rays of its pings, with our caster and with pymunk."""
-    c = make_config()
+def vector(num_envs: int, seconds: float, seed: int = 0) -> float:
+    envs = gym.make_vec("SparusMSIS-v0", num_envs=num_envs)
+    envs.reset(seed=seed)
+    envs.action_space.seed(seed)
+    actions = [envs.action_space.sample() for _ in range(64)]
+    for a in actions[:10]:
+        envs.step(a)
+    n = 0
+    start = time.perf_counter()
+    while time.perf_counter() - start < seconds:
+        envs.step(actions[n % len(actions)])
+        n += 1
+    return n * num_envs / (time.perf_counter() - start)
+
+
+def floor(seconds: float, num_envs: int = 64, seed: int = 0) -> tuple[float, float]:
+    """Env-steps per second of the physics, ray casts and clearance alone; and the share of physics
+    steps that needed pymunk."""
+    sim = Simulation(make_config(), num_envs)
+    rngs = [np.random.default_rng(seed + i) for i in range(num_envs)]
+    for i, rng in enumerate(rngs):
+        sim.reset(i, rng)
+    c = sim.config
+    k = len(sim.sonar.offsets)
+    live = np.ones(num_envs, dtype=np.bool_)
     rng = np.random.default_rng(seed)
-    maps = [generate_map(family, seed + i) for i, family in enumerate(("rocks", "columns") * 5)]
-    pings = c.control_period / c.sonar.ping_period
-    k = c.sonar.sub_rays
-    offsets = np.radians(np.linspace(-c.sonar.beam_width / 2, c.sonar.beam_width / 2, k))
-    results = []
-    for caster in ("numpy", "pymunk"):
-        n = 0
+    n = 0
+    start = time.perf_counter()
+    while time.perf_counter() - start < seconds:
+        actions = rng.uniform(-1, 1, (num_envs, 2))
+        uniforms = rng.random((num_envs, 2 + 2 * c.substeps))  # the current's and the DVL's innovations
+        collided, outside = sim._simulate(actions, live, uniforms)
+        env, t, head, _ = sim.head.take(sim.time)
+        poses, origins = np.empty((len(env), 6)), np.empty((len(env), 2))
+        _ping_poses(t, env, sim._step_start, sim.ticks, c.physics_period, sim._poses, sim.head_angles[head],
+                    sim.mount, poses, origins)
+        angles = (poses[:, 2] + sim.head_angles[head])[:, None] + sim.sonar.offsets
+        sim.obstacles.cast(np.repeat(env, k), np.repeat(origins[:, 0], k), np.repeat(origins[:, 1], k),
+                           angles.ravel(), c.sonar.range)
+        sim.clearance = sim.world.clearance(sim.obstacles, CLEARANCE_CAP)
+        n += 1
+        for i in np.flatnonzero(collided | outside | (sim.ticks > 2400)).tolist():
+            sim.reset(i, rngs[i])
+    rate = n * num_envs / (time.perf_counter() - start)
+    pymunk, free = sim.world.steps
+    return rate, pymunk / max(pymunk + free, 1)
+
+
+def reset_cost(resets: int = 200, seed: int = 0) -> tuple[float, float]:
+    """Milliseconds per reset: new maps (training), then the same maps again (evaluation suites)."""
+    sim = Simulation(make_config(), 1)
+    out = []
+    for _ in range(2):
         start = time.perf_counter()
-        while time.perf_counter() - start < seconds / 2:
-            m = maps[n // 200 % len(maps)]
-            if n % 200 == 0:
-                world = World(m, c.vehicle, (m.start.x, m.start.y, m.start.heading))
-                obstacles = ObstacleSet(m)
-                head = 0.0
-            for _ in range(c.substeps):
-                world.step(c.physics_period, 0.5, 0.0, 0.0)
-            x, y, yaw = world.pose
-            n_pings = int(pings) + (rng.random() < pings % 1)
-            bearings = yaw + np.radians(1.8) * (head + np.arange(n_pings))
-            head = (head + n_pings) % 60
-            origins = np.tile([x, y], (n_pings, 1))
-            if caster == "numpy":
-                obstacles.cast(origins, bearings, offsets, c.sonar.range)
-            else:
-                rays = (bearings[:, None] + offsets).ravel()
-                ends = np.stack([x + c.sonar.range * np.cos(rays), y + c.sonar.range * np.sin(rays)], 1)
-                for end in ends.tolist():
-                    world.space.segment_query((x, y), end, 0.0, pymunk.ShapeFilter())
-            n += 1
-        results.append(n / (time.perf_counter() - start))
-    return results[0], results[1]
+        for k in range(resets):
+            sim.reset(0, np.random.default_rng(seed + k))
+        out.append((time.perf_counter() - start) / resets * 1e3)
+    return out[0], out[1]
+
+
+def training(steps: int, vec_env: str) -> float:
+    from sparus_gym.training import load_train_config, train
+
+    data = load_train_config("mixed", total_timesteps=steps).to_dict()
+    data["eval"]["freq"] = data["checkpoint_freq"] = 10 * steps  # none within the run
+    if vec_env != "batched":
+        data.update(vec_env=vec_env, workers=1)
+    with tempfile.TemporaryDirectory() as tmp:
+        file = Path(tmp) / "config.yaml"
+        file.write_text(yaml.safe_dump(data))
+        cfg = load_train_config(file)
+        start = time.perf_counter()
+        train(cfg, Path(tmp) / "run")
+        return steps / (time.perf_counter() - start)
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seconds", type=float, default=20.0, help="time spent on each env (default: 20)")
+    parser.add_argument("--seconds", type=float, default=10.0, help="time spent on each env measurement (default 10)")
+    parser.add_argument("--train-steps", type=int, default=60_000, help="env steps of each training run (0: skip)")
     args = parser.parse_args()
-    sparus, sparus_eps = steps_per_second("SparusMSIS-v0", args.seconds)
-    biped, biped_eps = steps_per_second("BipedalWalker-v3", args.seconds)
-    numpy_floor, pymunk_floor = floor(args.seconds)
-    print(f"sparus-gym {sparus_gym.__version__}, {args.seconds:g} s per measurement, one process\n")
-    print(f"{'what':58s} {'steps/s':>9s} {'vs BipedalWalker':>17s}")
-    rows = [
-        (f"SparusMSIS-v0 (default config, random actions, {sparus_eps} resets)", sparus),
-        (f"BipedalWalker-v3 (random actions, {biped_eps} resets)", biped),
-        ("floor: pymunk steps + ray casts (numpy caster)", numpy_floor),
-        ("floor: pymunk steps + ray casts (pymunk segment queries)", pymunk_floor),
-    ]
+    rows: list[tuple[str, float]] = []
+    biped, biped_eps = single("BipedalWalker-v3", args.seconds)
+    sparus, sparus_eps = single("SparusMSIS-v0", args.seconds)
+    rows.append((f"BipedalWalker-v3 (random actions, {biped_eps} resets)", biped))
+    rows.append((f"SparusMSIS-v0 single env (default config, random actions, {sparus_eps} resets)", sparus))
+    for n in (1, 16, 64, 256):
+        rows.append((f"SparusMSIS-v0 vector env, N = {n}", vector(n, args.seconds)))
+    floor_rate, pymunk_share = floor(args.seconds)
+    rows.append((f"floor at N = 64: physics + ray casts + clearance ({pymunk_share:.1%} of steps in pymunk)", floor_rate))
+    if args.train_steps:
+        for vec_env in ("batched", "subproc"):
+            rows.append((f"sparus-gym train --config mixed, vec_env {vec_env} (env steps/s end to end)",
+                         training(args.train_steps, vec_env)))
+    new_map, seen_map = reset_cost()
+    print(f"\nsparus-gym {sparus_gym.__version__}, Python {platform.python_version()}, one process, "
+          f"{args.seconds:g} s per env measurement\n$ {' '.join([Path(sys.executable).name, *sys.argv])}\n")
+    print(f"{'what':86s} {'steps/s':>9s} {'x Biped':>8s}")
     for name, value in rows:
-        print(f"{name:58s} {value:9.0f} {value / biped:16.2f}x")
-    print(f"\nSparusMSIS-v0 reaches {sparus / numpy_floor:.0%} of its floor (numpy caster).")
+        print(f"{name:86s} {value:9.0f} {value / biped:7.2f}x")
+    print(f"\nreset: {new_map:.2f} ms with a new map, {seen_map:.2f} ms with a map met before")
 
 
 if __name__ == "__main__":

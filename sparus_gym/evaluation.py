@@ -25,7 +25,7 @@ from .maps import Map, load_suite, resolve_map, shortest_path_length
 from .metrics import OUTCOMES, classify, spl, wilson_interval
 from .video import Recorder
 
-__all__ = ["EpisodeResult", "Target", "evaluate", "make_policy", "run_episode", "summarize"]
+__all__ = ["BATCH", "EpisodeResult", "Target", "evaluate", "make_policy", "run_batched", "run_episode", "summarize"]
 
 
 @dataclass(frozen=True)
@@ -123,6 +123,66 @@ def _learned(spec: str) -> Any:
     return load_policy(agent_files(spec)["model"] if spec in agent_names() else spec)
 
 
+class _Episode:
+    """The measurements of one episode as it runs, step by step."""
+
+    def __init__(self, target: Target, episode: int, seed: int, info: dict[str, Any], keep_trace: bool) -> None:
+        self.target, self.episode, self.seed = target, episode, seed
+        self.map_seed = target.map_seed(episode)
+        self.trace: dict[str, Any] | None = (
+            {"t": [0.0], "pose": [info["pose"]], "pose_est": [info["pose_est"]]} if keep_trace else None)
+        self.path, self.prev = 0.0, info["pose"]
+        self.min_clearance, self.total_reward, self.total_cost = info["clearance"], 0.0, 0.0
+        self.decisions: list[float] = []
+
+    def record(self, reward: float, info: dict[str, Any], decision_ms: float) -> None:
+        self.decisions.append(decision_ms)
+        self.total_reward += float(reward)
+        self.total_cost += float(info["cost"])
+        self.path += math.dist(self.prev[:2], info["pose"][:2])
+        self.prev = info["pose"]
+        self.min_clearance = min(self.min_clearance, info["clearance"])
+        if self.trace is not None:
+            self.trace["t"].append(info["time"])
+            self.trace["pose"].append(info["pose"])
+            self.trace["pose_est"].append(info["pose_est"])
+
+    def result(self, policy: Any, policy_name: str, world_map: Map, hull: float, info: dict[str, Any],
+               truncated: bool, aborted: bool) -> EpisodeResult:
+        if self.trace is not None:
+            plan = getattr(policy, "plan_history", None)
+            self.trace["plan"] = plan() if callable(plan) else None
+            self.trace["map"] = world_map
+            occupancy = getattr(policy, "occupancy", None)
+            self.trace["occupancy"] = occupancy() if callable(occupancy) else None
+        return EpisodeResult(
+            policy=policy_name,
+            target=self.target.name,
+            episode=self.episode,
+            seed=self.seed,
+            map_seed=self.map_seed,
+            map_name=world_map.name,
+            outcome=classify(info, truncated, aborted),
+            steps=len(self.decisions),
+            time_s=float(info["time"]),
+            path_length=self.path,
+            shortest_path=shortest_path_length(world_map, clearance=hull),
+            min_clearance=float(self.min_clearance),
+            total_reward=self.total_reward,
+            total_cost=self.total_cost,
+            decision_ms_median=statistics.median(self.decisions),
+            decision_ms=self.decisions,
+            trace=self.trace,
+        )
+
+
+def _reset_options(target: Target, episode: int) -> dict[str, Any] | None:
+    if target.world is not None:
+        return {"map": target.world}
+    map_seed = target.map_seed(episode)
+    return {"map_seed": map_seed} if map_seed is not None else None
+
+
 def run_episode(
     policy: Any,
     env: gym.Env,
@@ -134,68 +194,92 @@ def run_episode(
     recorder: Recorder | None = None,
 ) -> EpisodeResult:
     """Run one episode of ``policy`` in ``env`` and measure it; ``recorder`` gets its rendered frames."""
-    map_seed = target.map_seed(episode)
-    options: dict[str, Any] | None = {"map_seed": map_seed} if map_seed is not None else None
-    if target.world is not None:
-        options = {"map": target.world}
     if hasattr(policy, "check_space"):  # a learned model reads one observation space only
         policy.check_space(env.observation_space)
-    obs, info = env.reset(seed=seed, options=options)
+    obs, info = env.reset(seed=seed, options=_reset_options(target, episode))
     world_map: Map = env.unwrapped.map  # type: ignore[attr-defined]
     hull = env.unwrapped.config.vehicle.hull_radius  # type: ignore[attr-defined]
     if hasattr(policy, "use_true_map"):  # dwa-oracle, the one baseline allowed the true map
         policy.use_true_map(world_map, hull)
     if recorder:
         recorder.step(env)
-    trace: dict[str, Any] = {"t": [0.0], "pose": [info["pose"]], "pose_est": [info["pose_est"]]}
+    run = _Episode(target, episode, seed, info, keep_trace)
     state, start = None, np.ones(1, dtype=bool)
-    path, prev = 0.0, info["pose"]
-    min_clearance, total_reward, total_cost = info["clearance"], 0.0, 0.0
-    decisions: list[float] = []
     terminated = truncated = aborted = False
     while not (terminated or truncated or aborted):
         tick = time.perf_counter()
         action, state = policy.predict(obs, state=state, episode_start=start, deterministic=True)
-        decisions.append((time.perf_counter() - tick) * 1e3)
+        decision = (time.perf_counter() - tick) * 1e3
         start = np.zeros(1, dtype=bool)
         obs, reward, terminated, truncated, info = env.step(action)
         aborted = bool(getattr(policy, "gave_up", False))
-        total_reward += float(reward)
-        total_cost += float(info["cost"])
-        path += math.dist(prev[:2], info["pose"][:2])
-        prev = info["pose"]
-        min_clearance = min(min_clearance, info["clearance"])
+        run.record(reward, info, decision)
         if recorder:
             recorder.step(env, final=terminated or truncated or aborted)
-        if keep_trace:
-            trace["t"].append(info["time"])
-            trace["pose"].append(info["pose"])
-            trace["pose_est"].append(info["pose_est"])
-    if keep_trace:
-        plan = getattr(policy, "plan_history", None)
-        trace["plan"] = plan() if callable(plan) else None
-        trace["map"] = world_map
-        occupancy = getattr(policy, "occupancy", None)
-        trace["occupancy"] = occupancy() if callable(occupancy) else None
-    return EpisodeResult(
-        policy=policy_name,
-        target=target.name,
-        episode=episode,
-        seed=seed,
-        map_seed=map_seed,
-        map_name=world_map.name,
-        outcome=classify(info, truncated, aborted),
-        steps=len(decisions),
-        time_s=float(info["time"]),
-        path_length=path,
-        shortest_path=shortest_path_length(world_map, clearance=hull),
-        min_clearance=float(min_clearance),
-        total_reward=total_reward,
-        total_cost=total_cost,
-        decision_ms_median=statistics.median(decisions),
-        decision_ms=decisions,
-        trace=trace if keep_trace else None,
-    )
+    return run.result(policy, policy_name, world_map, hull, info, truncated, aborted)
+
+
+def run_batched(
+    policy: Any,
+    policy_name: str,
+    target: Target,
+    episodes: list[int],
+    seed: int,
+    env_config: dict[str, Any] | None = None,
+    batch: int = 16,
+    keep_trace: set[int] | None = None,
+) -> list[EpisodeResult]:
+    """Episodes ``episodes`` of a learned ``policy`` on the native vector env, ``batch`` at a time,
+    with one batched ``predict`` per step; the same results as :func:`run_episode` one by one.
+
+    A decision's time is its batch call's divided by the episodes in it.
+    """
+    from . import MAX_EPISODE_STEPS
+    from .envs.sparus_msis import step_info
+    from .envs.vector import SparusMSISVectorEnv
+
+    n = max(1, min(batch, len(episodes)))
+    venv = SparusMSISVectorEnv(n, config=env_config, max_episode_steps=MAX_EPISODE_STEPS, obs_mode=policy.obs_mode,
+                               **target.env_kwargs())
+    policy.check_space(venv.single_observation_space)
+    sim, hull = venv.sim, venv.config.vehicle.hull_radius
+    queue = list(episodes)
+    slots: list[_Episode | None] = [None] * n
+    results: dict[int, EpisodeResult] = {}
+    starts = np.ones(n, dtype=bool)
+
+    def begin(i: int) -> None:
+        if not queue:
+            slots[i] = None
+            return
+        episode = queue.pop(0)
+        venv.reset_env(i, seed + episode, _reset_options(target, episode))
+        slots[i] = _Episode(target, episode, seed + episode, step_info(sim, i, None), episode in (keep_trace or ()))
+        starts[i] = True
+
+    for i in range(n):
+        begin(i)
+    state = None
+    obs = sim.observe()
+    while any(slot is not None for slot in slots):
+        live = np.array([slot is not None for slot in slots])
+        tick = time.perf_counter()
+        actions, state = policy.predict(obs, state=state, episode_start=starts.copy(), deterministic=True)
+        decision = (time.perf_counter() - tick) * 1e3 / live.sum()
+        starts[:] = False
+        result = sim.step(np.clip(np.asarray(actions, dtype=np.float64), -1.0, 1.0), live=live)
+        for i in np.flatnonzero(live).tolist():
+            run = slots[i]
+            info = step_info(sim, i, result)
+            run.record(float(result.reward[i]), info, decision)  # type: ignore[union-attr]
+            if result.terminated[i] or result.truncated[i]:
+                world_map = sim.maps[i]
+                results[run.episode] = run.result(policy, policy_name, world_map, hull, info,  # type: ignore[union-attr]
+                                                  bool(result.truncated[i]), False)
+                begin(i)
+        obs = sim.observe()
+    venv.close()
+    return [results[e] for e in episodes]
 
 
 def _job(args: tuple[str, Target, int, int, dict[str, Any], bool, str | None]) -> EpisodeResult:
@@ -213,6 +297,14 @@ def _job(args: tuple[str, Target, int, int, dict[str, Any], bool, str | None]) -
     if recorder and record_dir:
         result.video = recorder.save(Path(record_dir) / f"{result.stem}.gif")
     return result
+
+
+def _batch_job(args: tuple[str, Target, list[int], int, dict[str, Any], set[int]]) -> list[EpisodeResult]:
+    policy_name, target, episodes, seed, env_config, traced = args
+    import sparus_gym  # noqa: F401 (registers the env in worker processes)
+
+    policy, _ = make_policy(policy_name)
+    return run_batched(policy, policy_name, target, episodes, seed, env_config, BATCH, traced)
 
 
 def _one_thread() -> None:
@@ -247,16 +339,50 @@ def evaluate(
     traced, recorded = trace_episodes or set(), record_episodes or set()
     if recorded and record_dir is None:
         raise ValueError("recording episodes needs a record_dir")
-    jobs = [
-        (policy_name, target, i, seed + i, env_config or {}, i in traced, str(record_dir) if i in recorded else None)
-        for i in range(episodes)
+    # Learned policies run BATCH episodes at a time on the vector env (the same results as one by one);
+    # scripted ones, and recorded episodes, one env each.
+    learned = _is_learned(policy_name)
+    alone = [i for i in range(episodes) if not learned or i in recorded]
+    together = [i for i in range(episodes) if learned and i not in recorded]
+    jobs: list[tuple[Callable[[Any], Any], Any]] = [
+        (_job, (policy_name, target, i, seed + i, env_config or {}, i in traced,
+                str(record_dir) if i in recorded else None))
+        for i in alone
+    ] + [
+        (_batch_job, (policy_name, target, together[k : k + BATCH], seed, env_config or {}, traced))
+        for k in range(0, len(together), BATCH)
     ]
     if workers > 1:
         with multiprocessing.get_context("spawn").Pool(workers, initializer=_one_thread) as pool:
-            done: Iterator[EpisodeResult] = pool.imap(_job, jobs)
-            return list(progress(done, len(jobs)) if progress else done)
-    done = map(_job, jobs)
-    return list(progress(done, len(jobs)) if progress else done)
+            done: Iterator[Any] = pool.imap(_call, jobs)
+            return _in_order(progress(_flat(done), episodes) if progress else _flat(done))
+    done = map(_call, jobs)
+    return _in_order(progress(_flat(done), episodes) if progress else _flat(done))
+
+
+#: Episodes a learned policy runs at a time on the vector env.
+BATCH = 16
+
+
+def _is_learned(spec: str) -> bool:
+    from .agents import agent_names
+    from .baselines import BASELINES
+
+    return spec not in BASELINES and (spec in agent_names() or spec.endswith(".zip") or Path(spec).is_file())
+
+
+def _call(job: tuple[Callable[[Any], Any], Any]) -> Any:
+    fn, args = job
+    return fn(args)
+
+
+def _flat(done: Iterator[Any]) -> Iterator[EpisodeResult]:
+    for item in done:
+        yield from (item if isinstance(item, list) else [item])
+
+
+def _in_order(results: Iterator[EpisodeResult]) -> list[EpisodeResult]:
+    return sorted(results, key=lambda r: r.episode)
 
 
 def summarize(results: list[EpisodeResult]) -> dict[str, Any]:

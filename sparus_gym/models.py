@@ -18,7 +18,8 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-__all__ = ["ALGOS", "LearnedPolicy", "ModelError", "algo_class", "load_policy", "obs_mode_of", "vecnormalize_path"]
+__all__ = ["ALGOS", "LearnedPolicy", "ModelError", "algo_class", "is_batched", "load_policy", "obs_mode_of",
+           "vecnormalize_path"]
 
 #: Algorithm name (as in the training configs) → "module:class".
 ALGOS = {
@@ -85,10 +86,18 @@ def obs_mode_of(space: gym.Space) -> str:
 class LearnedPolicy:
     """A trained SB3 model behind the predictor interface, normalising observations as in training.
 
+    Every forward pass sees exactly :attr:`ROWS` observations (a batch is cut into chunks, the last
+    padded): torch picks its matrix kernels by batch size, and 1 row or 8 give other last bits than
+    16, which a long episode amplifies into another trajectory. With a fixed size an observation's
+    action does not depend on how many episodes run beside it, so an evaluation on the batched env
+    gives exactly the results of one episode at a time.
+
     Args:
         model: The SB3 model.
         normalizer: Its ``VecNormalize`` (statistics frozen), or None if it was trained without one.
     """
+
+    ROWS = 16
 
     def __init__(self, model: Any, normalizer: Any | None = None) -> None:
         self.model = model
@@ -102,12 +111,30 @@ class LearnedPolicy:
         episode_start: np.ndarray | None = None,
         deterministic: bool = False,
     ) -> tuple[np.ndarray, tuple[np.ndarray, ...] | None]:
-        """The model's action for ``observation`` (SB3 convention)."""
+        """The model's action for ``observation``, one or a batch (SB3 convention)."""
         if self.normalizer is not None:
             observation = self.normalizer.normalize_obs(observation)
-        return self.model.predict(
-            observation, state=state, episode_start=episode_start, deterministic=deterministic
-        )
+        space = self.model.observation_space
+        single = not is_batched(observation, space)
+        obs = _map(observation, lambda a: a[None]) if single else observation
+        n = len(next(iter(obs.values())) if isinstance(obs, dict) else obs)
+        starts = np.ones(n, dtype=bool) if episode_start is None else np.asarray(episode_start, dtype=bool).reshape(n)
+        actions, states = [], []
+        for lo in range(0, n, self.ROWS):
+            rows = min(self.ROWS, n - lo)
+            chunk_obs = _map(obs, lambda a, lo=lo, rows=rows: _pad(a[lo : lo + rows], self.ROWS))
+            chunk_start = _pad(starts[lo : lo + rows], self.ROWS, fill=True)
+            # Recurrent states are (layers, envs, hidden): their env axis is the second.
+            chunk_state = None if state is None else tuple(
+                np.swapaxes(_pad(np.swapaxes(s, 0, 1)[lo : lo + rows], self.ROWS), 0, 1) for s in state)
+            action, new_state = self.model.predict(chunk_obs, state=chunk_state, episode_start=chunk_start,
+                                                   deterministic=deterministic)
+            actions.append(action[:rows])
+            if new_state is not None:
+                states.append(tuple(s[:, :rows] for s in new_state))
+        action = np.concatenate(actions)
+        out_state = tuple(np.concatenate(parts, axis=1) for parts in zip(*states, strict=True)) if states else None
+        return (action[0] if single else action), out_state
 
     def check_space(self, space: gym.Space) -> None:
         """Raise :class:`ModelError` unless the env's observation ``space`` is the model's."""
@@ -116,6 +143,25 @@ class LearnedPolicy:
                 f"the model expects observations {self.model.observation_space} but the env gives {space}; "
                 "evaluate with the env config it was trained with (--env-config)"
             )
+
+
+def is_batched(observation: Any, space: gym.Space) -> bool:
+    """Whether ``observation`` holds several observations of ``space`` (a leading env axis)."""
+    first = observation[next(iter(space.spaces))] if isinstance(space, gym.spaces.Dict) else observation
+    inner = space[next(iter(space.spaces))] if isinstance(space, gym.spaces.Dict) else space
+    return np.ndim(first) == len(inner.shape) + 1
+
+
+def _map(obs: Any, fn: Any) -> Any:
+    return {k: fn(v) for k, v in obs.items()} if isinstance(obs, dict) else fn(obs)
+
+
+def _pad(rows: np.ndarray, size: int, fill: Any = 0) -> np.ndarray:
+    """``rows`` padded with ``fill`` to ``size`` rows."""
+    if len(rows) == size:
+        return rows
+    pad = np.full((size - len(rows), *rows.shape[1:]), fill, dtype=rows.dtype)
+    return np.concatenate([rows, pad])
 
 
 def load_policy(path: str | Path, device: str = "cpu") -> LearnedPolicy:
