@@ -145,7 +145,8 @@ def main() -> None:
     for n in (1, 16, 64, 256):
         rows.append((f"SparusMSIS-v0 vector env, N = {n}", vector(n, args.seconds)))
     floor_rate, pymunk_share = floor(args.seconds)
-    rows.append((f"floor at N = 64: physics + ray casts + clearance ({pymunk_share:.1%} of steps in pymunk)", floor_rate))
+    rows.append((f"floor at N = 64: physics + ray casts + clearance ({pymunk_share:.1%} of steps in pymunk)",
+                 floor_rate))
     if args.train_steps:
         for vec_env in ("batched", "subproc"):
             rows.append((f"sparus-gym train --config mixed, vec_env {vec_env} (env steps/s end to end)",

@@ -135,7 +135,7 @@ class _Episode:
         self.min_clearance, self.total_reward, self.total_cost = info["clearance"], 0.0, 0.0
         self.decisions: list[float] = []
 
-    def record(self, reward: float, info: dict[str, Any], decision_ms: float) -> None:
+    def record(self, reward: Any, info: dict[str, Any], decision_ms: float) -> None:
         self.decisions.append(decision_ms)
         self.total_reward += float(reward)
         self.total_cost += float(info["cost"])
@@ -271,10 +271,10 @@ def run_batched(
         for i in np.flatnonzero(live).tolist():
             run = slots[i]
             info = step_info(sim, i, result)
-            run.record(float(result.reward[i]), info, decision)  # type: ignore[union-attr]
+            assert run is not None and sim.maps[i] is not None
+            run.record(float(result.reward[i]), info, decision)
             if result.terminated[i] or result.truncated[i]:
-                world_map = sim.maps[i]
-                results[run.episode] = run.result(policy, policy_name, world_map, hull, info,  # type: ignore[union-attr]
+                results[run.episode] = run.result(policy, policy_name, sim.maps[i], hull, info,  # type: ignore[arg-type]
                                                   bool(result.truncated[i]), False)
                 begin(i)
         obs = sim.observe()

@@ -137,8 +137,9 @@ class ObstacleBatch:
         while True:
             out = _empty_hits(capacity)
             start = np.zeros(n_rays + 1, dtype=np.int64)
-            found = cast_rays(env, ox, oy, np.cos(angle), np.sin(angle), max_range, self.count, self.kind, self.bound,
-                          self.n_vert, self.normal, self.offset, self.height, *out, start)
+            found = cast_rays(env, ox, oy, np.cos(angle), np.sin(angle), max_range,  # type: ignore[call-arg]
+                              self.count, self.kind, self.bound, self.n_vert, self.normal, self.offset, self.height,
+                              *out, start)
             if found >= 0:
                 return RayHits(out[0][:found], out[1][:found], out[2][:found], out[3][:found], out[4][:found], start)
             capacity *= 4  # more crossings than room: rare (dense fields at long range), cast again

@@ -839,14 +839,14 @@ def _grid_graph(free: np.ndarray, resolution: float) -> csr_matrix:
         dst = (slice(di, ny), slice(max(0, dj), nx + min(0, dj)))
         has[(*src, k)] = free[src] & free[dst]
     edges = np.flatnonzero(has)  # 4 * cell + step, by cell and then by step: the CSR order
-    cells, k = edges >> 2, edges & 3
+    cells, which = edges >> 2, edges & 3
     offsets = np.array([di * nx + dj for di, dj, _ in steps])
     weights = np.array([w for _, _, w in steps])
     counts = np.zeros(ny * nx, dtype=np.intp)  # edges per cell
     for step_has in has.reshape(ny * nx, 4).T:
         counts += step_has
     indptr = np.concatenate([[0], np.cumsum(counts)])
-    return csr_matrix((weights[k], cells + offsets[k], indptr), shape=(ny * nx,) * 2)
+    return csr_matrix((weights[which], cells + offsets[which], indptr), shape=(ny * nx,) * 2)
 
 
 _NO_CELLS = np.zeros(0, dtype=np.intp)

@@ -149,7 +149,7 @@ def is_batched(observation: Any, space: gym.Space) -> bool:
     """Whether ``observation`` holds several observations of ``space`` (a leading env axis)."""
     first = observation[next(iter(space.spaces))] if isinstance(space, gym.spaces.Dict) else observation
     inner = space[next(iter(space.spaces))] if isinstance(space, gym.spaces.Dict) else space
-    return np.ndim(first) == len(inner.shape) + 1
+    return np.ndim(first) == len(inner.shape or ()) + 1
 
 
 def _map(obs: Any, fn: Any) -> Any:

@@ -150,7 +150,7 @@ def _sectors(xy, time, oldest, pose, max_range, out):  # pragma: no cover - comp
                 continue
             dx, dy = xy[i, j, 0] - x, xy[i, j, 1] - y
             # Sector of the bearing relative to the heading, sector 0 centred dead ahead.
-            k = int(math.floor((math.atan2(dy, dx) - (yaw - width / 2)) / width)) % n
+            k = math.floor((math.atan2(dy, dx) - (yaw - width / 2)) / width) % n
             out[i, k] = min(out[i, k], min(math.hypot(dx, dy) / max_range, 1.0))
 
 

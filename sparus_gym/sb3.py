@@ -12,8 +12,8 @@ from __future__ import annotations
 
 import multiprocessing as mp
 import signal
-from collections.abc import Sequence
-from typing import Any
+from collections.abc import Callable, Sequence
+from typing import Any, ClassVar
 
 import numpy as np
 from gymnasium.vector import AutoresetMode
@@ -92,7 +92,10 @@ class BatchedVecEnv(VecEnv):
 
     # The envs of a batch are rows of one core, not objects: attributes and methods are the batch's,
     # the same for every index, except the per-env ones below.
-    _PER_ENV = {"map": lambda self, i: self.sim.maps[i], "np_random": lambda self, i: self.sim.rngs[i]}
+    _PER_ENV: ClassVar[dict[str, Callable[[BatchedVecEnv, int], Any]]] = {
+        "map": lambda self, i: self.sim.maps[i],
+        "np_random": lambda self, i: self.sim.rngs[i],
+    }
 
     def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
         rows = self._get_indices(indices)
@@ -133,7 +136,8 @@ def _worker(remote: Any, num_envs: int, kwargs: dict[str, Any]) -> None:
             elif cmd == "get_attr":
                 remote.send(env.get_attr(data))
             elif cmd == "set_attr":
-                remote.send(env.set_attr(*data))
+                env.set_attr(*data)
+                remote.send(None)
             elif cmd == "env_method":
                 name, args, kw = data
                 remote.send(env.env_method(name, *args, indices=[0], **kw)[0])
@@ -166,7 +170,7 @@ class BatchedSubprocVecEnv(VecEnv):
         self.remotes, self.processes = [], []
         for size in sizes:
             parent, child = ctx.Pipe()
-            process = ctx.Process(target=_worker, args=(child, size, kwargs), daemon=True)
+            process = ctx.Process(target=_worker, args=(child, size, kwargs), daemon=True)  # type: ignore[attr-defined]
             process.start()
             child.close()
             self.remotes.append(parent)

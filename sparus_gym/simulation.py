@@ -31,7 +31,7 @@ from .sonar import Pings, Sonar, SonarHead
 from .vehicle import SparusII
 from .world import World
 
-__all__ = ["CLEARANCE_CAP", "REWARD_TERMS", "RESET_OPTIONS", "RenderState", "Simulation", "StepResult"]
+__all__ = ["CLEARANCE_CAP", "RESET_OPTIONS", "REWARD_TERMS", "RenderState", "Simulation", "StepResult"]
 
 #: True clearance is measured up to this distance [m]; farther obstacles read as this value.
 CLEARANCE_CAP = 10.0
@@ -313,7 +313,7 @@ class Simulation:
         beam, bins = self.detector.detect(intensity)
         self.last_pings = Pings(env, ping_t, head, angle, pose_true, pose_est, intensity, beam, bins)
         # Each detection is placed with the estimated pose of its own ping: motion compensation.
-        xy, seen_from = self.memory.add_detections(env[beam], pose_est[beam], angle[beam], self.sonar.centres[bins],
+        xy, _ = self.memory.add_detections(env[beam], pose_est[beam], angle[beam], self.sonar.centres[bins],
                                                    self.mount, ping_t[beam], intensity[beam, bins])
         self.last_detections = env[beam], xy
 
@@ -343,13 +343,14 @@ class Simulation:
         if world_map is None:
             raise RuntimeError("call reset() before render()")
         env, xy = self.last_detections
+        pings = self.last_pings
         now = float(self.time[row])
         return RenderState(
             map=world_map,
             pose=self.world.pose(row),
             image=self.image[row],
             trail=self.trails[row],
-            pings=self.last_pings.of(row) if self.last_pings is not None and (self.last_pings.env == row).any() else None,
+            pings=pings.of(row) if pings is not None and (pings.env == row).any() else None,
             detections=self.memory.recent(now, row)[0],
             new_detections=xy[env == row],
             time=now,

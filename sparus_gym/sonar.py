@@ -31,8 +31,8 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from .config import SonarConfig
 from . import geometry
+from .config import SonarConfig
 from .geometry import ObstacleBatch
 
 __all__ = ["Pings", "QuantileTable", "Sonar", "SonarHead"]
@@ -60,7 +60,8 @@ class SonarHead:
         self.cycle = m if config.scan == "continuous" or m == 1 else 2 * (m - 1)
         position = np.arange(self.cycle)
         #: Head position index of each ping of one sweep cycle.
-        self.sequence = position if config.scan == "continuous" else np.where(position < m, position, self.cycle - position)
+        ping_pong = np.where(position < m, position, self.cycle - position)
+        self.sequence = position if config.scan == "continuous" else ping_pong
         self.start_index = np.zeros(n, dtype=np.int64)
         self.next_ping = np.zeros(n, dtype=np.int64)
 
@@ -420,7 +421,7 @@ def _splat(echo, area, r_a, r_b, weight, cos_inc, bin_length, edges):  # pragma:
     """Spread a patch's weight uniformly over its slant-range interval ``[r_a, r_b]``, into bins."""
     n_bins = edges.shape[0] - 1
     span = r_b - r_a
-    for b in range(int(math.floor(r_a / bin_length)), min(int(math.floor(r_b / bin_length)), n_bins - 1) + 1):
+    for b in range(math.floor(r_a / bin_length), min(math.floor(r_b / bin_length), n_bins - 1) + 1):
         # A patch of no extent (a face hit at one range) puts all its weight in its bin.
         if span > 1e-9:
             frac = max(min(edges[b + 1], r_b) - max(edges[b], r_a), 0.0) / span

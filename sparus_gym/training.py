@@ -20,6 +20,7 @@ import dataclasses
 import inspect
 import json
 import math
+import os
 import re
 import signal
 import sys
@@ -33,7 +34,7 @@ import gymnasium as gym
 import numpy as np
 import yaml
 
-from .evaluation import Target, run_episode
+from .evaluation import Target, run_batched
 from .metrics import OUTCOMES
 from .models import ALGOS, LearnedPolicy, algo_class, vecnormalize_path
 from .resources import shipped_file, shipped_names
@@ -94,7 +95,7 @@ class TrainConfig:
         if self.vec_env not in _VEC_ENVS:
             raise TrainingError(f"vec_env must be one of {', '.join(_VEC_ENVS)}, got {self.vec_env!r}")
         if not isinstance(self.workers, int) or isinstance(self.workers, bool) or not 1 <= self.workers <= self.n_envs:
-            raise TrainingError(f"workers must be an integer between 1 and n_envs ({self.n_envs}), got {self.workers!r}")
+            raise TrainingError(f"workers must be an integer from 1 to n_envs ({self.n_envs}), got {self.workers!r}")
         if self.vec_env == "batched" and self.env_id not in ("SparusMSIS-v0", "sparus_gym:SparusMSIS-v0"):
             raise TrainingError(f"vec_env: batched runs SparusMSIS-v0 only; use subproc or dummy for {self.env_id!r}")
         if self.workers > 1 and self.vec_env != "batched":
@@ -385,14 +386,13 @@ def _eval_callback(cfg: TrainConfig, run: Path, clock: Callable[[], float]) -> A
         def __init__(self) -> None:
             super().__init__()
             self.targets = [Target("suite", s) for s in cfg.eval.suites]
-            self.envs: list[gym.Env] = []
+            self.env_config: dict[str, Any] = {}
             self.file = run / "evaluations.csv"
             self.best = _best_so_far(self.file)
             self.last = 0
 
         def _init_callback(self) -> None:
-            base = {k: v for k, v in cfg.env_kwargs.items() if k not in ("map", "map_params")}
-            self.envs = [gym.make(cfg.env_id, **base, **t.env_kwargs()) for t in self.targets]
+            self.env_config = {k: v for k, v in cfg.env_kwargs.items() if k not in ("map", "map_params")}
             self.last = self.model.num_timesteps  # a resumed run does not evaluate on its first step
 
         def _on_step(self) -> bool:
@@ -406,9 +406,9 @@ def _eval_callback(cfg: TrainConfig, run: Path, clock: Callable[[], float]) -> A
             policy = LearnedPolicy(self.model, normalizer)
             row: dict[str, Any] = {"timesteps": self.num_timesteps, "time_s": round(clock(), 1)}
             results = []
-            for target, env in zip(self.targets, self.envs, strict=True):
+            for target in self.targets:
                 # Episode i of a suite uses its i-th map and seed i, as `sparus-gym evaluate --seed 0`.
-                rs = [run_episode(policy, env, "training", target, i, i) for i in range(cfg.eval.episodes)]
+                rs = run_batched(policy, "training", target, list(range(cfg.eval.episodes)), 0, self.env_config)
                 name = Path(target.name).stem
                 row[f"{name}_success_rate"] = _rate(rs, "success")
                 row[f"{name}_collision_rate"] = _rate(rs, "collision")
@@ -426,10 +426,6 @@ def _eval_callback(cfg: TrainConfig, run: Path, clock: Callable[[], float]) -> A
                 _save(self.model, run / "best_model.zip")
             _append_csv(self.file, row)
             return row
-
-        def _on_training_end(self) -> None:
-            for env in self.envs:
-                env.close()
 
     return SuiteEvalCallback()
 
@@ -481,9 +477,11 @@ def train(cfg: TrainConfig, run: Path, extra_callbacks: Sequence[Any] = (), resu
     from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
 
     _check_env(cfg)
-    # The policies are small MLPs: on a few cores the env workers need the CPU more than matmuls
-    # need threads.
-    torch.set_num_threads(1)
+    # With the batched env in this process, simulation and learning take turns: the learner may use
+    # every core (measured: 2,943 against 2,621 steps/s on 2 cores). Env worker processes would
+    # compete with it for the cores instead.
+    in_process = cfg.vec_env == "batched" and cfg.workers == 1
+    torch.set_num_threads((os.cpu_count() or 1) if in_process else 1)
     run.mkdir(parents=True, exist_ok=True)
     (run / "config.yaml").write_text(yaml.safe_dump(cfg.to_dict(), sort_keys=False))
     with open(run / "command.txt", "a") as f:

@@ -66,7 +66,7 @@ class SparusII:
     def __init__(self, config: VehicleConfig, n: int = 1) -> None:
         self.config = config
         c = config
-        self.params = _Params(
+        self.params = _Params(  # type: ignore[call-arg]
             c.mass_surge, c.mass_sway, c.inertia_yaw, *map(float, c.damping_linear), *map(float, c.damping_quadratic),
             c.thruster_x, c.thruster_sway_drag, c.thrust_forward, c.thrust_reverse, c.thruster_arm,
             c.thruster_time_constant, *map(float, c.surge_gains), *map(float, c.yaw_gains),

@@ -66,7 +66,8 @@ class World:
                 shape = pymunk.Poly(static, obstacles.vertex[m, : obstacles.n_vert[m]].tolist())
             shape.collision_type = _OBSTACLE
             space.add(shape)
-        body = pymunk.Body(self.mass, pymunk.moment_for_segment(self.mass, (-self.half, 0), (self.half, 0), self.radius))
+        moment = pymunk.moment_for_segment(self.mass, (-self.half, 0), (self.half, 0), self.radius)
+        body = pymunk.Body(self.mass, moment)
         body.position = pose[0], pose[1]
         body.angle = pose[2]
         hull = pymunk.Segment(body, (-self.half, 0), (self.half, 0), self.radius)

@@ -80,7 +80,8 @@ def test_batch_rows_follow_single_envs_exactly_across_resets_next_step(mode):
             assert _equal(row_of(obs, i), o)
             assert (reward[i], terminated[i], truncated[i]) == (r, te, tr)
             row = _info_row(infos, i)
-            assert row == {**info, "rewards": row["rewards"]} and (not info["rewards"] or row["rewards"] == info["rewards"])
+            assert row == {**info, "rewards": row["rewards"]}
+            assert not info["rewards"] or row["rewards"] == info["rewards"]
     assert ends >= 2 * N
 
 
@@ -123,7 +124,7 @@ def test_terminations_reset_rows_alone():
         if te:
             break
     assert te and infos["out_of_bounds"].tolist() == [False, True, False] and info["out_of_bounds"]
-    obs, reward, terminated, truncated, infos = venv.step(np.zeros((N, 2)))
+    _, reward, terminated, _, infos = venv.step(np.zeros((N, 2)))
     assert reward[1] == 0.0 and not terminated[1] and infos["time"][1] == 0.0 and infos["time"][0] > 0
 
 
@@ -151,7 +152,7 @@ def test_make_vec_takes_every_make_keyword_and_rejects_bad_ones():
                         config={"navigation": {"drift": 0.0}})
     assert venv.config.sonar.range == 30.0 and venv.config.navigation.drift == 0.0
     assert venv.sim.max_episode_steps == sparus_gym.MAX_EPISODE_STEPS
-    obs, infos = venv.reset(seed=0)
+    _, infos = venv.reset(seed=0)
     assert infos["map_name"].tolist() == ["breakwater", "breakwater"]
     with pytest.raises(ConfigError, match="unknown config key 'rnage'"):
         gym.make_vec("SparusMSIS-v0", num_envs=2, sonar={"rnage": 30.0})
@@ -166,9 +167,11 @@ def test_make_vec_takes_every_make_keyword_and_rejects_bad_ones():
 def test_max_episode_steps_truncates_inside():
     venv = gym.make_vec("SparusMSIS-v0", num_envs=2, map="breakwater", max_episode_steps=4)
     venv.reset(seed=0)
-    for step in range(4):
+    for _ in range(3):
         _, _, terminated, truncated, _ = venv.step(np.zeros((2, 2)))
-    assert step == 3 and truncated.all() and not terminated.any()
+        assert not truncated.any()
+    _, _, terminated, truncated, _ = venv.step(np.zeros((2, 2)))
+    assert truncated.all() and not terminated.any()
 
 
 def test_disabled_autoreset_needs_a_reset_mask():

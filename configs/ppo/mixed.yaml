@@ -3,13 +3,16 @@
 algo: ppo
 env_id: sparus_gym:SparusMSIS-v0
 env_kwargs: {}                  # default env: map family drawn per episode, obs_mode sectors
-n_envs: 8
-vec_env: subproc
+# 64 envs on one simulation core in this process (ppo-mixed v1 was trained with 8 subproc envs and
+# n_steps 256: its card holds that config).
+n_envs: 64
+vec_env: batched
+workers: 1
 total_timesteps: 3e6
 policy: MlpPolicy
 normalize: {norm_obs: true, norm_reward: true, gamma: 0.99}
 hyperparams:
-  n_steps: 256                  # 8 envs x 256 = 2048 steps per update (17 min of simulated time)
+  n_steps: 32                   # 64 envs x 32 = 2048 steps per update (17 min of simulated time)
   batch_size: 256
   n_epochs: 10
   gamma: 0.99                   # 0.5 s control period: a horizon of ~100 steps (50 s, ~50 m)

@@ -156,7 +156,7 @@ class SparusMSISVectorEnv(VectorEnv):
         add("map_name", np.array([m.name for m in sim.maps], dtype=object))  # type: ignore[union-attr]
         return info
 
-    def render(self) -> np.ndarray | None:
+    def render(self) -> np.ndarray | None:  # type: ignore[override]
         """An RGB picture of env 0."""
         if self.render_mode is None:
             gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array' to make_vec")
