@@ -16,7 +16,9 @@ Everything runs in this one process, one measurement after the other, so the fig
 * reset: one env's reset (map drawn, its obstacle arrays, a fresh pymunk space), for a new map and
   for a map met before (the evaluation suites reuse theirs).
 * training: ``sparus-gym train --config mixed`` for ``--train-steps`` steps, no validation or
-  checkpoints in between, with the config's batched vec env and with ``vec_env: subproc``.
+  checkpoints in between, with the config's 64 batched envs, and with 8 ``subproc`` envs of 256 steps
+  per update (the mixed config of 0.1.0; 2048 steps per update either way). Timed from the call,
+  so model creation and worker start-up count.
 """
 
 from __future__ import annotations
@@ -121,8 +123,9 @@ def training(steps: int, vec_env: str) -> float:
 
     data = load_train_config("mixed", total_timesteps=steps).to_dict()
     data["eval"]["freq"] = data["checkpoint_freq"] = 10 * steps  # none within the run
-    if vec_env != "batched":
-        data.update(vec_env=vec_env, workers=1)
+    if vec_env != "batched":  # as the mixed config of 0.1.0 ran: 8 env processes, 256 steps each per update
+        data.update(vec_env=vec_env, workers=1, n_envs=8)
+        data["hyperparams"]["n_steps"] = 256
     with tempfile.TemporaryDirectory() as tmp:
         file = Path(tmp) / "config.yaml"
         file.write_text(yaml.safe_dump(data))
@@ -145,7 +148,7 @@ def main() -> None:
     for n in (1, 16, 64, 256):
         rows.append((f"SparusMSIS-v0 vector env, N = {n}", vector(n, args.seconds)))
     floor_rate, pymunk_share = floor(args.seconds)
-    rows.append((f"floor at N = 64: physics + ray casts + clearance ({pymunk_share:.1%} of steps in pymunk)",
+    rows.append((f"floor at N = 64: physics + ray casts + clearance ({pymunk_share:.2%} of physics steps in pymunk)",
                  floor_rate))
     if args.train_steps:
         for vec_env in ("batched", "subproc"):

@@ -21,6 +21,7 @@ import gymnasium as gym
 import numpy as np
 
 from .config import make_config
+from .jit import warm_up
 from .maps import Map, load_suite, resolve_map, shortest_path_length
 from .metrics import OUTCOMES, classify, spl, wilson_interval
 from .video import Recorder
@@ -353,6 +354,7 @@ def evaluate(
         for k in range(0, len(together), BATCH)
     ]
     if workers > 1:
+        warm_up(config=env_config, obs_mode=make_policy(policy_name)[1], **target.env_kwargs())
         with multiprocessing.get_context("spawn").Pool(workers, initializer=_one_thread) as pool:
             done: Iterator[Any] = pool.imap(_call, jobs)
             return _in_order(progress(_flat(done), episodes) if progress else _flat(done))

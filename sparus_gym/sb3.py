@@ -22,6 +22,7 @@ from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices,
 from . import MAX_EPISODE_STEPS
 from .envs.sparus_msis import check_actions, row_of, step_info
 from .envs.vector import SparusMSISVectorEnv
+from .jit import warm_up
 
 __all__ = ["BatchedSubprocVecEnv", "BatchedVecEnv"]
 
@@ -164,6 +165,7 @@ class BatchedSubprocVecEnv(VecEnv):
     def __init__(self, num_envs: int, workers: int = 2, start_method: str = "spawn", **kwargs: Any) -> None:
         if not 1 <= workers <= num_envs:
             raise ValueError(f"workers must be between 1 and num_envs ({num_envs}), got {workers}")
+        warm_up(**{k: v for k, v in kwargs.items() if k not in ("max_episode_steps", "render_mode")})
         sizes = [num_envs // workers + (k < num_envs % workers) for k in range(workers)]
         self.bounds = np.cumsum([0, *sizes])
         ctx = mp.get_context(start_method)

@@ -87,29 +87,8 @@ class World:
         """True pose ``(x, y, yaw)`` of env ``row``."""
         return float(self.x[row]), float(self.y[row]), float(self.yaw[row])
 
-    def move(
-        self,
-        dt: float,
-        u: np.ndarray,
-        v: np.ndarray,
-        r: np.ndarray,
-        current: tuple[np.ndarray, np.ndarray],
-        active: np.ndarray,
-    ) -> None:
-        """Move the ``active`` hulls for ``dt`` seconds at body velocity ``(u, v, r)`` relative to the
-        water, carried by the world-frame ``current``.
-
-        Sets :attr:`vx`, :attr:`vy` (the world-frame velocity over ground of the step) and
-        :attr:`yaw_start` (the heading the step started from).
-        """
-        vx, vy, near = self.vx, self.vy, self.near
-        n_near = _move(dt, u, v, r, current[0], current[1], active, self.reach, self.x, self.y, self.yaw, self.free,
-                       vx, vy, self.yaw_start, near, self.steps)
-        if n_near:
-            self.step_near(dt, r)
-
     def step_near(self, dt: float, r: np.ndarray) -> None:
-        """Step in pymunk the hulls marked near an obstacle by the last move, at velocity
+        """Step in pymunk the hulls that :func:`move_one` marked :attr:`near` an obstacle, at velocity
         (:attr:`vx`, :attr:`vy`) and yaw rate ``r``."""
         vx, vy = self.vx, self.vy
         for i in np.flatnonzero(self.near).tolist():
@@ -131,21 +110,6 @@ class World:
                          obstacles.offset)
         self.free[:] = out - _MARGIN
         return out
-
-
-@njit(cache=True)
-def _move(dt, u, v, r, cx, cy, active, reach, x, y, yaw, free, vx, vy, yaw_start, near,
-          steps):  # pragma: no cover - compiled
-    """Move the active hulls; mark in ``near`` those that must be stepped in pymunk, and return how many."""
-    n_near = 0
-    for i in range(x.shape[0]):
-        near[i] = False
-        if active[i]:
-            near[i] = move_one(i, dt, u[i], v[i], r[i], cx[i], cy[i], reach, x, y, yaw, free, vx, vy, yaw_start)
-            n_near += near[i]
-    steps[0] += n_near
-    steps[1] += active.sum() - n_near
-    return n_near
 
 
 @njit(cache=True)

@@ -306,3 +306,16 @@ def test_bad_env_config_files_name_the_file_and_the_problem(tmp_path):
         load_config(bad)
     with pytest.raises(ConfigError, match=r"no-such-config.*cannot read env config"):
         load_config("no-such-config")
+
+
+def test_an_edit_to_any_kernel_module_gives_them_all_its_stamp(tmp_path):
+    import os
+
+    from sparus_gym.jit import KERNEL_MODULES, align_stamps
+
+    for k, name in enumerate(KERNEL_MODULES):
+        (tmp_path / f"{name}.py").write_text("")
+        os.utime(tmp_path / f"{name}.py", ns=(0, 1_000_000_000 * (k + 1)))
+    os.utime(tmp_path / "vehicle.py", ns=(0, 5_000_000_000_000))  # just edited
+    align_stamps(tmp_path)
+    assert {(tmp_path / f"{name}.py").stat().st_mtime_ns for name in KERNEL_MODULES} == {5_000_000_000_000}

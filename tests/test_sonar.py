@@ -6,13 +6,14 @@ import math
 
 import numpy as np
 import pytest
+from scipy import stats
 
 from sparus_gym.config import DetectorConfig, SonarConfig
 from sparus_gym.detector import ThesisDetector, ThresholdDetector
 from sparus_gym.envs.sparus_msis import SparusMSISEnv
 from sparus_gym.geometry import ObstacleBatch, ObstacleSet
 from sparus_gym.maps import HULL_RADIUS, Circle, Current, Goal, Map, Start, make_polygon
-from sparus_gym.sonar import Sonar, SonarHead
+from sparus_gym.sonar import QuantileTable, Sonar, SonarHead
 
 ALTITUDE = 4.0
 MODELS = ("thesis", "physical")
@@ -249,3 +250,16 @@ def test_ray_casting_matches_pymunk_segment_queries(family):
             assert got == pytest.approx(expected, abs=1e-6)
             checked += len(expected)
     assert checked > 100
+
+
+@pytest.mark.parametrize("table, dist", [(QuantileTable.speckle(4.0), stats.gamma(4.0, scale=0.25)),
+                                          (QuantileTable.speckle(1.0), stats.expon()),
+                                          (QuantileTable.exponential(), stats.expon())])
+def test_tabulated_draws_follow_their_distribution(table, dist):
+    u = np.random.default_rng(0).random(200_000)
+    draws = table(u)
+    assert stats.kstest(draws, dist.cdf).pvalue > 0.01
+    assert draws.mean() == pytest.approx(dist.mean(), rel=0.01) and draws.var() == pytest.approx(dist.var(), rel=0.03)
+    # Quantiles from the bulk to deep in both tails, against scipy's.
+    q = np.array([2.0**-38, 1e-6, 1e-3, 0.01, 0.25, 0.5, 0.75, 0.99, 1 - 1e-3, 1 - 1e-6, 1 - 2.0**-38])
+    assert table(q) == pytest.approx(dist.ppf(q), rel=1e-3)

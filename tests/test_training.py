@@ -83,6 +83,10 @@ def test_overrides_apply_file_then_kwargs_then_flags(tmp_path):
         ({"algo": "a2c"}, "algo must be one of"),
         ({"total_timesteps": -5}, "total_timesteps must be a positive integer"),
         ({"normalize": "yes"}, "normalize must be"),
+        ({"vec_env": "async"}, "vec_env must be one of batched, subproc, dummy"),
+        ({"vec_env": "batched", "workers": 2}, r"workers must be an integer from 1 to n_envs \(1\)"),
+        ({"vec_env": "subproc", "n_envs": 2, "workers": 2}, "workers applies to vec_env: batched"),
+        ({"vec_env": "batched", "env_id": "CartPole-v1"}, "batched runs SparusMSIS-v0 only"),
     ],
 )
 def test_bad_configs_fail_with_the_key_named(tmp_path, change, message):
@@ -109,8 +113,11 @@ class InterruptAt(BaseCallback):
         return True
 
 
-def test_train_interrupt_resume_and_evaluate(tmp_path):
-    cfg = load_train_config(write(tmp_path, TINY))
+@pytest.mark.parametrize("vec_env", ["dummy", "batched"])
+def test_train_interrupt_resume_and_evaluate(tmp_path, vec_env):
+    data = TINY if vec_env == "dummy" else {**TINY, "vec_env": "batched", "n_envs": 2,
+                                             "hyperparams": {**TINY["hyperparams"], "n_steps": 64}}
+    cfg = load_train_config(write(tmp_path, data))
     run = tmp_path / "run"
     assert train(cfg, run, extra_callbacks=[InterruptAt(300)]) == 130
     checkpoint = run / "checkpoints" / "rl_model_300_steps.zip"

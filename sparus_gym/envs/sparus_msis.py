@@ -93,9 +93,20 @@ class SparusMSISEnv(gym.Env, EzPickle):
     `cost` (1 when the clearance is under the 1 m safety distance), `rewards`, `pose`, `pose_est`,
     `time` and `map_name`.
 
+    ## Vector env
+
+    `gym.make_vec("SparusMSIS-v0", num_envs=N, **same keywords)` returns
+    :class:`~sparus_gym.envs.SparusMSISVectorEnv`: the same simulation core with N rows. Env i reset
+    with seed s there follows exactly the trajectory of this env reset with seed s.
+
     ## Version History
 
-    - v0: initial release.
+    - v0 (sparus-gym 0.2.0): one batched simulation core (numba kernels) under the single and the
+      vector env; the clearance is exact (it was sampled at 5 points of the hull's axis); the speckle
+      and noise are drawn through tabulated quantile functions and every random number of a step comes
+      from one draw per env, so an episode of a given seed differs from 0.1.0's (same models, same
+      maps).
+    - v0 (sparus-gym 0.1.0): initial release.
     """
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 10}
