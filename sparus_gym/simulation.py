@@ -206,9 +206,8 @@ class Simulation:
         self._status[row] = 0
         self.goal_distance[row] = math.hypot(world_map.goal.x - start[0], world_map.goal.y - start[1])
         self.head_angle[row] = self.head_angles[self.head.index(0, row)]
-        rows = np.array([row])
-        self.clearance[row] = self.world.clearance(self.obstacles, CLEARANCE_CAP)[row]
-        self._forget_pings(rows)
+        self.clearance[row] = self.world.clearance(self.obstacles, CLEARANCE_CAP, row)[row]
+        self._forget_pings(np.array([row]))
 
     def _current(self, world_map: Map, rng: np.random.Generator) -> tuple[float, float]:
         cc = self.config.current

@@ -100,15 +100,13 @@ class World:
             self.spaces[i].step(dt)  # type: ignore[union-attr]
             (self.x[i], self.y[i]), self.yaw[i] = body.position, body.angle  # type: ignore[union-attr]
 
-    def clearance(self, obstacles: ObstacleBatch, cap: float) -> np.ndarray:
-        """Exact distance from each hull's surface to the nearest collidable obstacle, capped at ``cap``.
-
-        Also renews the sweep budget of :meth:`move`.
-        """
-        out = _clearance(self.x, self.y, self.yaw, self.half, self.radius, cap, obstacles.count, obstacles.kind,
-                         obstacles.bound, obstacles.collidable, obstacles.n_vert, obstacles.vertex, obstacles.normal,
-                         obstacles.offset)
-        self.free[:] = out - _MARGIN
+    def clearance(self, obstacles: ObstacleBatch, cap: float, row: int = -1) -> np.ndarray:
+        """Exact distance from each hull's surface (env ``row``'s alone if given: the others keep their
+        values) to the nearest collidable obstacle, capped at ``cap``; renews the hulls' sweep budgets."""
+        out = np.empty(len(self.x))
+        _clearance(self.x, self.y, self.yaw, self.half, self.radius, cap, obstacles.count, obstacles.kind,
+                   obstacles.bound, obstacles.collidable, obstacles.n_vert, obstacles.vertex, obstacles.normal,
+                   obstacles.offset, row, out, self.free, _MARGIN)
         return out
 
 
@@ -170,10 +168,11 @@ def _segment_convex(ax, ay, bx, by, n, vertex, normal, offset):  # pragma: no co
 
 
 @njit(cache=True)
-def _clearance(x, y, yaw, half, radius, cap, count, kind, bound, collidable, n_vert, vertex, normal,
-               offset):  # pragma: no cover - compiled
-    out = np.empty(x.shape[0])
+def _clearance(x, y, yaw, half, radius, cap, count, kind, bound, collidable, n_vert, vertex, normal, offset, row,
+               out, free, margin):  # pragma: no cover - compiled
     for i in range(x.shape[0]):
+        if row >= 0 and i != row:
+            continue
         c, s = math.cos(yaw[i]), math.sin(yaw[i])
         ax, ay, bx, by = x[i] - half * c, y[i] - half * s, x[i] + half * c, y[i] + half * s
         best = cap + radius  # distance from the hull's axis
@@ -187,4 +186,4 @@ def _clearance(x, y, yaw, half, radius, cap, count, kind, bound, collidable, n_v
                 d = _segment_convex(ax, ay, bx, by, n_vert[i, m], vertex[i, m], normal[i, m], offset[i, m])
             best = min(best, d)
         out[i] = max(best - radius, 0.0)
-    return out
+        free[i] = out[i] - margin
