@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env as gym_check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
+from trajectories import equal
 
 import sparus_gym
 from sparus_gym.config import ConfigError
@@ -64,23 +65,13 @@ def rollout(env: gym.Env, seed: int, steps: int) -> list:
     return trace
 
 
-def _equal(a, b) -> bool:
-    if isinstance(a, dict):
-        return a.keys() == b.keys() and all(_equal(a[k], b[k]) for k in a)
-    if isinstance(a, tuple | list):
-        return len(a) == len(b) and all(_equal(x, y) for x, y in zip(a, b, strict=True))
-    if isinstance(a, np.ndarray):
-        return np.array_equal(a, b)
-    return a == b
-
-
 @pytest.mark.parametrize("mode", MODES)
 def test_same_seed_same_actions_same_everything(mode):
     a = rollout(gym.make("SparusMSIS-v0", obs_mode=mode), 3, 120)
     b = rollout(gym.make("SparusMSIS-v0", obs_mode=mode), 3, 120)
-    assert _equal(a, b)
+    assert equal(a, b)
     c = rollout(gym.make("SparusMSIS-v0", obs_mode=mode), 4, 120)
-    assert not _equal(a, c)
+    assert not equal(a, c)
 
 
 _DIGEST = """
@@ -128,7 +119,7 @@ def test_registration_is_idempotent():
 def test_pickle_round_trip():
     env = gym.make("SparusMSIS-v0", map="columns", sonar={"intensity_model": "thesis"})
     clone = pickle.loads(pickle.dumps(env))
-    assert _equal(rollout(env, 5, 30), rollout(clone, 5, 30))
+    assert equal(rollout(env, 5, 30), rollout(clone, 5, 30))
 
 
 def test_async_vector_env_with_module_id():

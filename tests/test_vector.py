@@ -6,6 +6,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.vector import AutoresetMode
+from trajectories import equal
 
 import sparus_gym
 from sparus_gym.config import ConfigError
@@ -16,16 +17,6 @@ from sparus_gym.maps import Current, Goal, Map, Start
 MODES = ("sectors", "image", "dict")
 N = 3
 LIMIT = 25  # short episodes, so every run crosses several resets
-
-
-def _equal(a, b) -> bool:
-    if isinstance(a, dict):
-        return a.keys() == b.keys() and all(_equal(a[k], b[k]) for k in a)
-    if isinstance(a, tuple | list):
-        return len(a) == len(b) and all(_equal(x, y) for x, y in zip(a, b, strict=True))
-    if isinstance(a, np.ndarray):
-        return np.array_equal(a, b)
-    return a == b
 
 
 def _actions(rng: np.random.Generator) -> np.ndarray:
@@ -61,7 +52,7 @@ def test_batch_rows_follow_single_envs_exactly_across_resets_next_step(mode):
     obs, infos = venv.reset(seed=7)
     singles = _singles(mode, [7 + i for i in range(N)])
     for i, (_, (o, info)) in enumerate(singles):
-        assert _equal(row_of(obs, i), o) and _info_row(infos, i) == info
+        assert equal(row_of(obs, i), o) and _info_row(infos, i) == info
     rng = np.random.default_rng(0)
     pending = [False] * N  # the single env ended: the vector env resets it on this step
     ends = 0
@@ -77,7 +68,7 @@ def test_batch_rows_follow_single_envs_exactly_across_resets_next_step(mode):
                 o, r, te, tr, info = env.step(actions[i])
                 pending[i] = te or tr
                 ends += te or tr
-            assert _equal(row_of(obs, i), o)
+            assert equal(row_of(obs, i), o)
             assert (reward[i], terminated[i], truncated[i]) == (r, te, tr)
             row = _info_row(infos, i)
             assert row == {**info, "rewards": row["rewards"]}
@@ -102,10 +93,10 @@ def test_batch_rows_follow_single_envs_exactly_same_step(mode):
             assert (reward[i], terminated[i], truncated[i]) == (r, te, tr)
             if te or tr:
                 ends += 1
-                assert infos["_final_obs"][i] and _equal(infos["final_obs"][i], o)
+                assert infos["_final_obs"][i] and equal(infos["final_obs"][i], o)
                 assert _info_row(infos["final_info"], i)["pose"] == info["pose"]
                 o, info = env.reset()
-            assert _equal(row_of(obs, i), o)
+            assert equal(row_of(obs, i), o)
             assert _info_row(infos, i)["pose"] == info["pose"]
     assert ends >= 2 * N
 
@@ -221,11 +212,11 @@ def test_sb3_adapter_ends_episodes_as_sb3_does():
             assert infos[i]["pose"] == info["pose"]  # an ended env's info is its last step's, as in SB3
             if te or tr:
                 ends += 1
-                assert _equal(infos[i]["terminal_observation"], o)
+                assert equal(infos[i]["terminal_observation"], o)
                 assert infos[i]["TimeLimit.truncated"] == (tr and not te)
                 o, info = env.reset()
                 assert venv.reset_infos[i]["pose"] == info["pose"]
-            assert _equal(row_of(obs, i), o)
+            assert equal(row_of(obs, i), o)
     assert ends >= N
     assert venv.get_attr("render_mode") == [None] * N
     assert [m.name for m in venv.get_attr("map")] == [env.unwrapped.map.name for env, _ in singles]
