@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba import njit
 
 from .config import CurrentConfig
 
@@ -49,18 +50,30 @@ class OceanCurrent:
         """Direction the water flows to now [rad]."""
         return self.mean_direction + self.direction_dev
 
-    @property
-    def velocity(self) -> tuple[np.ndarray, np.ndarray]:
-        """World-frame current velocity [m/s]."""
-        s, d = self.speed, self.direction
-        return s * np.cos(d), s * np.sin(d)
-
-    def advance(self, dt: float, n_speed: np.ndarray, n_direction: np.ndarray, rows: np.ndarray | None = None) -> None:
+    def advance(
+        self, dt: float, n_speed: np.ndarray, n_direction: np.ndarray, rows: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Step the Gauss–Markov processes of envs ``rows`` (a mask; all if None) by ``dt`` seconds with
-        standard-normal innovations."""
+        standard-normal innovations.
+
+        Returns:
+            The world-frame current velocity of every env afterwards [m/s].
+        """
         phi = math.exp(-dt / self.tau)
-        scale = math.sqrt(1.0 - phi * phi)
-        speed = phi * self.speed_dev + scale * self.sigma[0] * n_speed
-        direction = phi * self.direction_dev + scale * self.sigma[1] * n_direction
-        self.speed_dev = speed if rows is None else np.where(rows, speed, self.speed_dev)
-        self.direction_dev = direction if rows is None else np.where(rows, direction, self.direction_dev)
+        rows = np.ones(len(self.speed_dev), dtype=np.bool_) if rows is None else rows
+        vx, vy = np.empty(len(rows)), np.empty(len(rows))
+        _advance(phi, math.sqrt(1.0 - phi * phi), self.sigma[0], self.sigma[1], n_speed, n_direction, rows,
+                 self.mean_speed, self.mean_direction, self.speed_dev, self.direction_dev, vx, vy)
+        return vx, vy
+
+
+@njit(cache=True)
+def _advance(phi, scale, sigma_speed, sigma_direction, n_speed, n_direction, rows, mean_speed, mean_direction,
+             speed_dev, direction_dev, vx, vy):  # pragma: no cover - compiled
+    for i in range(rows.shape[0]):
+        if rows[i]:
+            speed_dev[i] = phi * speed_dev[i] + scale * sigma_speed * n_speed[i]
+            direction_dev[i] = phi * direction_dev[i] + scale * sigma_direction * n_direction[i]
+        speed = max(mean_speed[i] + speed_dev[i], 0.0)
+        direction = mean_direction[i] + direction_dev[i]
+        vx[i], vy[i] = speed * math.cos(direction), speed * math.sin(direction)

@@ -153,6 +153,9 @@ class Simulation:
         # Uniforms each env draws per step: current and DVL innovations, then per ping speckle and noise.
         self._draws = 2 + 2 * c.substeps + self.max_beams * 2 * c.sonar.bins
         self._step_start = np.zeros(n, dtype=np.int64)  # ticks at the start of the last step
+        r = c.reward  # the weights _outcome reads, in its order
+        self._weights = np.array([r.progress, r.success, r.collision, r.time * c.control_period,
+                                  r.proximity * c.control_period, r.proximity_distance, r.action_change])
 
     @property
     def time(self) -> np.ndarray:
@@ -243,14 +246,11 @@ class Simulation:
         collided, outside = self._simulate(actions, live, uniforms)
         self._scan(live, uniforms)
         self.clearance = self.world.clearance(self.obstacles, CLEARANCE_CAP)
-        r = self.config.reward
-        weights = np.array([r.progress, r.success, r.collision, r.time * self.config.control_period,
-                            r.proximity * self.config.control_period, r.proximity_distance, r.action_change])
         terms = np.empty((self.n, len(REWARD_TERMS)))
         outcome = np.empty((self.n, 5), dtype=np.bool_)
         _outcome(actions, live, self.prev_action, self.world.x, self.world.y, self.goal, self.goal_distance,
                  self.clearance, collided, outside, self.steps, -1 if self.max_episode_steps is None else
-                 self.max_episode_steps, weights, terms, outcome, self._status)
+                 self.max_episode_steps, self._weights, terms, outcome, self._status)
         rewards = {name: terms[:, k] for k, name in enumerate(REWARD_TERMS)}
         success, terminated, truncated = outcome[:, 0], outcome[:, 3], outcome[:, 4]
         return StepResult(terms.sum(axis=1), rewards, success, outcome[:, 1], outcome[:, 2], terminated, truncated)
@@ -270,8 +270,7 @@ class Simulation:
         normals = _box_muller(uniforms[:, : 2 + 2 * c.substeps])
         u_ref, r_ref = self.vehicle.setpoints(actions[:, 0], actions[:, 1])
         # The current varies over minutes: one Gauss–Markov step per control period is exact enough.
-        self.current.advance(c.control_period, normals[:, 0], normals[:, 1], live)
-        cx, cy = self.current.velocity
+        cx, cy = self.current.advance(c.control_period, normals[:, 0], normals[:, 1], live)
         world, nav, vehicle = self.world, self.nav, self.vehicle
         self._step_start = self.ticks.copy()
         outside = np.zeros(self.n, dtype=np.bool_)

@@ -85,7 +85,9 @@ class SparusII:
     def setpoints(self, surge: np.ndarray, yaw_rate: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Map normalised actions in [-1, 1] to surge [m/s] and yaw-rate [rad/s] set-points."""
         c = self.config
-        return np.where(surge >= 0, surge * c.max_surge, surge * c.max_reverse), yaw_rate * c.max_yaw_rate
+        u_ref, r_ref = np.empty(len(surge)), np.empty(len(surge))
+        _setpoints(surge, yaw_rate, c.max_surge, c.max_reverse, c.max_yaw_rate, u_ref, r_ref)
+        return u_ref, r_ref
 
     def step(
         self,
@@ -111,6 +113,13 @@ class SparusII:
         _step(dt, np.asarray(u_ref, dtype=np.float64), np.asarray(r_ref, dtype=np.float64),
               np.asarray(u_meas, dtype=np.float64), np.asarray(r_meas, dtype=np.float64), active, self.params,
               self.u, self.v, self.r, self.thrust, self.integral)
+
+
+@njit(cache=True)
+def _setpoints(surge, yaw_rate, max_surge, max_reverse, max_yaw_rate, u_ref, r_ref):  # pragma: no cover - compiled
+    for i in range(surge.shape[0]):
+        u_ref[i] = surge[i] * (max_surge if surge[i] >= 0 else max_reverse)
+        r_ref[i] = yaw_rate[i] * max_yaw_rate
 
 
 @njit(cache=True)
