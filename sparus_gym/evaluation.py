@@ -236,7 +236,7 @@ def run_batched(
     A decision's time is its batch call's divided by the episodes in it.
     """
     from . import MAX_EPISODE_STEPS
-    from .envs.sparus_msis import step_info
+    from .envs.sparus_msis import check_actions, step_info
     from .envs.vector import SparusMSISVectorEnv
 
     n = max(1, min(batch, len(episodes)))
@@ -268,7 +268,7 @@ def run_batched(
         actions, state = policy.predict(obs, state=state, episode_start=starts.copy(), deterministic=True)
         decision = (time.perf_counter() - tick) * 1e3 / live.sum()
         starts[:] = False
-        result = sim.step(np.clip(np.asarray(actions, dtype=np.float64), -1.0, 1.0), live=live)
+        result = sim.step(check_actions(actions, n), live=live)
         for i in np.flatnonzero(live).tolist():
             run = slots[i]
             info = step_info(sim, i, result)

@@ -53,7 +53,6 @@ class BatchedVecEnv(VecEnv):
     def reset(self) -> VecEnvObs:
         for i in range(self.num_envs):
             self.venv.reset_env(i, self._seeds[i], self._options[i])
-        self.venv._started = True
         self._reset_seeds()
         self._reset_options()
         self.reset_infos = [step_info(self.sim, i, None) for i in range(self.num_envs)]

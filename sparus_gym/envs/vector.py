@@ -108,11 +108,8 @@ class SparusMSISVectorEnv(VectorEnv):
         if mode == AutoresetMode.NEXT_STEP:
             for i in np.flatnonzero(ended).tolist():
                 self.reset_env(i, None, {})
+        # The envs just reset are not live: their reward and flags of this step are 0 (NEXT_STEP).
         result = self.sim.step(act, live=~ended)
-        if mode == AutoresetMode.NEXT_STEP:
-            for values in (result.reward, result.terminated, result.truncated, *result.rewards.values(),
-                           result.success, result.collision, result.out_of_bounds):
-                values[ended] = 0
         done = result.terminated | result.truncated
         obs = self.sim.observe()
         infos = self._infos(result)
