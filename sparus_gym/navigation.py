@@ -29,8 +29,13 @@ class DeadReckoning:
         self.noise = config.velocity_noise
         self.heading_bias = np.zeros(n)
         self.scale = np.ones(n)
-        self.x, self.y, self.yaw = np.zeros(n), np.zeros(n), np.zeros(n)
-        self.u, self.v, self.r = np.zeros(n), np.zeros(n), np.zeros(n)  # measured body velocity over ground, yaw rate
+        #: Estimated pose x, y [m], yaw [rad] of each vehicle; ``x``, ``y``, ``yaw`` are its columns.
+        self.estimate = np.zeros((n, 3))
+        #: Measured body velocity over ground u, v [m/s] and yaw rate r [rad/s]; columns ``u``, ``v``, ``r``.
+        self.velocity = np.zeros((n, 3))
+        # Column views, so the kernels update single values and observers read whole rows for free.
+        self.x, self.y, self.yaw = self.estimate.T
+        self.u, self.v, self.r = self.velocity.T
 
     def reset(self, row: int, pose: tuple[float, float, float], rng: np.random.Generator) -> None:
         """Start vehicle ``row`` from a known fix ``pose`` (its true pose), with new drift errors."""

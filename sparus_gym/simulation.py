@@ -208,7 +208,7 @@ class Simulation:
         self.trails[row] = [start[:2]]
         self._status[row] = 0
         self.goal_distance[row] = math.hypot(world_map.goal.x - start[0], world_map.goal.y - start[1])
-        self.head_angle[row] = self.head_angles[self.head.index(0, row)]
+        self.head_angle[row] = self.head_angles[self.head.next_head[row]]
         self.clearance[row] = self.world.clearance(self.obstacles, CLEARANCE_CAP, row)[row]
         self._forget_pings(np.array([row]))
 
@@ -291,8 +291,8 @@ class Simulation:
     def _scan(self, live: np.ndarray, uniforms: np.ndarray) -> None:
         """Fire the pings due in the last control period, detect, and remember."""
         c = self.config
-        env, ping_t, head, count = self.head.take(np.where(live, self.time, -1.0))
-        self.head_angle = self.head_angles[self.head.index(self.head.next_ping, np.arange(self.n))]
+        env, ping_t, head, slot = self.head.take(np.where(live, self.time, -1.0))
+        self.head_angle = self.head_angles[self.head.next_head]
         if len(env) == 0:
             self.last_pings = None
             self.last_detections = (np.zeros(0, dtype=np.int64), np.zeros((0, 2)))
@@ -304,7 +304,6 @@ class Simulation:
                     poses, origins)
         pose_true, pose_est = poses[:, :3], poses[:, 3:]
         # Ping k of an env this step takes the k-th block of its draws.
-        slot = np.arange(len(env)) - (np.cumsum(count) - count)[env]
         draws = uniforms[:, 2 + 2 * c.substeps :].reshape(self.n, self.max_beams, 2, c.sonar.bins)[env, slot]
         intensity = self.sonar.ping(self.obstacles, env, origins, pose_true[:, 2] + angle, draws)
         self.image[env, head] = intensity
@@ -320,8 +319,8 @@ class Simulation:
         """What every vehicle knows now, in its navigation frame."""
         nav = self.nav
         return Snapshot(
-            pose_est=np.stack([nav.x, nav.y, nav.yaw], axis=1),
-            velocity_est=np.stack([nav.u, nav.v, nav.r], axis=1),
+            pose_est=nav.estimate,
+            velocity_est=nav.velocity,
             goal=self.goal,
             head_angle=self.head_angle,
             prev_action=self.prev_action,

@@ -64,11 +64,13 @@ class SonarHead:
         self.sequence = position if config.scan == "continuous" else ping_pong
         self.start_index = np.zeros(n, dtype=np.int64)
         self.next_ping = np.zeros(n, dtype=np.int64)
+        self.next_head = np.zeros(n, dtype=np.int64)  # head position index of each env's next ping
 
     def reset(self, row: int, start_index: int) -> None:
         """Start env ``row``'s episode with ping 0 at position ``start_index`` of the cycle."""
         self.start_index[row] = start_index % self.cycle
         self.next_ping[row] = 0
+        self.next_head[row] = self.sequence[self.start_index[row]]
 
     def index(self, k: np.ndarray | int, row: np.ndarray | int = 0) -> np.ndarray | int:
         """Head position index of ping ``k`` of env ``row``."""
@@ -78,15 +80,15 @@ class SonarHead:
         """Pings due up to each env's time ``until`` [s] not yet taken.
 
         Returns:
-            For each ping its env, time [s] and head position index (grouped by env, in time
-            order), and the number of pings of each env.
+            For each ping its env, time [s], head position index and its number among its env's
+            pings of this call (grouped by env, in time order).
         """
-        return _schedule(self.next_ping, self.start_index, np.asarray(until, dtype=np.float64), self.period,
-                         self.sequence)
+        return _schedule(self.next_ping, self.next_head, self.start_index, np.asarray(until, dtype=np.float64),
+                         self.period, self.sequence)
 
 
 @njit(cache=True)
-def _schedule(next_ping, start_index, until, period, sequence):  # pragma: no cover - compiled
+def _schedule(next_ping, next_head, start_index, until, period, sequence):  # pragma: no cover - compiled
     n = next_ping.shape[0]
     cycle = sequence.shape[0]
     count = np.zeros(n, dtype=np.int64)
@@ -96,13 +98,16 @@ def _schedule(next_ping, start_index, until, period, sequence):  # pragma: no co
     env = np.empty(total, dtype=np.int64)
     time = np.empty(total)
     head = np.empty(total, dtype=np.int64)
+    slot = np.empty(total, dtype=np.int64)
     j = 0
     for e in range(n):
-        for k in range(next_ping[e], next_ping[e] + count[e]):
-            env[j], time[j], head[j] = e, k * period, sequence[(k + start_index[e]) % cycle]
+        for k in range(count[e]):
+            ping = next_ping[e] + k
+            env[j], time[j], head[j], slot[j] = e, ping * period, sequence[(ping + start_index[e]) % cycle], k
             j += 1
         next_ping[e] += count[e]
-    return env, time, head, count
+        next_head[e] = sequence[(next_ping[e] + start_index[e]) % cycle]
+    return env, time, head, slot
 
 
 @dataclass(slots=True)

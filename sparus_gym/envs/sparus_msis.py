@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 from gymnasium.utils import EzPickle
+from numba import njit
 
 from ..config import EnvConfig, make_config
 from ..maps import Map
@@ -176,9 +178,22 @@ def check_actions(action: Any, n: int) -> np.ndarray:
     shape = (2,) if n == 1 and act.ndim == 1 else (n, 2)
     if act.shape != shape:
         raise ValueError(f"action must have shape {shape}, got {act.shape}")
-    if not np.all(np.isfinite(act)):
+    out = np.empty((n, 2))
+    if not _clip(act.reshape(n, 2), out):
         raise ValueError(f"action contains NaN or infinity: {act.tolist()}")
-    return np.clip(act, -1.0, 1.0).reshape(n, 2)
+    return out
+
+
+@njit(cache=True)
+def _clip(act, out):  # pragma: no cover - compiled
+    """``act`` clipped to [-1, 1] into ``out``; False if any entry is NaN or infinite."""
+    for i in range(act.shape[0]):
+        for k in range(act.shape[1]):
+            a = act[i, k]
+            if not math.isfinite(a):
+                return False
+            out[i, k] = min(max(a, -1.0), 1.0)
+    return True
 
 
 def row_of(obs: Any, i: int) -> Any:
