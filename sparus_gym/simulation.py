@@ -260,8 +260,9 @@ class Simulation:
         draws them): the current's and the DVL's innovations, then the speckle and the noise of the
         pings that fit in a step, unused ones left over."""
         uniforms = np.empty((self.n, self._draws))
-        for i in np.flatnonzero(live).tolist():
-            self.rngs[i].random(out=uniforms[i])  # type: ignore[union-attr]
+        for i, on in enumerate(live.tolist()):
+            if on:
+                self.rngs[i].random(out=uniforms[i])  # type: ignore[union-attr]
         return uniforms
 
     def _simulate(self, actions: np.ndarray, live: np.ndarray, uniforms: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -284,8 +285,9 @@ class Simulation:
                        world.vx, world.vy, world.yaw_start, world.near, world.collided, world.steps, nav.noise,
                        nav.heading_bias, nav.scale, nav.x, nav.y, nav.yaw, nav.u, nav.v, nav.r):
             world.step_near(c.physics_period, vehicle.r)
-        for i in np.flatnonzero(live).tolist():
-            self.trails[i].append((float(world.x[i]), float(world.y[i])))
+        for i, on, x, y in zip(range(self.n), live.tolist(), world.x.tolist(), world.y.tolist(), strict=True):
+            if on:
+                self.trails[i].append((x, y))
         return world.collided, outside
 
     def _scan(self, live: np.ndarray, uniforms: np.ndarray) -> None:
@@ -304,8 +306,9 @@ class Simulation:
                     poses, origins)
         pose_true, pose_est = poses[:, :3], poses[:, 3:]
         # Ping k of an env this step takes the k-th block of its draws.
-        draws = uniforms[:, 2 + 2 * c.substeps :].reshape(self.n, self.max_beams, 2, c.sonar.bins)[env, slot]
-        intensity = self.sonar.ping(self.obstacles, env, origins, pose_true[:, 2] + angle, draws)
+        blocks = uniforms[:, 2 + 2 * c.substeps :].reshape(self.n * self.max_beams, 2, c.sonar.bins)
+        intensity = self.sonar.ping(self.obstacles, env, origins, pose_true[:, 2] + angle, blocks,
+                                    env * self.max_beams + slot)
         self.image[env, head] = intensity
         beam, bins = self.detector.detect(intensity)
         self.last_pings = Pings(env, ping_t, head, angle, pose_true, pose_est, intensity, beam, bins)

@@ -295,16 +295,19 @@ class Sonar:
         origins: np.ndarray,
         bearings: np.ndarray,
         uniforms: np.ndarray,
+        draw: np.ndarray | None = None,
     ) -> np.ndarray:
         """Intensities of pings from sonar positions ``origins`` (P, 2) along world ``bearings`` (P,)
-        in the worlds of ``env`` (P,), grouped by env; ``uniforms`` (P, 2, bins) in [0, 1) draw the
-        speckle and the noise of each bin.
+        in the worlds of ``env`` (P,), grouped by env; ``uniforms[draw[p]]`` (2, bins) in [0, 1) draw
+        the speckle and the noise of each bin of ping ``p`` (``draw`` None: ping ``p`` takes block ``p``).
+        Indexing rather than gathering the blocks spares a copy of every draw of a batch.
 
         Returns:
             ``(P, bins)`` uint8 intensities.
         """
         o, s, x = obstacles, self.speckle, self.exponential
-        return _ping(env, origins, bearings, uniforms, self.offsets, self.config.range, o.count, o.kind, o.bound,
+        draw = np.arange(len(env)) if draw is None else draw
+        return _ping(env, origins, bearings, uniforms, draw, self.offsets, self.config.range, o.count, o.kind, o.bound,
                      o.n_vert, o.normal, o.offset, o.height, self.altitude, self.seabed, self.half_aperture,
                      self.physical, self.mu_obstacle, self.h_weight, self.config.bin_length, self.edges, self.loss,
                      s.bulk, s.upper, s.lower, x.bulk, x.upper, x.lower, self.noise, self.byte_slope / math.log(10.0),
@@ -312,9 +315,9 @@ class Sonar:
 
 
 @njit(cache=True)
-def _ping(env, origins, bearings, uniforms, offsets, max_range, count, kind, bound, n_vert, normal, offset, height,
-          altitude, seabed, a, physical, mu_obstacle, h_weight, bin_length, edges, loss, s_bulk, s_upper, s_lower,
-          n_bulk, n_upper, n_lower, noise_level, slope, byte_offset, blanked):  # pragma: no cover - compiled
+def _ping(env, origins, bearings, uniforms, draw, offsets, max_range, count, kind, bound, n_vert, normal, offset,
+          height, altitude, seabed, a, physical, mu_obstacle, h_weight, bin_length, edges, loss, s_bulk, s_upper,
+          s_lower, n_bulk, n_upper, n_lower, noise_level, slope, byte_offset, blanked):  # pragma: no cover - compiled
     """Cast the sub-rays of every ping, gather the surfaces that return, and turn them into bytes."""
     k = offsets.shape[0]
     n_rays = env.shape[0] * k
@@ -339,8 +342,8 @@ def _ping(env, origins, bearings, uniforms, offsets, max_range, count, kind, bou
                            h_weight, bin_length, edges)
     out = np.empty(echo.shape, dtype=np.uint8)
     if physical:
-        _physical_bytes(echo, loss, uniforms, s_bulk, s_upper, s_lower, n_bulk, n_upper, n_lower, noise_level, slope,
-                        byte_offset, blanked, out)
+        _physical_bytes(echo, loss, uniforms, draw, s_bulk, s_upper, s_lower, n_bulk, n_upper, n_lower, noise_level,
+                        slope, byte_offset, blanked, out)
     else:
         _thesis_bytes(echo, area, blanked, out)
     return out
@@ -445,16 +448,20 @@ def _thesis_bytes(echo, area, blanked, out):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
-def _physical_bytes(echo, loss, uniforms, s_bulk, s_upper, s_lower, n_bulk, n_upper, n_lower, noise_level, slope,
+def _physical_bytes(echo, loss, uniforms, draw, s_bulk, s_upper, s_lower, n_bulk, n_upper, n_lower, noise_level, slope,
                     offset, blanked, out):  # pragma: no cover - compiled
     for p in range(echo.shape[0]):
+        u = uniforms[draw[p]]
         for b in range(echo.shape[1]):
-            speckle = _bulk(uniforms[p, 0, b], s_bulk)  # the common path in the loop, as in _quantiles
-            if speckle < 0.0:
-                speckle = _tail(uniforms[p, 0, b], s_upper, s_lower)
-            noise = _bulk(uniforms[p, 1, b], n_bulk)
+            received = 0.0
+            if echo[p, b] != 0.0:  # a quarter of the bins (shadows, short of the seabed) return nothing
+                speckle = _bulk(u[0, b], s_bulk)  # the common path in the loop, as in _quantiles
+                if speckle < 0.0:
+                    speckle = _tail(u[0, b], s_upper, s_lower)
+                received = echo[p, b] * loss[b] * speckle
+            noise = _bulk(u[1, b], n_bulk)
             if noise < 0.0:
-                noise = _tail(uniforms[p, 1, b], n_upper, n_lower)
-            received = echo[p, b] * loss[b] * speckle + noise_level * noise
+                noise = _tail(u[1, b], n_upper, n_lower)
+            received += noise_level * noise
             level = slope * math.log(received + 1e-30) + offset[b]  # slope per neper: log is 2x log10's speed
             out[p, b] = 0 if blanked[b] else np.uint8(min(max(level, 0.0), 255.0))
