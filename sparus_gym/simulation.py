@@ -306,9 +306,8 @@ class Simulation:
                     poses, origins)
         pose_true, pose_est = poses[:, :3], poses[:, 3:]
         # Ping k of an env this step takes the k-th block of its draws.
-        blocks = uniforms[:, 2 + 2 * c.substeps :].reshape(self.n * self.max_beams, 2, c.sonar.bins)
-        intensity = self.sonar.ping(self.obstacles, env, origins, pose_true[:, 2] + angle, blocks,
-                                    env * self.max_beams + slot)
+        blocks = uniforms[:, 2 + 2 * c.substeps :].reshape(self.n, self.max_beams, 2, c.sonar.bins)
+        intensity = self.sonar.ping(self.obstacles, env, origins, pose_true[:, 2] + angle, blocks, slot)
         self.image[env, head] = intensity
         beam, bins = self.detector.detect(intensity)
         self.last_pings = Pings(env, ping_t, head, angle, pose_true, pose_est, intensity, beam, bins)

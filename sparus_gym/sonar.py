@@ -295,19 +295,18 @@ class Sonar:
         origins: np.ndarray,
         bearings: np.ndarray,
         uniforms: np.ndarray,
-        draw: np.ndarray | None = None,
+        block: np.ndarray,
     ) -> np.ndarray:
         """Intensities of pings from sonar positions ``origins`` (P, 2) along world ``bearings`` (P,)
-        in the worlds of ``env`` (P,), grouped by env; ``uniforms[draw[p]]`` (2, bins) in [0, 1) draw
-        the speckle and the noise of each bin of ping ``p`` (``draw`` None: ping ``p`` takes block ``p``).
-        Indexing rather than gathering the blocks spares a copy of every draw of a batch.
+        in the worlds of ``env`` (P,), grouped by env. ``uniforms`` (envs, blocks, 2, bins) in [0, 1)
+        are each env's draws: ping ``p`` takes ``uniforms[env[p], block[p]]`` for the speckle and the
+        noise of its bins (indexed, not gathered: a copy of a batch's draws cost more than the lookup).
 
         Returns:
             ``(P, bins)`` uint8 intensities.
         """
         o, s, x = obstacles, self.speckle, self.exponential
-        draw = np.arange(len(env)) if draw is None else draw
-        return _ping(env, origins, bearings, uniforms, draw, self.offsets, self.config.range, o.count, o.kind, o.bound,
+        return _ping(env, origins, bearings, uniforms, block, self.offsets, self.config.range, o.count, o.kind, o.bound,
                      o.n_vert, o.normal, o.offset, o.height, self.altitude, self.seabed, self.half_aperture,
                      self.physical, self.mu_obstacle, self.h_weight, self.config.bin_length, self.edges, self.loss,
                      s.bulk, s.upper, s.lower, x.bulk, x.upper, x.lower, self.noise, self.byte_slope / math.log(10.0),
@@ -315,7 +314,7 @@ class Sonar:
 
 
 @njit(cache=True)
-def _ping(env, origins, bearings, uniforms, draw, offsets, max_range, count, kind, bound, n_vert, normal, offset,
+def _ping(env, origins, bearings, uniforms, block, offsets, max_range, count, kind, bound, n_vert, normal, offset,
           height, altitude, seabed, a, physical, mu_obstacle, h_weight, bin_length, edges, loss, s_bulk, s_upper,
           s_lower, n_bulk, n_upper, n_lower, noise_level, slope, byte_offset, blanked):  # pragma: no cover - compiled
     """Cast the sub-rays of every ping, gather the surfaces that return, and turn them into bytes."""
@@ -342,8 +341,8 @@ def _ping(env, origins, bearings, uniforms, draw, offsets, max_range, count, kin
                            h_weight, bin_length, edges)
     out = np.empty(echo.shape, dtype=np.uint8)
     if physical:
-        _physical_bytes(echo, loss, uniforms, draw, s_bulk, s_upper, s_lower, n_bulk, n_upper, n_lower, noise_level,
-                        slope, byte_offset, blanked, out)
+        _physical_bytes(echo, loss, uniforms, env, block, s_bulk, s_upper, s_lower, n_bulk, n_upper, n_lower,
+                        noise_level, slope, byte_offset, blanked, out)
     else:
         _thesis_bytes(echo, area, blanked, out)
     return out
@@ -448,10 +447,10 @@ def _thesis_bytes(echo, area, blanked, out):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
-def _physical_bytes(echo, loss, uniforms, draw, s_bulk, s_upper, s_lower, n_bulk, n_upper, n_lower, noise_level, slope,
-                    offset, blanked, out):  # pragma: no cover - compiled
+def _physical_bytes(echo, loss, uniforms, env, block, s_bulk, s_upper, s_lower, n_bulk, n_upper, n_lower,
+                    noise_level, slope, offset, blanked, out):  # pragma: no cover - compiled
     for p in range(echo.shape[0]):
-        u = uniforms[draw[p]]
+        u = uniforms[env[p], block[p]]
         for b in range(echo.shape[1]):
             received = 0.0
             if echo[p, b] != 0.0:  # a quarter of the bins (shadows, short of the seabed) return nothing

@@ -47,8 +47,9 @@ class OneWorld:
         self.config, self.centres = config, self.sonar.centres
 
     def ping(self, origins: np.ndarray, bearings: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-        uniforms = rng.random((len(bearings), 2, self.config.bins))
-        return self.sonar.ping(self.obstacles, np.zeros(len(bearings), dtype=np.int64), origins, bearings, uniforms)
+        n = len(bearings)
+        uniforms = rng.random((1, n, 2, self.config.bins))
+        return self.sonar.ping(self.obstacles, np.zeros(n, dtype=np.int64), origins, bearings, uniforms, np.arange(n))
 
 
 def sonar_for(m: Map, model: str, **kw) -> OneWorld:
