@@ -59,21 +59,43 @@ class OceanCurrent:
         Returns:
             The world-frame current velocity of every env afterwards [m/s].
         """
-        phi = math.exp(-dt / self.tau)
         rows = np.ones(len(self.speed_dev), dtype=np.bool_) if rows is None else rows
         vx, vy = np.empty(len(rows)), np.empty(len(rows))
-        _advance(phi, math.sqrt(1.0 - phi * phi), self.sigma[0], self.sigma[1], n_speed, n_direction, rows,
-                 self.mean_speed, self.mean_direction, self.speed_dev, self.direction_dev, vx, vy)
+        _advance(self.gains(dt), n_speed, n_direction, rows, self.mean_speed, self.mean_direction, self.speed_dev,
+                 self.direction_dev, vx, vy)
         return vx, vy
+
+    def gains(self, dt: float) -> tuple[float, float, float]:
+        """The exact discretisation over ``dt`` seconds: the decay of a deviation, and the standard
+        deviations of the speed [m/s] and direction [rad] innovations."""
+        phi = math.exp(-dt / self.tau)
+        scale = math.sqrt(1.0 - phi * phi)
+        return phi, scale * self.sigma[0], scale * self.sigma[1]
 
 
 @njit(cache=True)
-def _advance(phi, scale, sigma_speed, sigma_direction, n_speed, n_direction, rows, mean_speed, mean_direction,
-             speed_dev, direction_dev, vx, vy):  # pragma: no cover - compiled
+def _advance(gains, n_speed, n_direction, rows, mean_speed, mean_direction, speed_dev, direction_dev, vx,
+             vy):  # pragma: no cover - compiled
     for i in range(rows.shape[0]):
         if rows[i]:
-            speed_dev[i] = phi * speed_dev[i] + scale * sigma_speed * n_speed[i]
-            direction_dev[i] = phi * direction_dev[i] + scale * sigma_direction * n_direction[i]
-        speed = max(mean_speed[i] + speed_dev[i], 0.0)
-        direction = mean_direction[i] + direction_dev[i]
-        vx[i], vy[i] = speed * math.cos(direction), speed * math.sin(direction)
+            vx[i], vy[i] = advance_one(i, gains, n_speed[i], n_direction[i], mean_speed, mean_direction, speed_dev,
+                                       direction_dev)
+        else:
+            vx[i], vy[i] = velocity(mean_speed[i] + speed_dev[i], mean_direction[i] + direction_dev[i])
+
+
+@njit(cache=True)
+def advance_one(i, gains, n_speed, n_direction, mean_speed, mean_direction, speed_dev,
+                direction_dev):  # pragma: no cover - compiled
+    """Step env ``i``'s processes with ``gains`` (:meth:`OceanCurrent.gains`); returns its velocity."""
+    phi, sigma_speed, sigma_direction = gains
+    speed_dev[i] = phi * speed_dev[i] + sigma_speed * n_speed
+    direction_dev[i] = phi * direction_dev[i] + sigma_direction * n_direction
+    return velocity(mean_speed[i] + speed_dev[i], mean_direction[i] + direction_dev[i])
+
+
+@njit(cache=True)
+def velocity(speed, direction):  # pragma: no cover - compiled
+    """World-frame velocity of a current of ``speed`` (clipped at 0) towards ``direction``."""
+    speed = max(speed, 0.0)
+    return speed * math.cos(direction), speed * math.sin(direction)

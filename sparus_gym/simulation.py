@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from . import navigation, vehicle, world
+from . import current, navigation, vehicle, world
 from .config import ConfigError, EnvConfig
 from .current import OceanCurrent
 from .detector import make_detector
@@ -268,24 +268,24 @@ class Simulation:
     def _simulate(self, actions: np.ndarray, live: np.ndarray, uniforms: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Run the controllers and physics for one control period; record the poses for the sonar."""
         c = self.config
-        normals = _box_muller(uniforms[:, : 2 + 2 * c.substeps])
-        u_ref, r_ref = self.vehicle.setpoints(actions[:, 0], actions[:, 1])
-        # The current varies over minutes: one Gauss–Markov step per control period is exact enough.
-        cx, cy = self.current.advance(c.control_period, normals[:, 0], normals[:, 1], live)
-        world, nav, vehicle = self.world, self.nav, self.vehicle
-        self._step_start = self.ticks.copy()
-        outside = np.zeros(self.n, dtype=np.bool_)
-        substep = np.zeros(self.n, dtype=np.int64)
+        world, nav, vehicle, flow = self.world, self.nav, self.vehicle, self.current
+        n = self.n
+        outside = np.zeros(n, dtype=np.bool_)
+        substep = np.zeros(n, dtype=np.int64)
         active = live.copy()
+        normals = np.empty((n, 2 + 2 * c.substeps))  # the current's and the DVL's innovations
+        u_ref, r_ref, cx, cy = np.empty(n), np.empty(n), np.empty(n), np.empty(n)  # set-points, current velocity
         # Far from obstacles every substep of every env runs in one call; an env whose hull may touch
         # something stops there until pymunk has stepped it, then the call resumes where it stopped.
-        while _physics(c.physics_period, c.substeps, u_ref, r_ref, cx, cy, normals, active, substep, outside,
-                       self.ticks, self.size, self._poses, vehicle.params, vehicle.u, vehicle.v, vehicle.r,
-                       vehicle.thrust, vehicle.integral, world.reach, world.x, world.y, world.yaw, world.free,
-                       world.vx, world.vy, world.yaw_start, world.near, world.collided, world.steps, nav.noise,
-                       nav.heading_bias, nav.scale, nav.x, nav.y, nav.yaw, nav.u, nav.v, nav.r):
+        while _physics(c.physics_period, c.substeps, actions, vehicle.limits, flow.gains(c.control_period),
+                       uniforms, normals, u_ref, r_ref, cx, cy, active, substep, outside, self.ticks, self._step_start,
+                       self.size, self._poses, vehicle.params, vehicle.u, vehicle.v, vehicle.r, vehicle.thrust,
+                       vehicle.integral, flow.mean_speed, flow.mean_direction, flow.speed_dev, flow.direction_dev,
+                       world.reach, world.x, world.y, world.yaw, world.free, world.vx, world.vy,
+                       world.yaw_start, world.near, world.collided, world.steps, nav.noise, nav.heading_bias,
+                       nav.scale, nav.x, nav.y, nav.yaw, nav.u, nav.v, nav.r):
             world.step_near(c.physics_period, vehicle.r)
-        for i, on, x, y in zip(range(self.n), live.tolist(), world.x.tolist(), world.y.tolist(), strict=True):
+        for i, on, x, y in zip(range(n), live.tolist(), world.x.tolist(), world.y.tolist(), strict=True):
             if on:
                 self.trails[i].append((x, y))
         return world.collided, outside
@@ -362,29 +362,33 @@ class Simulation:
 
 
 @njit(cache=True)
-def _box_muller(u):  # pragma: no cover - compiled
+def _box_muller(u, out):  # pragma: no cover - compiled
     """Standard normals from pairs of uniforms in [0, 1), exactly (Box–Muller)."""
-    out = np.empty(u.shape)
-    for i in range(u.shape[0]):
-        for k in range(0, u.shape[1] - 1, 2):
-            radius = math.sqrt(-2.0 * math.log1p(-u[i, k]))
-            out[i, k], out[i, k + 1] = radius * math.cos(2 * math.pi * u[i, k + 1]), radius * math.sin(
-                2 * math.pi * u[i, k + 1])
-    return out
+    for k in range(0, u.shape[0] - 1, 2):
+        radius = math.sqrt(-2.0 * math.log1p(-u[k]))
+        out[k], out[k + 1] = radius * math.cos(2 * math.pi * u[k + 1]), radius * math.sin(2 * math.pi * u[k + 1])
 
 
 @njit(cache=True)
-def _physics(dt, substeps, u_ref, r_ref, cx, cy, normals, active, substep, outside, ticks, size, poses, p, u, v, r,
-             thrust, integral, reach, x, y, yaw, free, vx, vy, yaw_start, near, collided, steps, dvl_noise, bias,
-             scale, x_est, y_est, yaw_est, u_est, v_est, r_est):  # pragma: no cover - compiled
-    """The substeps of the active envs: controller and vehicle, hull motion, dead reckoning.
+def _physics(dt, substeps, actions, limits, gains, uniforms, normals, u_ref, r_ref, cx, cy, active, substep, outside,
+             ticks, step_start, size, poses, p, u, v, r, thrust, integral, mean_speed, mean_direction, speed_dev,
+             direction_dev, reach, x, y, yaw, free, vx, vy, yaw_start, near, collided, steps, dvl_noise, bias, scale,
+             x_est, y_est, yaw_est, u_est, v_est, r_est):  # pragma: no cover - compiled
+    """The step of the active envs: set-points, current, then each substep's controller and vehicle,
+    hull motion and dead reckoning.
 
     An env whose hull must be stepped in pymunk stops before its dead reckoning, marked ``near``;
     the next call, after pymunk, resumes it there. Returns how many envs are waiting for pymunk.
     """
     waiting = 0
     for i in range(u.shape[0]):
-        if substep[i] == 0 and active[i] and not near[i]:
+        if substep[i] == 0 and active[i] and not near[i]:  # the env's step begins
+            _box_muller(uniforms[i, : normals.shape[1]], normals[i])
+            u_ref[i], r_ref[i] = vehicle.setpoint_one(actions[i, 0], actions[i, 1], limits[0], limits[1], limits[2])
+            # The current varies over minutes: one Gauss–Markov step per control period is exact enough.
+            cx[i], cy[i] = current.advance_one(i, gains, normals[i, 0], normals[i, 1], mean_speed, mean_direction,
+                                               speed_dev, direction_dev)
+            step_start[i] = ticks[i]
             _keep_pose(poses, i, 0, x, y, yaw, x_est, y_est, yaw_est)
         while active[i] and substep[i] < substeps:
             if not near[i]:  # near: pymunk has just moved the hull

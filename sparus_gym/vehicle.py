@@ -71,6 +71,8 @@ class SparusII:
             c.thruster_x, c.thruster_sway_drag, c.thrust_forward, c.thrust_reverse, c.thruster_arm,
             c.thruster_time_constant, *map(float, c.surge_gains), *map(float, c.yaw_gains),
         )
+        #: What the set-points of a full action are: forward and reverse surge [m/s], yaw rate [rad/s].
+        self.limits = (c.max_surge, c.max_reverse, c.max_yaw_rate)
         self.u = np.zeros(n)  # velocity relative to the water, body frame [m/s]
         self.v = np.zeros(n)  # [m/s]
         self.r = np.zeros(n)  # [rad/s]
@@ -84,9 +86,8 @@ class SparusII:
 
     def setpoints(self, surge: np.ndarray, yaw_rate: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Map normalised actions in [-1, 1] to surge [m/s] and yaw-rate [rad/s] set-points."""
-        c = self.config
         u_ref, r_ref = np.empty(len(surge)), np.empty(len(surge))
-        _setpoints(surge, yaw_rate, c.max_surge, c.max_reverse, c.max_yaw_rate, u_ref, r_ref)
+        _setpoints(surge, yaw_rate, *self.limits, u_ref, r_ref)
         return u_ref, r_ref
 
     def step(
@@ -118,8 +119,13 @@ class SparusII:
 @njit(cache=True)
 def _setpoints(surge, yaw_rate, max_surge, max_reverse, max_yaw_rate, u_ref, r_ref):  # pragma: no cover - compiled
     for i in range(surge.shape[0]):
-        u_ref[i] = surge[i] * (max_surge if surge[i] >= 0 else max_reverse)
-        r_ref[i] = yaw_rate[i] * max_yaw_rate
+        u_ref[i], r_ref[i] = setpoint_one(surge[i], yaw_rate[i], max_surge, max_reverse, max_yaw_rate)
+
+
+@njit(cache=True)
+def setpoint_one(surge, yaw_rate, max_surge, max_reverse, max_yaw_rate):  # pragma: no cover - compiled
+    """Surge [m/s] and yaw-rate [rad/s] set-points of one normalised action (see :meth:`SparusII.setpoints`)."""
+    return surge * (max_surge if surge >= 0 else max_reverse), yaw_rate * max_yaw_rate
 
 
 @njit(cache=True)
