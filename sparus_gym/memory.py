@@ -8,6 +8,7 @@ import numpy as np
 from numba import njit
 
 from .config import MemoryConfig
+from .sonar import Pings
 
 __all__ = ["DetectionMemory"]
 
@@ -53,26 +54,18 @@ class DetectionMemory:
             env = np.zeros(len(time), dtype=np.int64)
         _add(env, xy, origin, time, intensity, self.xy, self.origin, self.time, self.intensity, self.next)
 
-    def add_detections(
-        self,
-        env: np.ndarray,
-        pose: np.ndarray,
-        angle: np.ndarray,
-        ranges: np.ndarray,
-        mount: float,
-        time: np.ndarray,
-        intensity: np.ndarray,
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """Place and store detections seen at ``ranges`` [m] along head ``angle`` [rad] by sonars
-        ``mount`` metres ahead of the vehicle poses ``pose`` (x, y, yaw) of their pings.
+    def add_detections(self, pings: Pings, ranges: np.ndarray, mount: float) -> np.ndarray:
+        """Place and store the detections of ``pings`` (ping ``beam`` and range bin ``bin`` of each),
+        bin ``b`` lying ``ranges[b]`` metres along the head angle of a sonar ``mount`` metres ahead of
+        the estimated vehicle pose of its ping.
 
         Returns:
-            The detections' positions and the sonar positions they were seen from [m].
+            The detections' positions [m].
         """
-        xy, origin = np.empty((len(env), 2)), np.empty((len(env), 2))
-        _place(pose, angle, ranges, mount, xy, origin)
-        self.add(xy, origin, time, intensity, env)
-        return xy, origin
+        xy = np.empty((len(pings.beam), 2))
+        _place(pings.env, pings.pose_est, pings.angle, pings.time, pings.intensity, pings.beam, pings.bin, ranges,
+               mount, xy, self.xy, self.origin, self.time, self.intensity, self.next)
+        return xy
 
     def _live(self, now: float, row: int) -> np.ndarray:
         return self.time[row] > now - self.lifetime
@@ -89,12 +82,16 @@ class DetectionMemory:
 
 
 @njit(cache=True)
-def _place(pose, angle, ranges, mount, xy, origin):  # pragma: no cover - compiled
-    for j in range(pose.shape[0]):
-        c, s = math.cos(pose[j, 2]), math.sin(pose[j, 2])
-        origin[j, 0], origin[j, 1] = pose[j, 0] + mount * c, pose[j, 1] + mount * s
-        c, s = math.cos(pose[j, 2] + angle[j]), math.sin(pose[j, 2] + angle[j])
-        xy[j, 0], xy[j, 1] = origin[j, 0] + ranges[j] * c, origin[j, 1] + ranges[j] * s
+def _place(env, pose, angle, time, intensity, beam, bins, ranges, mount, xy, m_xy, m_origin, m_time, m_intensity,
+           m_next):  # pragma: no cover - compiled
+    origin = np.empty((beam.shape[0], 2))
+    for j in range(beam.shape[0]):
+        p = beam[j]
+        c, s = math.cos(pose[p, 2]), math.sin(pose[p, 2])
+        origin[j, 0], origin[j, 1] = pose[p, 0] + mount * c, pose[p, 1] + mount * s
+        c, s = math.cos(pose[p, 2] + angle[p]), math.sin(pose[p, 2] + angle[p])
+        xy[j, 0], xy[j, 1] = origin[j, 0] + ranges[bins[j]] * c, origin[j, 1] + ranges[bins[j]] * s
+    _add(env[beam], xy, origin, time[beam], intensity[beam, bins], m_xy, m_origin, m_time, m_intensity, m_next)
 
 
 @njit(cache=True)

@@ -312,8 +312,7 @@ class Simulation:
         beam, bins = self.detector.detect(intensity)
         self.last_pings = Pings(env, ping_t, head, angle, pose_true, pose_est, intensity, beam, bins)
         # Each detection is placed with the estimated pose of its own ping: motion compensation.
-        xy, _ = self.memory.add_detections(env[beam], pose_est[beam], angle[beam], self.sonar.centres[bins],
-                                           self.mount, ping_t[beam], intensity[beam, bins])
+        xy = self.memory.add_detections(self.last_pings, self.sonar.centres, self.mount)
         self.last_detections = env[beam], xy
 
     # -- what the vehicles know ------------------------------------------------------------------
