@@ -246,14 +246,14 @@ class Simulation:
         collided, outside = self._simulate(actions, live, uniforms)
         self._scan(live, uniforms)
         self.clearance = self.world.clearance(self.obstacles, CLEARANCE_CAP)
-        terms = np.empty((self.n, len(REWARD_TERMS)))
+        terms = np.empty((self.n, len(REWARD_TERMS) + 1))  # the terms, then their sum
         outcome = np.empty((self.n, 5), dtype=np.bool_)
         _outcome(actions, live, self.prev_action, self.world.x, self.world.y, self.goal, self.goal_distance,
                  self.clearance, collided, outside, self.steps, -1 if self.max_episode_steps is None else
                  self.max_episode_steps, self._weights, terms, outcome, self._status)
         rewards = {name: terms[:, k] for k, name in enumerate(REWARD_TERMS)}
         success, terminated, truncated = outcome[:, 0], outcome[:, 3], outcome[:, 4]
-        return StepResult(terms.sum(axis=1), rewards, success, outcome[:, 1], outcome[:, 2], terminated, truncated)
+        return StepResult(terms[:, -1], rewards, success, outcome[:, 1], outcome[:, 2], terminated, truncated)
 
     def _draw(self, live: np.ndarray) -> np.ndarray:
         """Every random number of a step, per live env in one call of its own generator (as a lone env
@@ -442,6 +442,7 @@ def _outcome(actions, live, prev_action, x, y, goal, goal_distance, clearance, c
              terms, outcome, status):  # pragma: no cover - compiled
     """Rewards and episode ends of the live envs (see the env card); ``w`` holds the reward weights:
     progress, success, collision, time and proximity per step, proximity distance, action change.
+    The last column of ``terms`` is the reward, their sum in order (as numpy sums a row of six).
 
     ``outcome`` columns: success, collision, out of bounds, terminated, truncated.
     """
@@ -462,6 +463,9 @@ def _outcome(actions, live, prev_action, x, y, goal, goal_distance, clearance, c
         terms[i, 3] = w[3]
         terms[i, 4] = w[4] * near * near
         terms[i, 5] = change
+        terms[i, 6] = 0.0
+        for k in range(6):
+            terms[i, 6] += terms[i, k]
         goal_distance[i] = distance
         prev_action[i, 0], prev_action[i, 1] = actions[i, 0], actions[i, 1]
         steps[i] += 1
