@@ -48,12 +48,17 @@ class StepResult:
     """What one step of the batch gives, one entry per env."""
 
     reward: np.ndarray
-    rewards: dict[str, np.ndarray]  # each reward term
+    terms: np.ndarray  # (n, REWARD_TERMS) each term of the reward
     success: np.ndarray
     collision: np.ndarray
     out_of_bounds: np.ndarray
     terminated: np.ndarray
     truncated: np.ndarray
+
+    @property
+    def rewards(self) -> dict[str, np.ndarray]:
+        """Each reward term by name."""
+        return dict(zip(REWARD_TERMS, self.terms.T, strict=True))
 
 
 @dataclass(frozen=True)
@@ -150,6 +155,7 @@ class Simulation:
         # Poses during the last step, at each physics tick: true x, y, yaw then estimated x, y, yaw.
         self._poses = np.zeros((n, c.substeps + 1, 6))
         self._status = np.zeros(n, dtype=np.int64)  # index into _STATUS
+        self._everyone = np.ones(n, dtype=np.bool_)  # the live mask of a step of all envs (never written)
         # Uniforms each env draws per step: current and DVL innovations, then per ping speckle and noise.
         self._draws = 2 + 2 * c.substeps + self.max_beams * 2 * c.sonar.bins
         self._step_start = np.zeros(n, dtype=np.int64)  # ticks at the start of the last step
@@ -241,7 +247,7 @@ class Simulation:
         """Advance the ``live`` envs (all if None) by one control period under ``actions`` (n, 2), already
         checked and clipped. The others keep their state and draw nothing; their entries of the result
         mean nothing."""
-        live = np.ones(self.n, dtype=np.bool_) if live is None else live
+        live = self._everyone if live is None else live
         uniforms = self._draw(live)
         collided, outside = self._simulate(actions, live, uniforms)
         self._scan(live, uniforms)
@@ -251,9 +257,8 @@ class Simulation:
         _outcome(actions, live, self.prev_action, self.world.x, self.world.y, self.goal, self.goal_distance,
                  self.clearance, collided, outside, self.steps, -1 if self.max_episode_steps is None else
                  self.max_episode_steps, self._weights, terms, outcome, self._status)
-        rewards = {name: terms[:, k] for k, name in enumerate(REWARD_TERMS)}
         success, terminated, truncated = outcome[:, 0], outcome[:, 3], outcome[:, 4]
-        return StepResult(terms[:, -1], rewards, success, outcome[:, 1], outcome[:, 2], terminated, truncated)
+        return StepResult(terms[:, -1], terms[:, :-1], success, outcome[:, 1], outcome[:, 2], terminated, truncated)
 
     def _draw(self, live: np.ndarray) -> np.ndarray:
         """Every random number of a step, per live env in one call of its own generator (as a lone env

@@ -13,7 +13,7 @@ from numba import njit
 
 from ..config import EnvConfig, make_config
 from ..maps import Map
-from ..simulation import CLEARANCE_CAP, Simulation, StepResult
+from ..simulation import CLEARANCE_CAP, REWARD_TERMS, Simulation, StepResult
 
 __all__ = ["CLEARANCE_CAP", "SparusMSISEnv", "check_actions", "row_of", "step_info"]
 
@@ -206,7 +206,7 @@ def row_of(obs: Any, i: int) -> Any:
 def step_info(sim: Simulation, i: int, result: StepResult | None) -> dict[str, Any]:
     """The info dict of env ``i`` (after a reset when ``result`` is None)."""
     clearance = float(sim.clearance[i])
-    rewards = {} if result is None else {k: float(v[i]) for k, v in result.rewards.items()}
+    rewards = {} if result is None else dict(zip(REWARD_TERMS, result.terms[i].tolist(), strict=True))
     return {
         "is_success": False if result is None else bool(result.success[i]),
         "collision": False if result is None else bool(result.collision[i]),

@@ -148,7 +148,7 @@ class SparusMSISVectorEnv(VectorEnv):
             rewards[k], rewards[f"_{k}"] = v, every
         info["rewards"], info["_rewards"] = rewards, every if terms else zeros
         add("pose", np.stack([sim.world.x, sim.world.y, sim.world.yaw], axis=1))
-        add("pose_est", np.stack([sim.nav.x, sim.nav.y, sim.nav.yaw], axis=1))
+        add("pose_est", sim.nav.estimate.copy())
         add("time", sim.time.astype(np.float64))
         add("map_name", np.array([m.name for m in sim.maps], dtype=object))  # type: ignore[union-attr]
         return info
