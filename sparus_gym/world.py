@@ -27,7 +27,7 @@ _MARGIN = 0.01
 class World:
     """Hull poses of ``n`` envs, each with a pymunk ``Space`` of its map's collidable obstacles.
 
-    Each reset builds a fresh space: Chipmunk caches contact impulses between steps, and only a
+    Each episode gets a fresh space: Chipmunk caches contact impulses between steps, and only a
     fresh space replays identically. Obstacles lower than the hull's keel are left out — the vehicle
     passes over them (the sonar still sees them).
 
@@ -47,6 +47,7 @@ class World:
         self.collided = np.zeros(n, dtype=np.bool_)
         self.spaces: list[pymunk.Space | None] = [None] * n
         self._bodies: list[pymunk.Body | None] = [None] * n
+        self._obstacles: list[ObstacleSet | None] = [None] * n
         #: Physics steps taken in pymunk and in the free-space integration, for profiling.
         self.steps = np.zeros(2, dtype=np.int64)
         # World velocity over ground and heading at the start of the last step, and who needs pymunk.
@@ -54,22 +55,30 @@ class World:
         self.near = np.zeros(n, dtype=np.bool_)  # hulls whose last move needs a pymunk step
 
     def reset(self, row: int, obstacles: ObstacleSet, pose: tuple[float, float, float]) -> None:
-        """A fresh space for env ``row`` with the collidable ``obstacles`` and the hull at ``pose``."""
+        """Env ``row`` starts over among the collidable ``obstacles`` with the hull at ``pose``; its
+        fresh space is built when the hull first comes near an obstacle (many episodes never do)."""
+        self.spaces[row], self._bodies[row] = None, None
+        self._obstacles[row] = obstacles
+        self.x[row], self.y[row], self.yaw[row] = pose
+        self.free[row] = 0.0
+        self.collided[row] = False
+
+    def _build(self, row: int) -> tuple[pymunk.Space, pymunk.Body]:
+        """A fresh space of env ``row``'s collidable obstacles and its hull."""
+        obstacles = self._obstacles[row]
         space = pymunk.Space()
         static = space.static_body
-        for m in np.flatnonzero(obstacles.collidable):
+        for m in np.flatnonzero(obstacles.collidable):  # type: ignore[union-attr]
             shape: pymunk.Shape
-            if obstacles.kind[m] == 0:
-                x, y, r = obstacles.bound[m]
+            if obstacles.kind[m] == 0:  # type: ignore[union-attr]
+                x, y, r = obstacles.bound[m]  # type: ignore[union-attr]
                 shape = pymunk.Circle(static, float(r), (float(x), float(y)))
             else:
-                shape = pymunk.Poly(static, obstacles.vertex[m, : obstacles.n_vert[m]].tolist())
+                shape = pymunk.Poly(static, obstacles.vertex[m, : obstacles.n_vert[m]].tolist())  # type: ignore
             shape.collision_type = _OBSTACLE
             space.add(shape)
         moment = pymunk.moment_for_segment(self.mass, (-self.half, 0), (self.half, 0), self.radius)
         body = pymunk.Body(self.mass, moment)
-        body.position = pose[0], pose[1]
-        body.angle = pose[2]
         hull = pymunk.Segment(body, (-self.half, 0), (self.half, 0), self.radius)
         hull.collision_type = _VEHICLE
         space.add(body, hull)
@@ -79,9 +88,7 @@ class World:
 
         space.on_collision(_VEHICLE, _OBSTACLE, begin=touch)
         self.spaces[row], self._bodies[row] = space, body
-        self.x[row], self.y[row], self.yaw[row] = pose
-        self.free[row] = 0.0
-        self.collided[row] = False
+        return space, body
 
     def pose(self, row: int) -> tuple[float, float, float]:
         """True pose ``(x, y, yaw)`` of env ``row``."""
@@ -92,12 +99,12 @@ class World:
         (:attr:`vx`, :attr:`vy`) and yaw rate ``r``."""
         vx, vy = self.vx, self.vy
         for i in np.flatnonzero(self.near).tolist():
-            body = self._bodies[i]
+            space, body = (self.spaces[i], self._bodies[i]) if self.spaces[i] is not None else self._build(i)
             body.position = self.x[i], self.y[i]  # type: ignore[union-attr]
             body.angle = self.yaw[i]  # type: ignore[union-attr]
             body.velocity = vx[i], vy[i]  # type: ignore[union-attr]
             body.angular_velocity = r[i]  # type: ignore[union-attr]
-            self.spaces[i].step(dt)  # type: ignore[union-attr]
+            space.step(dt)  # type: ignore[union-attr]
             (self.x[i], self.y[i]), self.yaw[i] = body.position, body.angle  # type: ignore[union-attr]
 
     def clearance(self, obstacles: ObstacleBatch, cap: float, row: int = -1) -> np.ndarray:
