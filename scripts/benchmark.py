@@ -91,10 +91,9 @@ def floor(seconds: float, num_envs: int = 64, seed: int = 0) -> tuple[float, flo
         uniforms = rng.random((num_envs, 2 + 2 * c.substeps))  # the current's and the DVL's innovations
         collided, outside = sim._simulate(actions, live, uniforms)
         env, t, head, _ = sim.head.take(sim.time)
-        poses, origins = np.empty((len(env), 6)), np.empty((len(env), 2))
-        _ping_poses(t, env, sim._step_start, sim.ticks, c.physics_period, sim._poses, sim.head_angles[head],
-                    sim.mount, poses, origins)
-        angles = (poses[:, 2] + sim.head_angles[head])[:, None] + sim.sonar.offsets
+        _, origins, _, bearing = _ping_poses(t, env, head, sim.head_angles, sim._step_start, sim.ticks,
+                                             c.physics_period, sim._poses, sim.mount)
+        angles = bearing[:, None] + sim.sonar.offsets
         sim.obstacles.cast(np.repeat(env, k), np.repeat(origins[:, 0], k), np.repeat(origins[:, 1], k),
                            angles.ravel(), c.sonar.range)
         sim.clearance = sim.world.clearance(sim.obstacles, CLEARANCE_CAP)

@@ -157,7 +157,9 @@ class Simulation:
         self._status = np.zeros(n, dtype=np.int64)  # index into _STATUS
         self._everyone = np.ones(n, dtype=np.bool_)  # the live mask of a step of all envs (never written)
         # Uniforms each env draws per step: current and DVL innovations, then per ping speckle and noise.
-        self._draws = 2 + 2 * c.substeps + self.max_beams * 2 * c.sonar.bins
+        self._uniforms = np.empty((n, 2 + 2 * c.substeps + self.max_beams * 2 * c.sonar.bins))
+        #: The pings' part of each env's draws: a block (speckle, noise) of uniforms per ping.
+        self._blocks = self._uniforms[:, 2 + 2 * c.substeps :].reshape(n, self.max_beams, 2, c.sonar.bins)
         self._step_start = np.zeros(n, dtype=np.int64)  # ticks at the start of the last step
         r = c.reward  # the weights _outcome reads, in its order
         self._weights = np.array([r.progress, r.success, r.collision, r.time * c.control_period,
@@ -250,7 +252,7 @@ class Simulation:
         live = self._everyone if live is None else live
         uniforms = self._draw(live)
         collided, outside = self._simulate(actions, live, uniforms)
-        self._scan(live, uniforms)
+        self._scan(live)
         self.clearance = self.world.clearance(self.obstacles, CLEARANCE_CAP)
         terms = np.empty((self.n, len(REWARD_TERMS) + 1))  # the terms, then their sum
         outcome = np.empty((self.n, 5), dtype=np.bool_)
@@ -264,7 +266,7 @@ class Simulation:
         """Every random number of a step, per live env in one call of its own generator (as a lone env
         draws them): the current's and the DVL's innovations, then the speckle and the noise of the
         pings that fit in a step, unused ones left over."""
-        uniforms = np.empty((self.n, self._draws))
+        uniforms = self._uniforms
         for i, on in enumerate(live.tolist()):
             if on:
                 self.rngs[i].random(out=uniforms[i])  # type: ignore[union-attr]
@@ -295,7 +297,7 @@ class Simulation:
                 self.trails[i].append((x, y))
         return world.collided, outside
 
-    def _scan(self, live: np.ndarray, uniforms: np.ndarray) -> None:
+    def _scan(self, live: np.ndarray) -> None:
         """Fire the pings due in the last control period, detect, and remember."""
         c = self.config
         env, ping_t, head, slot = self.head.take(np.where(live, self.time, -1.0))
@@ -304,15 +306,11 @@ class Simulation:
             self.last_pings = None
             self.last_detections = (np.zeros(0, dtype=np.int64), np.zeros((0, 2)))
             return
-        angle = self.head_angles[head]
-        poses = np.empty((len(env), 6))
-        origins = np.empty((len(env), 2))
-        _ping_poses(ping_t, env, self._step_start, self.ticks, c.physics_period, self._poses, angle, self.mount,
-                    poses, origins)
+        poses, origins, angle, bearing = _ping_poses(ping_t, env, head, self.head_angles, self._step_start,
+                                                     self.ticks, c.physics_period, self._poses, self.mount)
         pose_true, pose_est = poses[:, :3], poses[:, 3:]
         # Ping k of an env this step takes the k-th block of its draws.
-        blocks = uniforms[:, 2 + 2 * c.substeps :].reshape(self.n, self.max_beams, 2, c.sonar.bins)
-        intensity = self.sonar.ping(self.obstacles, env, origins, pose_true[:, 2] + angle, blocks, slot)
+        intensity = self.sonar.ping(self.obstacles, env, origins, bearing, self._blocks, slot)
         self.image[env, head] = intensity
         beam, bins = self.detector.detect(intensity)
         self.last_pings = Pings(env, ping_t, head, angle, pose_true, pose_est, intensity, beam, bins)
@@ -424,12 +422,15 @@ def _keep_pose(poses, i, tick, x, y, yaw, x_est, y_est, yaw_est):  # pragma: no 
 
 
 @njit(cache=True)
-def _ping_poses(t, env, start_tick, end_tick, dt, poses, angle, mount, out, origins):  # pragma: no cover - compiled
+def _ping_poses(t, env, head, head_angles, start_tick, end_tick, dt, poses, mount):  # pragma: no cover - compiled
     """Each ping's true and estimated pose, linearly interpolated between the poses its env kept at
-    the ticks of the step, and where its sonar head was (``mount`` ahead of the true pose).
+    the ticks of the step; where its sonar head was (``mount`` ahead of the true pose); its head angle
+    relative to the bow and its world bearing.
 
     Headings are continuous (never wrapped) along an episode, so they interpolate like positions.
     """
+    out, origins = np.empty((t.shape[0], 6)), np.empty((t.shape[0], 2))
+    angle, bearing = np.empty(t.shape[0]), np.empty(t.shape[0])
     for j in range(t.shape[0]):
         e = env[j]
         s = (t[j] - start_tick[e] * dt) * (1.0 / dt)
@@ -440,6 +441,9 @@ def _ping_poses(t, env, start_tick, end_tick, dt, poses, angle, mount, out, orig
             out[j, k] = poses[e, i, k] + w * (poses[e, min(i + 1, last), k] - poses[e, i, k])
         origins[j, 0] = out[j, 0] + mount * math.cos(out[j, 2])
         origins[j, 1] = out[j, 1] + mount * math.sin(out[j, 2])
+        angle[j] = head_angles[head[j]]
+        bearing[j] = out[j, 2] + angle[j]
+    return out, origins, angle, bearing
 
 
 @njit(cache=True)
