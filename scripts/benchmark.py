@@ -8,7 +8,7 @@ Everything runs in this one process, one measurement after the other, so the fig
   episode), uniform random actions, resets included.
 * vector env: ``gym.make_vec("SparusMSIS-v0", num_envs=N)`` (the native vector env), same actions.
 * ``BipedalWalker-v3``: the nearest standard peer, a Box2D world with a 10-ray lidar (``box2d``:
-  ``pip install "sparus-gym[bench]"``).
+  ``pip install "sparus-gym[bench]"``), run before and after the single env; ratios are to the mean.
 * floor: what every step must do however it is written, batched as the vector env at N = 64 runs
   it: the physics substeps (controller, vehicle, hull motion with pymunk near obstacles, dead
   reckoning), the ray casts of the pings that fall in the step, and the clearance query. No
@@ -140,9 +140,14 @@ def main() -> None:
     parser.add_argument("--train-steps", type=int, default=60_000, help="env steps of each training run (0: skip)")
     args = parser.parse_args()
     rows: list[tuple[str, float]] = []
-    biped, biped_eps = single("BipedalWalker-v3", args.seconds)
+    # The machine's speed drifts over minutes: BipedalWalker runs before and after the single env, and
+    # the ratios are to the mean of the two.
+    biped_before, biped_eps = single("BipedalWalker-v3", args.seconds)
     sparus, sparus_eps = single("SparusMSIS-v0", args.seconds)
-    rows.append((f"BipedalWalker-v3 (random actions, {biped_eps} resets)", biped))
+    biped_after, _ = single("BipedalWalker-v3", args.seconds)
+    biped = (biped_before + biped_after) / 2
+    rows.append((f"BipedalWalker-v3 (random actions, {biped_eps} resets; {biped_before:.0f} before, "
+                 f"{biped_after:.0f} after)", biped))
     rows.append((f"SparusMSIS-v0 single env (default config, random actions, {sparus_eps} resets)", sparus))
     for n in (1, 16, 64, 256):
         rows.append((f"SparusMSIS-v0 vector env, N = {n}", vector(n, args.seconds)))
