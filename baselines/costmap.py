@@ -1,6 +1,6 @@
 """A move_base-style costmap built from the sonar: mark detections, clear along beams, inflate.
 
-The grid lives in the navigation frame and covers the start–goal box plus a margin. Each step, as
+The grid lives in the navigation frame and covers the operating area. Each step, as
 costmap_2d's obstacle layer does, the beams of the last step first clear the cells they passed
 through (up to their first detection, or the full range when they saw nothing) and then mark the
 cell of their detection as lethal. Inflation follows costmap_2d's ``computeCost``: lethal at the
@@ -73,6 +73,17 @@ class SonarCostmap:
             self.state[r[inside], c[inside]] = LETHAL
         if not np.array_equal(before, self.state == LETHAL):
             self.version += 1
+
+    def disc(self, xy: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
+        """Rows and columns of the cells whose centres lie within ``radius`` of ``xy``."""
+        lo = np.floor((np.asarray(xy) - radius - self.origin) / self.resolution).astype(int)
+        hi = np.ceil((np.asarray(xy) + radius - self.origin) / self.resolution).astype(int)
+        c0, r0 = np.maximum(lo, 0)
+        c1, r1 = np.minimum(hi, (self.shape[1], self.shape[0]))
+        rr, cc = np.mgrid[r0:r1, c0:c1]
+        centres = self.centre(rr.ravel(), cc.ravel())
+        inside = np.hypot(*(centres - np.asarray(xy)).T) <= radius
+        return rr.ravel()[inside], cc.ravel()[inside]
 
     def clear_footprint(self, xy: tuple[float, float], radius: float) -> None:
         """Mark the cells within ``radius`` of the vehicle free (it is there, so nothing else is)."""

@@ -3,12 +3,32 @@
 Data flow per decision: the ``dict`` observation's beams update the costmap (clear along each beam,
 mark its detection); the global planner (Dijkstra, navfn costs) replans when the map changed under
 the plan or every ``replan_period``; the Dynamic Window Approach samples (surge, yaw-rate) pairs
-reachable within one control period under the vehicle's acceleration limits, rolls each out at
-constant velocity for ``sim_time``, rejects rollouts whose hull comes within the inscribed radius
-of a lethal cell, and scores the rest with move_base's critics (path distance, goal distance,
-obstacle cost, in metres) plus oscillation suppression. With no admissible command it stops, then
-runs move_base's recoveries (conservative costmap reset, rotate in place, aggressive reset, rotate)
-and gives up honestly when they are exhausted.
+reachable within one control period under the vehicle's acceleration limits, rolls each out for
+``sim_time``, rejects rollouts whose hull comes within the inscribed radius of a lethal cell or of the
+operating area's edge, and scores the rest with move_base's critics (path distance, goal distance,
+obstacle cost, in metres) plus oscillation suppression. With no admissible command, or no progress for
+``oscillation_timeout``, it runs its recoveries and gives up honestly when they are exhausted.
+
+Where it departs from move_base, and why (each a failure seen on this benchmark's maps):
+
+- The costmap is the whole operating area (``area`` in the observation: the mission's bounds, known
+  before the start; the obstacles are not), like move_base's static map layer, instead of a window
+  around start and goal: a gap outside that window did not exist for the planner.
+- Rollouts add the drift of the current. The vehicle's controller holds the DVL's surge over ground
+  at the set-point, but nothing holds its sway: across its heading the vehicle drifts with the current.
+  The current (a world-frame vector) is estimated by exponentially forgotten least squares from the
+  DVL's sway over ground at the headings the vehicle has held, and each rollout step moves at the
+  sampled surge along its heading plus the current's component across it, plus the sideslip through
+  the water the DVL measures now (after a turn the hull keeps sliding), decaying with the sway time
+  constant. move_base assumes the robot goes where it points.
+- The critics' distances to the plan and to the local goal are measured over the free cells of a
+  local window (base_local_planner's MapGrid), not in straight lines: a straight-line goal distance
+  pulled the vehicle towards a local goal on the far side of a wall, into the bay it had to leave.
+- Recoveries for dead ends: the vehicle first backs out along its stern (it came in that way) until
+  it can pivot, and the place where it got stuck is marked as a dead end, which the global planner then
+  crosses only at the highest non-lethal cost, so the next plan leaves the bay instead of pushing into
+  it; then move_base's own recoveries follow (conservative reset, rotate, aggressive reset, rotate).
+  As move_base's RotateRecovery, a rotation stops where it would touch something.
 """
 
 from __future__ import annotations
@@ -18,6 +38,10 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from scipy import ndimage
+from scipy.sparse.csgraph import dijkstra
+
+from sparus_gym.maps.paths import grid_graph
 
 from .base import ScriptedPolicy, parameters
 from .costmap import LETHAL, UNKNOWN, SonarCostmap
@@ -31,7 +55,6 @@ class DWAParams:
     """Parameters of the stack; move_base names where they exist. Values: ``configs/baselines/dwa.yaml``."""
 
     resolution: float  # costmap cell [m]
-    margin: float  # costmap extends this far beyond the start–goal box [m]
     hull_half_length: float  # half the distance between the hull's end-cap centres [m]
     inscribed_radius: float  # hull radius 0.115 + padding 0.185 (covers the cell rounding) [m]
     inflation_radius: float  # [m]
@@ -55,11 +78,19 @@ class DWAParams:
     occdist_scale: float
     forward_point_distance: float  # the "nose" point ahead of the centre [m]
     local_goal_distance: float  # the local goal is this far along the plan [m]
+    local_costmap_size: float  # width of the square window around the vehicle the critics' grid covers [m]
     replan_period: float  # [s]
     oscillation_reset_dist: float  # [m]
     controller_patience: float  # stuck this long before a recovery [s]
+    oscillation_timeout: float  # no progress of oscillation_distance for this long starts a recovery [s]
+    oscillation_distance: float  # [m]
     conservative_reset_dist: float  # [m]
     aggressive_reset_dist: float  # [m]
+    backout_distance: float  # a back-out reverses along the stern until the hull can pivot, this far at most [m]
+    backout_speed: float  # [m/s] (the env's full-astern set-point)
+    dead_end_radius: float  # cells this close to where a recovery began cost the most to plan through [m]
+    drift_time_constant: float  # the current's estimate forgets readings this old [s]
+    sway_time_constant: float  # sideslip through the water decays this fast in the rollouts [s]
     sonar_range: float  # [m]
 
     def __post_init__(self) -> None:
@@ -69,7 +100,9 @@ class DWAParams:
             raise ValueError(f"dwa.unknown must be 'free' or 'forbidden', got {self.unknown!r}")
 
 
-_RECOVERIES = ("conservative_reset", "rotate", "aggressive_reset", "rotate")
+_RECOVERIES = ("back_out", "conservative_reset", "rotate", "aggressive_reset", "rotate")
+#: Planning cost of a dead end's cells: the highest a cell can have and stay passable (costmap_2d's 252).
+_DEAD_END_COST = 252.0
 
 
 class DWAPolicy(ScriptedPolicy):
@@ -102,6 +135,16 @@ class DWAPolicy(ScriptedPolicy):
         self._rotating = 0.0
         self._osc_flag = 0  # sign of yaw rate currently forbidden (0: none)
         self._osc_pose = np.zeros(2)
+        self._progress_pose = np.full(2, np.nan)  # where the vehicle was when it last made progress
+        self._progress_time = 0.0
+        self._backing = 0.0  # metres still to back out
+        self._backout_from = np.zeros(2)
+        self.dead_ends: list[np.ndarray] = []  # where recoveries began, in the navigation frame
+        # Least squares of the current c from sway readings v = c · n(yaw): A = Σ n nᵀ, b = Σ v n, forgotten.
+        self._drift_a = np.zeros((2, 2))
+        self._drift_b = np.zeros(2)
+        self.current = np.zeros(2)  # estimated world-frame current [m/s]
+        self._slip = 0.0  # sway through the water now [m/s]
         self.gave_up = False
 
     def plan_history(self) -> list[tuple[float, np.ndarray]]:
@@ -117,40 +160,69 @@ class DWAPolicy(ScriptedPolicy):
     # -- decision -----------------------------------------------------------------------------------
     def act(self, obs: dict[str, np.ndarray], index: int) -> np.ndarray:
         p = self.params
-        x, y, yaw = (float(v) for v in obs["pose"])
+        x, y, yaw = self._pose(obs)
         goal = obs["goal"][:2].astype(float)
         if p.window_from == "command":  # the last request, which COLA2's controller is tracking
             u, r = float(obs["nav"][8]) * p.max_vel_x, float(obs["nav"][9]) * p.max_vel_theta
         else:  # DVL and gyro, as move_base's odometry
             u, r = float(obs["nav"][3]) * p.max_vel_x, float(obs["nav"][5]) * p.max_vel_theta
         if self.costmap is None:
-            self._start(np.array([x, y]), goal)
+            self._start(obs["area"].astype(float), x, y)
         costmap = self.costmap
         assert costmap is not None
         if self.oracle is None:
             costmap.update(obs["beams"], p.sonar_range)
             costmap.clear_footprint((x, y), p.hull_half_length)
+        sway = float(obs["nav"][4]) * p.max_vel_x
+        self._estimate_current(yaw, sway, r)
+        # What the current does not explain is the hull's own sideslip through the water (after a turn).
+        self._slip = sway - (-math.sin(yaw) * self.current[0] + math.cos(yaw) * self.current[1])
         self._time += p.control_period
         if self._needs_plan(x, y):
             self._replan(x, y, goal)
-        command = self._recover(x, y, yaw, goal) if self._rotating > 0 else None
+        command = self._recover(x, y, yaw, goal) if self._rotating > 0 or self._backing > 0 else None
+        if command is None and self._no_progress(x, y):
+            command = self._start_recovery(x, y, yaw, goal)
         if command is None:
             command = self._dwa(x, y, yaw, u, r, goal)
+            if command is not None:
+                self._stuck = 0.0
         if command is None:
             command = self._stuck_command(x, y, yaw, goal)
-        else:
-            self._stuck = 0.0
         v, w = command
         self._update_oscillation(x, y, v, w)
         return np.array([v / p.max_vel_x if v >= 0 else -1.0, w / p.max_vel_theta])
 
-    def _start(self, xy: np.ndarray, goal: np.ndarray) -> None:
+    def _pose(self, obs: dict[str, np.ndarray]) -> tuple[float, float, float]:
+        """The pose the stack navigates by: the navigation estimate, in whose frame the costmap is built."""
+        x, y, yaw = (float(v) for v in obs["pose"])
+        return x, y, yaw
+
+    def _start(self, area: np.ndarray, x: float, y: float) -> None:
         p = self.params
-        lower = np.minimum(xy, goal) - p.margin
-        upper = np.maximum(xy, goal) + p.margin
-        self.costmap = SonarCostmap((lower[0], lower[1]), (upper[0], upper[1]), p.resolution)
+        self.area = area
+        self.costmap = SonarCostmap((0.0, 0.0), (float(area[0]), float(area[1])), p.resolution)
+        self._progress_pose = np.array([x, y])
         if self.oracle is not None:
             self.oracle(self.costmap)
+
+    def _estimate_current(self, yaw: float, sway: float, yaw_rate: float) -> None:
+        """Update the current's estimate with the DVL's sway over ground at heading ``yaw``.
+
+        Across its heading nothing holds the vehicle, so its sway over ground is the current's
+        component across the heading, up to the sideslip of turning: readings while turning are left
+        out. One heading observes one component; the headings held over time give the vector.
+        """
+        p = self.params
+        forget = math.exp(-p.control_period / p.drift_time_constant)
+        self._drift_a *= forget
+        self._drift_b *= forget
+        if abs(yaw_rate) < p.min_vel_theta:
+            n = np.array([-math.sin(yaw), math.cos(yaw)])
+            self._drift_a += np.outer(n, n)
+            self._drift_b += sway * n
+        # A small ridge keeps the unobserved component at zero instead of undetermined.
+        self.current = np.linalg.solve(self._drift_a + 1e-3 * np.eye(2), self._drift_b)
 
     def _needs_plan(self, x: float, y: float) -> bool:
         if len(self.plan) == 0 or self._time - self._plan_time >= self.params.replan_period:
@@ -175,6 +247,9 @@ class DWAPolicy(ScriptedPolicy):
         assert costmap is not None
         cost = costmap.inflated_cost(p.inscribed_radius, p.inflation_radius, p.cost_scaling_factor)
         passable = cost < 253
+        for place in self.dead_ends:
+            rows, cols = costmap.disc(place, p.dead_end_radius)
+            cost[rows, cols] = np.maximum(cost[rows, cols], _DEAD_END_COST)
         if p.unknown == "forbidden":
             passable &= costmap.state != UNKNOWN
         rows, cols, inside = costmap.cell(np.array([[x, y], goal]))
@@ -205,15 +280,7 @@ class DWAPolicy(ScriptedPolicy):
         vv, ww = vv[keep], ww[keep]
         if len(vv) == 0:
             return None
-        # Constant-velocity unicycle rollouts, all samples at once: (samples, steps).
-        t = (np.arange(1, self._n_steps + 1) * p.sim_step)[None, :]
-        heading = yaw + ww[:, None] * t
-        straight = np.abs(ww) < 1e-6
-        safe_w = np.where(straight, 1.0, ww)[:, None]
-        px = np.where(straight[:, None], x + vv[:, None] * t * np.cos(yaw),
-                      x + vv[:, None] / safe_w * (np.sin(heading) - np.sin(yaw)))
-        py = np.where(straight[:, None], y + vv[:, None] * t * np.sin(yaw),
-                      y - vv[:, None] / safe_w * (np.cos(heading) - np.cos(yaw)))
+        px, py, heading = self.rollout(x, y, yaw, vv, ww)
         clearance = self._clearance(px, py, heading, x, y)
         admissible = clearance.min(axis=1) > p.inscribed_radius
         if not admissible.any():
@@ -224,28 +291,102 @@ class DWAPolicy(ScriptedPolicy):
         end = np.stack([px[:, -1], py[:, -1]], axis=1)
         nose = end + p.forward_point_distance * np.stack([np.cos(heading[:, -1]), np.sin(heading[:, -1])], axis=1)
         local_goal, path = self._local_goal(x, y, goal)
-        pd = _nearest(end, path) + _nearest(nose, path)
-        gd = np.hypot(*(end - local_goal).T) + np.hypot(*(nose - local_goal).T)
+        to_path, to_goal = self._distance_fields(x, y, local_goal, path)
+        pd, gd = to_path(end), to_goal(end)
+        admissible &= np.isfinite(pd) & np.isfinite(gd)  # the end cannot reach the plan: inside an obstacle
+        if not admissible.any():
+            return None
+        # The nose may poke into an inflated cell the hull itself clears: count it at the end's distance.
+        pd = pd + np.where(np.isfinite(nose_pd := to_path(nose)), nose_pd, pd + p.forward_point_distance)
+        gd = gd + np.where(np.isfinite(nose_gd := to_goal(nose)), nose_gd, gd + p.forward_point_distance)
         score = p.path_distance_bias * pd + p.goal_distance_bias * gd + p.occdist_scale * occ
         score[~admissible] = np.inf
         best = int(np.argmin(score))
-        self._recovery = 0
         return float(vv[best]), float(ww[best])
 
-    def _clearance(self, px: np.ndarray, py: np.ndarray, heading: np.ndarray, x: float, y: float) -> np.ndarray:
-        """Distance from the hull axis (a segment) at each rollout pose to the nearest lethal cell."""
+    def rollout(self, x: float, y: float, yaw: float, v: np.ndarray, w: np.ndarray, horizon: float | None = None
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Poses (x, y, heading), each ``(samples, steps)``, of holding surge ``v`` and yaw rate ``w``
+        for ``horizon`` (default ``sim_time``) seconds from ``(x, y, yaw)``: the surge along the heading;
+        across it the estimated current's component plus the measured sideslip, decaying with the
+        hull's sway time constant. Integrated at the middle of each ``sim_step``."""
         p = self.params
+        t = np.arange(1, round((horizon or p.sim_time) / p.sim_step) + 1) * p.sim_step
+        heading = yaw + w[:, None] * t[None, :]
+        mid = heading - 0.5 * p.sim_step * w[:, None]
+        c, s = np.cos(mid), np.sin(mid)
+        slip = self._slip * np.exp(-(t - 0.5 * p.sim_step) / p.sway_time_constant)
+        across = -s * self.current[0] + c * self.current[1] + slip  # velocity over ground to port
+        px = x + np.cumsum((v[:, None] * c - across * s) * p.sim_step, axis=1)
+        py = y + np.cumsum((v[:, None] * s + across * c) * p.sim_step, axis=1)
+        return px, py, heading
+
+    def _clearance(self, px: np.ndarray, py: np.ndarray, heading: np.ndarray, x: float, y: float) -> np.ndarray:
+        """Distance from the hull axis (a segment) at each rollout pose to the nearest lethal cell or
+        to the operating area's edge (leaving the area ends the mission like a collision)."""
+        p = self.params
+        hx, hy = p.hull_half_length * np.cos(heading), p.hull_half_length * np.sin(heading)
+        # The distance to a straight edge is linear along the axis: one of its ends is nearest.
+        ends_x, ends_y = np.stack([px + hx, px - hx]), np.stack([py + hy, py - hy])
+        edge = np.minimum(np.minimum(ends_x, self.area[0] - ends_x), np.minimum(ends_y, self.area[1] - ends_y))
+        edge = edge.min(axis=0)
         lethal = self.costmap.lethal_points()  # type: ignore[union-attr]
-        reach = p.max_vel_x * p.sim_time + p.hull_half_length + p.inflation_radius
+        reach = max(p.max_vel_x, p.backout_speed) * p.sim_time + np.hypot(*self.current) * p.sim_time \
+            + p.hull_half_length + p.inflation_radius
         if len(lethal):
             lethal = lethal[np.hypot(lethal[:, 0] - x, lethal[:, 1] - y) <= reach]
         if len(lethal) == 0:
-            return np.full(px.shape, np.inf)
+            return edge
         cx, cy = np.cos(heading)[..., None], np.sin(heading)[..., None]
         dx, dy = lethal[:, 0] - px[..., None], lethal[:, 1] - py[..., None]  # (samples, steps, points)
         along = np.clip(dx * cx + dy * cy, -p.hull_half_length, p.hull_half_length)
         gap = np.hypot(dx - along * cx, dy - along * cy)
-        return gap.min(axis=2)
+        return np.minimum(gap.min(axis=2), edge)
+
+    def _distance_fields(self, x: float, y: float, local_goal: np.ndarray, path: np.ndarray) -> tuple[Any, Any]:
+        """base_local_planner's MapGrid: distances from the plan and from the local goal over the cells
+        of the local window (``local_costmap_size`` square around the vehicle) that the hull can occupy,
+        so the critics measure the way round a wall rather than through it. Returns two lookups from
+        points (n, 2) to metres (inf outside the window or off the free cells)."""
+        p = self.params
+        costmap = self.costmap
+        assert costmap is not None
+        ny, nx = costmap.shape
+        half = math.ceil(p.local_costmap_size / 2 / p.resolution)
+        (row,), (col,), _ = costmap.cell(np.array([[x, y]]))
+        r0, c0 = max(0, int(row) - half), max(0, int(col) - half)
+        r1, c1 = min(ny, r0 + 2 * half), min(nx, c0 + 2 * half)
+        # The hull clears a cell whose centre is beyond the inscribed radius of every lethal cell; lethal
+        # cells just outside the window count too.
+        pad = math.ceil(p.inscribed_radius / p.resolution) + 1
+        q0, q1, k0, k1 = max(0, r0 - pad), min(ny, r1 + pad), max(0, c0 - pad), min(nx, c1 + pad)
+        lethal = costmap.state[q0:q1, k0:k1] == LETHAL
+        clear = ndimage.distance_transform_edt(~lethal) * p.resolution > p.inscribed_radius if lethal.any() \
+            else np.ones(lethal.shape, dtype=bool)
+        free = clear[r0 - q0 : r1 - q0, c0 - k0 : c1 - k0]
+        if r0 <= row < r1 and c0 <= col < c1:
+            free[row - r0, col - c0] = True  # the vehicle is where it is
+        graph = grid_graph(free, p.resolution)
+
+        def nodes(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            r, c, ok = costmap.cell(points)
+            ok &= (r >= r0) & (r < r1) & (c >= c0) & (c < c1)
+            index = np.where(ok, (r - r0) * (c1 - c0) + (c - c0), 0)
+            return index, ok & free.ravel()[index]
+
+        def field(sources: np.ndarray) -> Any:
+            index, ok = nodes(sources)
+            if not ok.any():  # the plan leaves the window at once: fall back to straight-line distances
+                return lambda points: _nearest(points, sources)
+            dist = dijkstra(graph, directed=False, indices=np.unique(index[ok]), min_only=True)
+
+            def lookup(points: np.ndarray) -> np.ndarray:
+                index, ok = nodes(points)
+                return np.where(ok, dist[index], np.inf)
+
+            return lookup
+
+        return field(path), field(local_goal[None, :])
 
     def _local_goal(self, x: float, y: float, goal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The plan point ``local_goal_distance`` ahead of the vehicle's nearest plan point, and the
@@ -258,12 +399,27 @@ class DWAPolicy(ScriptedPolicy):
         ahead = int(np.searchsorted(run, self.params.local_goal_distance))
         return rest[min(ahead, len(rest) - 1)], rest[: ahead + 1]
 
-    # -- when no command is admissible ------------------------------------------------------------
+    # -- when no command is admissible, or no progress is made ---------------------------------------
+    def _no_progress(self, x: float, y: float) -> bool:
+        """move_base's oscillation watchdog: true once the vehicle has not moved ``oscillation_distance``
+        in ``oscillation_timeout`` seconds."""
+        p = self.params
+        if math.hypot(x - self._progress_pose[0], y - self._progress_pose[1]) > p.oscillation_distance:
+            self._progress_pose, self._progress_time = np.array([x, y]), self._time
+            self._recovery = 0  # as move_base: progress restarts the recovery sequence
+            return False
+        return self._time - self._progress_time >= p.oscillation_timeout
+
     def _stuck_command(self, x: float, y: float, yaw: float, goal: np.ndarray) -> tuple[float, float]:
         p = self.params
         self._stuck += p.control_period
         if self._stuck < p.controller_patience:
             return 0.0, 0.0  # stop and let the next replan try again
+        return self._start_recovery(x, y, yaw, goal)
+
+    def _start_recovery(self, x: float, y: float, yaw: float, goal: np.ndarray) -> tuple[float, float]:
+        """The next recovery behaviour; giving up when they are exhausted."""
+        p = self.params
         self._stuck = 0.0
         if self._recovery >= len(_RECOVERIES):
             self.gave_up = True
@@ -272,24 +428,52 @@ class DWAPolicy(ScriptedPolicy):
         self._recovery += 1
         costmap = self.costmap
         assert costmap is not None
-        if behaviour == "conservative_reset":
-            costmap.reset_outside((x, y), p.conservative_reset_dist)
-        elif behaviour == "aggressive_reset":
-            costmap.reset_outside((x, y), p.aggressive_reset_dist)
+        if behaviour == "back_out":
+            self.dead_ends.append(np.array([x, y]))
+            self._backing, self._backout_from = p.backout_distance, np.array([x, y])
+        elif behaviour.endswith("_reset"):
+            if self.oracle is None:  # a true map has nothing stale to forget
+                half = p.conservative_reset_dist if behaviour == "conservative_reset" else p.aggressive_reset_dist
+                costmap.reset_outside((x, y), half)
         else:  # rotate in place, a full turn (the Sparus II can pivot, slowly)
             self._rotating = 2 * math.pi
         self.plan = np.zeros((0, 2))
         return self._recover(x, y, yaw, goal) or (0.0, 0.0)
 
     def _recover(self, x: float, y: float, yaw: float, goal: np.ndarray) -> tuple[float, float] | None:
-        """While rotating in place: keep turning towards the goal side until a full turn is done."""
+        """The running recovery's command: backing out straight while the stern is clear, or turning
+        in place towards the goal side until a full turn is done; None when it has ended."""
         p = self.params
+        if self._backing > 0:
+            backed = math.hypot(x - self._backout_from[0], y - self._backout_from[1])
+            if (backed < self._backing and not self._can_turn(x, y, yaw)
+                    and self._clear(x, y, yaw, -p.backout_speed, 0.0, 4 * p.control_period)):
+                return -p.backout_speed, 0.0
+            self._backing = 0.0
+            return self._recovered(x, y)
         self._rotating -= p.max_vel_theta * p.control_period
-        if self._rotating <= 0:
-            self._rotating = 0.0
-            return None
         side = math.remainder(math.atan2(goal[1] - y, goal[0] - x) - yaw, math.tau)
-        return 0.0, math.copysign(p.max_vel_theta, side if side != 0 else 1.0)
+        w = math.copysign(p.max_vel_theta, side if side != 0 else 1.0)
+        # As RotateRecovery, stop turning where the turn would touch something.
+        if self._rotating <= 0 or not self._clear(x, y, yaw, 0.0, w):
+            self._rotating = 0.0
+            return self._recovered(x, y)
+        return 0.0, w
+
+    def _clear(self, x: float, y: float, yaw: float, v: float, w: float, horizon: float | None = None) -> bool:
+        """Whether holding (v, w) for ``horizon`` (default ``sim_time``) keeps the hull beyond the
+        inscribed radius."""
+        px, py, heading = self.rollout(x, y, yaw, np.array([v]), np.array([w]), horizon)
+        return bool(self._clearance(px, py, heading, x, y).min() > self.params.inscribed_radius)
+
+    def _can_turn(self, x: float, y: float, yaw: float) -> bool:
+        """Whether the hull can pivot here, one way or the other (a back-out goes on until it can)."""
+        w = self.params.max_vel_theta
+        return self._clear(x, y, yaw, 0.0, w) or self._clear(x, y, yaw, 0.0, -w)
+
+    def _recovered(self, x: float, y: float) -> None:
+        """A recovery has ended: progress is counted from here (its own motion is not progress)."""
+        self._progress_pose, self._progress_time = np.array([x, y]), self._time
 
     def _update_oscillation(self, x: float, y: float, v: float, w: float) -> None:
         """Forbid flipping the turn direction while nearly stopped, until the vehicle has moved."""
@@ -308,15 +492,30 @@ def _nearest(points: np.ndarray, path: np.ndarray) -> np.ndarray:
 
 
 class DWAOraclePolicy(DWAPolicy):
-    """The same stack on the true map: the costmap holds the collidable obstacles, no sonar.
+    """The same stack on the true map and the true pose: the costmap holds the collidable obstacles.
 
-    The one baseline that reads the true map, as an upper bound showing what sensing by sonar costs;
-    the evaluation hands it the map through :meth:`use_true_map` at each reset.
+    The one baseline that reads the truth, as an upper bound showing what sensing by sonar and dead
+    reckoning cost; the evaluation hands it the map through :meth:`use_true_map` at each reset and the
+    true pose through :meth:`use_true_pose` before each decision. (With the true map but the estimated
+    pose it did worse than ``dwa``: the map stays where it is while the estimate drifts by about 1 % of
+    the distance run, whereas a sonar costmap drifts with the estimate that placed its detections.)
     """
+
+    true_pose: tuple[float, float, float] | None = None
 
     def use_true_map(self, world_map: Any, hull_radius: float) -> None:
         """Take the episode's true map (called by the evaluation before the first step)."""
         self.oracle = _oracle_loader(world_map, hull_radius)
+
+    def use_true_pose(self, pose: tuple[float, float, float]) -> None:
+        """Take the vehicle's true pose (called by the evaluation before each decision)."""
+        self.true_pose = pose
+
+    def _pose(self, obs: dict[str, np.ndarray]) -> tuple[float, float, float]:
+        if self.oracle is None or self.true_pose is None:
+            raise RuntimeError("dwa-oracle reads the true map and pose: call use_true_map() at each reset and "
+                               "use_true_pose() before each decision, as sparus_gym.evaluation does")
+        return self.true_pose
 
 
 def _oracle_loader(world_map: Any, hull_radius: float) -> Any:

@@ -167,7 +167,7 @@ class _Episode:
             steps=len(self.decisions),
             time_s=float(info["time"]),
             path_length=self.path,
-            shortest_path=shortest_path_length(world_map, clearance=hull),
+            shortest_path=shortest_path_length(world_map, clearance=hull, hull_radius=hull),
             min_clearance=float(self.min_clearance),
             total_reward=self.total_reward,
             total_cost=self.total_cost,
@@ -200,7 +200,8 @@ def run_episode(
     obs, info = env.reset(seed=seed, options=_reset_options(target, episode))
     world_map: Map = env.unwrapped.map  # type: ignore[attr-defined]
     hull = env.unwrapped.config.vehicle.hull_radius  # type: ignore[attr-defined]
-    if hasattr(policy, "use_true_map"):  # dwa-oracle, the one baseline allowed the true map
+    oracle = hasattr(policy, "use_true_map")  # dwa-oracle, the one baseline allowed the truth
+    if oracle:
         policy.use_true_map(world_map, hull)
     if recorder:
         recorder.step(env)
@@ -208,6 +209,8 @@ def run_episode(
     state, start = None, np.ones(1, dtype=bool)
     terminated = truncated = aborted = False
     while not (terminated or truncated or aborted):
+        if oracle:
+            policy.use_true_pose(info["pose"])
         tick = time.perf_counter()
         action, state = policy.predict(obs, state=state, episode_start=start, deterministic=True)
         decision = (time.perf_counter() - tick) * 1e3

@@ -59,6 +59,7 @@ class Snapshot:
     pose_est: np.ndarray  # (N, 3) x, y [m], yaw [rad]
     velocity_est: np.ndarray  # (N, 3) DVL u, v [m/s], gyro r [rad/s]
     goal: np.ndarray  # (N, 3) goal x, y, radius [m] (known mission target)
+    area: np.ndarray  # (N, 2) width and height of the operating area [0, w] x [0, h] [m] (known mission bounds)
     head_angle: np.ndarray  # (N,) sonar head angle relative to the bow [rad]
     prev_action: np.ndarray  # (N, 2) last clipped action
     time: np.ndarray  # (N,) [s]
@@ -171,8 +172,10 @@ class ImageObservation:
 class DictObservation:
     """Everything: sectors, navigation, image, the padded detection list and the last step's beams.
 
-    Also carries ``pose`` (estimated x, y [m], yaw [rad]) and ``goal`` (x, y, radius [m]) in the
-    navigation frame, so a planner can keep its own map.
+    Also carries ``pose`` (estimated x, y [m], yaw [rad]), ``goal`` (x, y, radius [m]) and ``area``
+    (the operating area's width and height: leaving ``[0, w] x [0, h]`` ends the episode) in the
+    navigation frame, so a planner can keep its own map. Goal and area are mission knowledge, given
+    to the vehicle before it starts; the obstacles are not.
     """
 
     def __init__(self, config: EnvConfig, max_beams: int) -> None:
@@ -196,6 +199,7 @@ class DictObservation:
                 "beams": spaces.Box(-big, big, (self.max_beams, len(BEAM_FIELDS)), np.float32),
                 "pose": spaces.Box(-big, big, (3,), np.float32),
                 "goal": spaces.Box(-big, big, (3,), np.float32),
+                "area": spaces.Box(0.0, big, (2,), np.float32),
             }
         )
 
@@ -225,6 +229,7 @@ class DictObservation:
             "beams": self._beams(snap.pings, n),
             "pose": pose,
             "goal": snap.goal.astype(np.float32),
+            "area": snap.area.astype(np.float32),
         }
 
     def _beams(self, pings: Pings | None, n: int) -> np.ndarray:

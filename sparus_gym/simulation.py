@@ -28,6 +28,7 @@ from .memory import DetectionMemory
 from .navigation import DeadReckoning
 from .observation import Snapshot, make_observation
 from .sonar import Pings, Sonar, SonarHead
+from .validation import check_keys
 from .vehicle import SparusII
 from .world import World
 
@@ -121,7 +122,7 @@ class Simulation:
         self.fixed_map = None if c.map in (*FAMILIES, "random") else resolve_map(c.map)
         for family, params in c.map_params.items():
             try:
-                map_params(family, params)
+                map_params(family, params, c.vehicle.hull_radius)
             except ValueError as exc:
                 raise ConfigError(f"map_params: {exc}") from exc
         self.head_angles = np.array(c.sonar.head_angles)
@@ -187,14 +188,13 @@ class Simulation:
         seed = options.get("map_seed")
         if seed is None:
             seed = int(rng.integers(*TRAIN_SEED_RANGE))
-        return generate_map(family, int(seed), **self.config.map_params.get(family, {}))
+        c = self.config
+        return generate_map(family, int(seed), hull_radius=c.vehicle.hull_radius, **c.map_params.get(family, {}))
 
     def reset(self, row: int, rng: np.random.Generator, options: dict[str, Any] | None = None) -> None:
         """Start a new episode in env ``row``, drawing from ``rng`` (kept as that env's generator)."""
         options = dict(options or {})
-        unknown = set(options) - set(RESET_OPTIONS)
-        if unknown:
-            raise ValueError(f"unknown reset option(s) {sorted(unknown)}; valid: {list(RESET_OPTIONS)}")
+        check_keys(options, RESET_OPTIONS, what="reset option")
         self.rngs[row] = rng
         self.maps[row] = world_map = self.draw_map(options, rng)
         start = (world_map.start.x, world_map.start.y, world_map.start.heading)
@@ -326,6 +326,7 @@ class Simulation:
             pose_est=nav.estimate,
             velocity_est=nav.velocity,
             goal=self.goal,
+            area=self.size,
             head_angle=self.head_angle,
             prev_action=self.prev_action,
             time=self.time,

@@ -11,14 +11,17 @@ from sparus_gym.baselines import BASELINES, make_baseline
 from sparus_gym.baselines.costmap import FREE, LETHAL, UNKNOWN, SonarCostmap
 
 from sparus_gym.evaluation import Target, run_episode
-from sparus_gym.maps import Circle, Current, Goal, Map, Start
+from sparus_gym.maps import Circle, Current, Goal, Map, Polygon, Start, make_polygon
 
 
 @pytest.mark.parametrize("name", sorted(BASELINES))
 def test_predictor_interface_single_and_batched(name):
     policy = make_baseline(name)
     env = gym.make("SparusMSIS-v0", obs_mode=policy.obs_mode, map="columns")
-    obs, _ = env.reset(seed=0)
+    obs, info = env.reset(seed=0)
+    if hasattr(policy, "use_true_map"):  # dwa-oracle is handed the truth
+        policy.use_true_map(env.unwrapped.map, env.unwrapped.config.vehicle.hull_radius)
+        policy.use_true_pose(info["pose"])
     action, state = policy.predict(obs, state=None, episode_start=np.ones(1, dtype=bool), deterministic=True)
     assert action.shape == (2,) and action.dtype == np.float32 and state is None
     assert env.action_space.contains(np.clip(action, -1, 1))
@@ -96,3 +99,85 @@ def test_dwa_reaches_the_goal_on_the_thesis_maps(world):
     env = gym.make("SparusMSIS-v0", obs_mode="dict", map=world)
     result = run_episode(policy, env, "dwa", Target("map", world), 0, 0)
     assert result.outcome == "success"
+
+
+def test_dwa_costmap_spans_the_operating_area_and_rollouts_keep_inside_it():
+    policy = make_baseline("dwa")
+    env = gym.make("SparusMSIS-v0", obs_mode="dict", map="columns")
+    obs, _ = env.reset(seed=0)
+    policy.predict(obs, episode_start=np.ones(1, dtype=bool))
+    width, height = env.unwrapped.map.size
+    costmap = policy.costmap
+    assert costmap.origin.tolist() == [0.0, 0.0]
+    assert costmap.shape == (round(height / costmap.resolution), round(width / costmap.resolution))
+    # A hull 0.5 m from the bottom edge, heading along it: 0.5 m of clearance to the edge.
+    px, py, heading = np.array([[50.0]]), np.array([[0.5]]), np.array([[0.0]])
+    assert policy._clearance(px, py, heading, 50.0, 0.5)[0, 0] == pytest.approx(0.5, abs=1e-6)
+
+
+def drifting(speed: float, direction_deg: float):
+    """The env under a steady current (no variation), with no navigation drift."""
+    return gym.make("SparusMSIS-v0", obs_mode="dict", navigation={"drift": 0.0},
+                    current={"speed": speed, "direction": direction_deg, "speed_sigma": 0.0, "direction_sigma": 0.0})
+
+
+def test_dwa_rollout_predicts_the_drift_of_a_cross_current():
+    # 0.4 m/s towards +y while the vehicle heads +x: the controller holds the surge over ground, nothing
+    # holds the sway, so the vehicle crabs to port at the current's speed.
+    env, policy = drifting(0.4, 90.0), make_baseline("dwa")
+    obs, _ = env.reset(seed=0, options={"map": open_map()})
+    for _ in range(60):  # 30 s straight ahead at 0.6 m/s, the estimator reading the DVL
+        policy._estimate_current(float(obs["pose"][2]), float(obs["nav"][4]) * policy.params.max_vel_x, 0.0)
+        obs, *_ = env.step(np.array([0.6, 0.0]))
+    assert policy.current == pytest.approx([0.0, 0.4], abs=0.03)
+    x, y, yaw = (float(v) for v in obs["pose"])
+    px, py, _ = policy.rollout(x, y, yaw, np.array([0.6]), np.zeros(1))
+    steps = round(policy.params.sim_time / env.unwrapped.config.control_period)
+    for _ in range(steps):
+        obs, *_ = env.step(np.array([0.6, 0.0]))
+    actual = obs["pose"][:2]
+    drift = 0.4 * policy.params.sim_time  # 2.4 m to port over the 6 s horizon
+    assert actual[1] - y == pytest.approx(drift, abs=0.25)  # the simulated vehicle does drift
+    assert math.hypot(px[0, -1] - actual[0], py[0, -1] - actual[1]) < 0.3  # and the rollout predicts it
+    policy.current[:] = 0.0  # the constant-velocity rollout of move_base misses it by the drift
+    px, py, _ = policy.rollout(x, y, yaw, np.array([0.6]), np.zeros(1))
+    assert math.hypot(px[0, -1] - actual[0], py[0, -1] - actual[1]) > drift - 0.3
+
+
+def u_bay(opening_x: float = 20.0, depth: float = 10.0, width: float = 4.0) -> list[Polygon]:
+    """Three walls of a U-shaped bay around y = 30 whose mouth at ``opening_x`` faces the start (-x)."""
+    back = opening_x + depth
+    lo, hi = 30.0 - width / 2, 30.0 + width / 2
+
+    def wall(x0: float, y0: float, x1: float, y1: float) -> Polygon:
+        return make_polygon([(x0, y0), (x1, y0), (x1, y1), (x0, y1)], 10.0)
+
+    return [wall(back, lo - 0.5, back + 1.0, hi + 0.5), wall(opening_x, lo - 0.5, back, lo),
+            wall(opening_x, hi, back, hi + 0.5)]
+
+
+def bay_map(start_x: float, width: float) -> Map:
+    """A 10 m deep bay of ``width`` whose mouth at x = 20 faces the start; the goal lies beyond it."""
+    return Map("bay-test", (120.0, 60.0), 4.0, Start(start_x, 30.0, 0.0), Goal(60.0, 30.0, 2.0),
+               tuple(u_bay(20.0, 10.0, width)), Current(0.0, 0.0))
+
+
+def test_dwa_goes_round_a_bay_that_faces_it():
+    # Measured along free cells, the way to the goal leaves the bay; in straight lines it led into it.
+    result = run_on("dwa", bay_map(5.0, 5.0))
+    assert result.outcome == "success"
+
+
+def test_dwa_backs_out_of_a_dead_end_too_narrow_to_turn_in_and_goes_round():
+    # Deep in a 1.6 m wide bay, facing its back wall: the 1.6 m hull cannot pivot, forward is blocked.
+    # dwa-oracle runs the same stack on the true map, so the walls beside the hull (which the sonar,
+    # sweeping ahead, has not seen) are known and the recovery is tested alone.
+    world = bay_map(27.0, 1.6)
+    policy = make_baseline("dwa-oracle")
+    env = gym.make("SparusMSIS-v0", obs_mode="dict", navigation={"drift": 0.0})
+    result = run_episode(policy, env, "dwa-oracle", Target("map", world.name, world), 0, 0, keep_trace=True)
+    assert result.outcome == "success"
+    assert len(policy.dead_ends) == 1 and policy.dead_ends[0][0] > 27.0  # stuck once, facing the wall
+    poses = result.trace["pose"]
+    turn = next(k for k, (_, _, yaw) in enumerate(poses) if abs(math.remainder(yaw, math.tau)) > 0.3)
+    assert poses[turn][0] < 20.5  # it backed out, straight, to the mouth before it turned

@@ -23,6 +23,7 @@ def snapshot(points, pose=(10.0, 20.0, math.pi / 2), goal=(10.0, 60.0, 2.0), pin
         pose_est=np.array([pose]),
         velocity_est=np.array([(0.5, -0.1, 0.25)]),
         goal=np.array([goal]),
+        area=np.array([(120.0, 60.0)]),
         head_angle=np.array([math.radians(30.0)]),
         prev_action=np.array([[0.5, -0.5]], dtype=np.float32),
         time=np.array([100.0]),
@@ -96,6 +97,7 @@ def test_dict_mode_lists_detections_in_the_body_frame_nearest_first_and_the_beam
     assert beams[0, :2] == pytest.approx([10.0, 20.0 + mount], abs=1e-5)
     assert beams[0, 3] == pytest.approx(50.0) and beams[1, 3] == pytest.approx(23.5 * 0.5)
     assert beams[:2, 4].tolist() == [1.0, 1.0] and not beams[2:].any()
+    assert out["area"].tolist() == [120.0, 60.0]  # the mission's operating area, given by the snapshot
     assert obs.space().contains(out)
 
 

@@ -2,9 +2,8 @@
 # Names follow move_base where it has them; values are tuned for the Sparus II (see the comments).
 # Every key is required; `sparus-gym evaluate --policy dwa` reads this file.
 resolution: 0.25  # costmap cell [m]
-margin: 25.0  # costmap extends this far beyond the start–goal box [m]
 hull_half_length: 0.685  # half the distance between the hull's end-cap centres [m]
-inscribed_radius: 0.3  # hull radius 0.115 + padding 0.185 (covers the cell rounding) [m]
+inscribed_radius: 0.45  # hull radius 0.115 + padding 0.335: the cell rounding (0.18) and 0.15 m for sideslip [m]
 inflation_radius: 2.5  # [m]
 cost_scaling_factor: 3.0  # Nav2's k in 252 exp(-k (d - r_inscribed))
 unknown: free  # "free" (track_unknown_space false) or "forbidden" (only discovered cells)
@@ -26,9 +25,17 @@ goal_distance_bias: 0.8
 occdist_scale: 0.05
 forward_point_distance: 0.8  # the "nose" point ahead of the centre [m]
 local_goal_distance: 12.0  # the local goal is this far along the plan [m]
+local_costmap_size: 30.0  # width of the square window around the vehicle the critics' grid covers [m]
 replan_period: 5.0  # [s]
 oscillation_reset_dist: 0.3  # [m]
 controller_patience: 3.0  # stuck this long before a recovery [s]
+oscillation_timeout: 30.0  # no progress of oscillation_distance for this long starts a recovery [s]
+oscillation_distance: 2.0  # [m]
 conservative_reset_dist: 3.0  # [m]
 aggressive_reset_dist: 1.6  # [m]
+backout_distance: 12.0  # a back-out reverses along the stern until the hull can pivot, this far at most [m]
+backout_speed: 0.2  # [m/s] (the env's full-astern set-point)
+dead_end_radius: 6.0  # cells this close to where a recovery began cost the most to plan through [m]
+drift_time_constant: 30.0  # the current's estimate forgets readings this old [s]
+sway_time_constant: 3.0  # sideslip decays in m_v / (Y_v + Y_vv |v|) = 122.4 / (15 + 96 * 0.3) ≈ 3 s [s]
 sonar_range: 50.0  # [m]

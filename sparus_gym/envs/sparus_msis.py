@@ -57,7 +57,9 @@ class SparusMSISEnv(gym.Env, EzPickle):
     - `dict`: `sectors`, `nav`, `image`, plus `detections` (128 × [x, y, age, intensity], body
       frame, nearest first, zero padded) with `detections_count`, `beams` (the pings of the last step
       as [sonar x, y, world bearing, free range, valid] in the navigation frame, for ray-clearing
-      costmaps), `pose` (estimated x, y, yaw) and `goal` (x, y, radius).
+      costmaps), `pose` (estimated x, y, yaw), `goal` (x, y, radius) and `area` (width and height
+      of the operating area: leaving `[0, w] × [0, h]` ends the episode). Goal and area are mission
+      knowledge the vehicle has before it starts; the obstacles are not.
 
     ## Rewards
 
