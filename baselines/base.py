@@ -8,6 +8,8 @@ from typing import Any, TypeVar
 
 import numpy as np
 
+from sparus_gym.validation import check_keys
+
 __all__ = ["ScriptedPolicy", "parameters"]
 
 P = TypeVar("P")
@@ -16,10 +18,8 @@ P = TypeVar("P")
 def parameters(cls: type[P], name: str, values: dict[str, Any]) -> P:
     """Build the parameter dataclass ``cls`` of baseline ``name``: every field required, no unknown
     key, numbers finite and non-negative; errors name the baseline and the parameter."""
-    valid = {f.name for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
-    unknown, missing = sorted(set(values) - valid), sorted(valid - set(values))
-    if unknown or missing:
-        raise ValueError(f"{name} parameters: unknown {unknown}, missing {missing}; valid: {sorted(valid)}")
+    valid = [f.name for f in dataclasses.fields(cls)]  # type: ignore[arg-type]
+    check_keys(values, valid, where=name, what="parameter", required=valid)
     for key, v in values.items():
         if isinstance(v, int | float) and not isinstance(v, bool) and (not math.isfinite(v) or v < 0):
             raise ValueError(f"{name}.{key} must be a finite non-negative number, got {v!r}")

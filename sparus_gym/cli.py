@@ -75,7 +75,8 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
         ["policy", "suite", "episodes", "success_rate", "collision_rate", "timeout_rate", "spl",
          "mean_path_length", "mean_min_clearance", "decision_ms_median"],
     )
-    resolved = config_to_dict(make_config(env_config))
+    config = make_config(env_config)
+    resolved = config_to_dict(config)
     (out / "results.json").write_text(
         json.dumps({"command": sys.argv, "env_config": resolved, "results": summaries}, indent=2)
     )
@@ -90,7 +91,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     plot_rates(summaries, out / "rates.png")
     for e in episodes:
         if e.trace is not None:
-            plot_episode(e, out / f"{e.stem}.png")
+            plot_episode(e, out / f"{e.stem}.png", config.vehicle.hull_radius)
         if e.video:
             print(f"recorded {e.video}")
     print(f"wrote {out / 'results.json'}, {out / 'episodes.csv'} and figures in {out}")

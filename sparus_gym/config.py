@@ -16,6 +16,7 @@ from typing import Any, TypeVar, get_type_hints
 import yaml
 
 from .resources import shipped_file, shipped_names
+from .validation import check_keys
 
 __all__ = [
     "ConfigError",
@@ -359,11 +360,8 @@ def _build(cls: type[T], values: dict[str, Any], path: str) -> T:
     if not isinstance(values, dict):
         raise ConfigError(f"{path or 'config'} must be a mapping, got {values!r}")
     hints = get_type_hints(cls)
-    names = {f.name for f in fields(cls)}  # type: ignore[arg-type]
-    unknown = sorted(set(values) - names)
-    if unknown:
-        where = f" in {path}" if path else ""
-        raise ConfigError(f"unknown config key {unknown[0]!r}{where}; valid keys: {sorted(names)}")
+    valid = sorted(f.name for f in fields(cls))  # type: ignore[arg-type]
+    check_keys(values, valid, where=path, what="config key", error=ConfigError)
     kwargs: dict[str, Any] = {}
     for key, value in values.items():
         sub = hints[key]

@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 
 from .evaluation import EpisodeResult
-from .maps import Circle, Map
+from .maps import HULL_RADIUS, Circle, Map
 from .metrics import OUTCOMES
 
 __all__ = ["plot_episode", "plot_rates"]
@@ -65,8 +65,11 @@ def _planned_along(trace: dict[str, Any]) -> np.ndarray | None:
     return out
 
 
-def plot_episode(result: EpisodeResult, path: Path, hull_radius: float = 0.115) -> None:
-    """Map, occupancy grid, plan and trajectory of one traced episode, and its x(t), y(t)."""
+def plot_episode(result: EpisodeResult, path: Path, hull_radius: float = HULL_RADIUS) -> None:
+    """Map, occupancy grid, plan and trajectory of one traced episode, and its x(t), y(t).
+
+    ``hull_radius`` [m], the episode's vehicle's, decides which obstacles are drawn as collidable.
+    """
     plt = _pyplot()
     trace = result.trace
     if trace is None:

@@ -38,6 +38,7 @@ from .evaluation import Target, run_batched
 from .metrics import OUTCOMES
 from .models import ALGOS, LearnedPolicy, algo_class, vecnormalize_path
 from .resources import shipped_file, shipped_names
+from .validation import check_keys
 
 __all__ = [
     "TrainConfig",
@@ -112,10 +113,8 @@ class TrainConfig:
             raise TrainingError("eval.episodes and eval.freq must be positive")
         signature = inspect.signature(algo_class(self.algo).__init__).parameters
         reserved = {"policy", "env", "seed", "tensorboard_log", "verbose", "device", "_init_setup_model"}
-        for key in self.hyperparams:
-            if key not in signature or key in reserved:
-                valid = sorted(set(signature) - reserved - {"self"})
-                raise TrainingError(f"unknown {self.algo} hyperparameter {key!r}; valid: {', '.join(valid)}")
+        valid = sorted(set(signature) - reserved - {"self"})
+        check_keys(self.hyperparams, valid, what=f"{self.algo} hyperparameter", error=TrainingError)
 
     def to_dict(self) -> dict[str, Any]:
         """The config as plain data (what ``config.yaml`` holds)."""
@@ -177,10 +176,7 @@ def _integral(value: Any) -> Any:
 
 
 def _from_dict(data: dict[str, Any], source: str) -> TrainConfig:
-    valid = [f.name for f in dataclasses.fields(TrainConfig)]
-    for key in data:
-        if key not in valid:
-            raise TrainingError(f"{source}: unknown key {key!r}; valid keys: {', '.join(valid)}")
+    check_keys(data, [f.name for f in dataclasses.fields(TrainConfig)], where=source, error=TrainingError)
     data = dict(data)
     for name in ("n_envs", "workers", "total_timesteps", "checkpoint_freq", "seed"):
         if name in data:
@@ -205,9 +201,7 @@ def _eval_settings(ev: Any, source: str) -> EvalSettings:
     if not isinstance(ev, dict):
         raise TrainingError(f"{source}: eval must be a mapping")
     valid = [f.name for f in dataclasses.fields(EvalSettings)]
-    for key in ev:
-        if key not in valid:
-            raise TrainingError(f"{source}: unknown eval key {key!r}; valid: {', '.join(valid)}")
+    check_keys(ev, valid, where=source, what="eval key", error=TrainingError)
     ev = {k: _integral(v) for k, v in ev.items()}
     if "suites" in ev:
         ev["suites"] = tuple(ev["suites"])

@@ -170,7 +170,7 @@ def test_wrong_action_shape_raises():
 
 
 def test_unknown_config_key_names_the_key_and_the_valid_ones():
-    with pytest.raises(ConfigError, match=r"unknown config key 'rnage' in sonar; valid keys: \[.*'range'"):
+    with pytest.raises(ConfigError, match=r"sonar: unknown config key 'rnage' \(valid config keys: .*\brange\b"):
         gym.make("SparusMSIS-v0", sonar={"rnage": 30.0})
     with pytest.raises(ConfigError, match="unknown config key 'speed'"):
         gym.make("SparusMSIS-v0", speed=3)
@@ -268,6 +268,16 @@ def test_map_seed_option_fixes_the_generated_map():
     assert env.map == first
     env.reset(seed=99)
     assert env.map != first
+
+
+def test_generated_maps_are_made_for_the_configured_hull():
+    from sparus_gym.maps import generate_map
+
+    env = gym.make("SparusMSIS-v0", map="rocks", vehicle={"diameter": 0.6}).unwrapped
+    env.reset(seed=0, options={"map_seed": 4})
+    assert env.map == generate_map("rocks", 4, hull_radius=0.3) != generate_map("rocks", 4)
+    with pytest.raises(ConfigError, match=r"map_params: ColumnsParams: min_gap must be > the vehicle width 0\.6 m"):
+        gym.make("SparusMSIS-v0", vehicle={"diameter": 0.6}, map_params={"columns": {"min_gap": 0.5, "clearance": 0.3}})
 
 
 def test_shipped_env_configs_load_by_name_and_make_an_env():

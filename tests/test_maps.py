@@ -18,12 +18,13 @@ import yaml
 from scipy import ndimage
 from scipy.sparse import coo_matrix
 
-from sparus_gym import maps
 from sparus_gym.maps import (
     EVAL_SEED_RANGE,
+    HULL_RADIUS,
     TRAIN_SEED_RANGE,
     VALIDATION_SEED_RANGE,
     Circle,
+    ColumnsParams,
     Goal,
     Map,
     MapError,
@@ -31,13 +32,18 @@ from sparus_gym.maps import (
     Polygon,
     Start,
     clearance_grid,
+    generate_columns,
     generate_map,
+    generate_rocks,
+    generators,
     is_feasible,
     load_map,
     load_suite,
     make_polygon,
     map_from_dict,
+    map_params,
     map_to_dict,
+    paths,
     rasterize,
     resolve_map,
     save_map,
@@ -45,16 +51,23 @@ from sparus_gym.maps import (
     shortest_path,
     shortest_path_length,
 )
+from sparus_gym.maps.grid import _grid_shape, blocked_cells
+from sparus_gym.maps.paths import _route_cells, cheapest_path, connected, grid_graph
 
 SEEDS = range(10)
+
+
+def clear_caches() -> None:
+    generators._cached_map.cache_clear()
+    paths._cached_route.cache_clear()
 
 
 @pytest.fixture(autouse=True)
 def fresh_caches() -> Iterator[None]:
     """Every test starts without cached maps and paths (one patches the generator's internals)."""
-    maps._clear_caches()
+    clear_caches()
     yield
-    maps._clear_caches()
+    clear_caches()
 
 
 def shoelace(points: Any) -> float:
@@ -127,7 +140,7 @@ def test_generated_maps_are_feasible_reproducible_and_distinct(family: str) -> N
 
 
 def test_rocks_layout() -> None:
-    keel = 4.0 - maps.HULL_RADIUS
+    keel = 4.0 - HULL_RADIUS
     for seed in SEEDS:
         m = generate_map("rocks", seed)
         rocks = polygons(m)
@@ -212,7 +225,7 @@ def test_generator_gives_up_after_50_draws(monkeypatch: pytest.MonkeyPatch) -> N
         calls.append(1)
         return False
 
-    monkeypatch.setattr(maps, "_connected", never)
+    monkeypatch.setattr(generators, "connected", never)
     with pytest.raises(RuntimeError, match=r"columns.*seed 7"):
         generate_map("columns", 7)
     assert len(calls) == 50
@@ -241,18 +254,18 @@ def test_generated_maps_are_unchanged() -> None:
 def test_generation_is_reproducible_without_the_cache() -> None:
     for family in ("rocks", "columns"):
         first = generate_map(family, 11)
-        maps._clear_caches()
+        clear_caches()
         again = generate_map(family, 11)
         assert again == first and again is not first
-        cfg = maps.map_params(family, {})
-        assert maps._generate(family, 11, cfg, maps._FAMILIES[family][1]) == first
+        cfg = map_params(family, {})
+        assert generators._generate(family, 11, cfg, generators._FAMILIES[family][1]) == first
 
 
 def test_generated_maps_are_cached_per_family_seed_and_params() -> None:
     m = generate_map("rocks", 5)
     assert generate_map("rocks", 5) is m
     assert generate_map("rocks", np.int64(5)) is m
-    assert maps.generate_rocks(5) is m
+    assert generate_rocks(5) is m
     assert generate_map("rocks", 6) != m and generate_map("rocks", 6) is generate_map("rocks", 6)
     assert generate_map("columns", 5) != m
     denser = generate_map("rocks", 5, density=9.0)
@@ -261,7 +274,7 @@ def test_generated_maps_are_cached_per_family_seed_and_params() -> None:
     small = generate_map("rocks", 5, rock_size=[0.5, 1])
     assert small != m and generate_map("rocks", 5, rock_size=(0.5, 1.0)) is small
     assert generate_map("columns", 5, rows=2, spacing=4) is generate_map("columns", 5, spacing=4.0, rows=2)
-    assert maps.generate_columns(5, maps.ColumnsParams(rows=2)) is generate_map("columns", 5, rows=2)
+    assert generate_columns(5, ColumnsParams(rows=2)) is generate_map("columns", 5, rows=2)
     # Keys that equal a cached seed are still not seeds, and bad parameters still fail.
     for seed in (True, 1.0):
         generate_map("rocks", 1)
@@ -273,28 +286,28 @@ def test_generated_maps_are_cached_per_family_seed_and_params() -> None:
 
 def test_shortest_paths_are_cached_per_map() -> None:
     m = generate_map("columns", 4)
-    hits = maps._cached_route.cache_info().hits
-    length = shortest_path_length(m, clearance=maps.HULL_RADIUS)
-    assert shortest_path_length(m, clearance=maps.HULL_RADIUS) == length
-    path = shortest_path(m, clearance=maps.HULL_RADIUS)
-    assert maps._cached_route.cache_info().hits == hits + 2
+    hits = paths._cached_route.cache_info().hits
+    length = shortest_path_length(m, clearance=HULL_RADIUS)
+    assert shortest_path_length(m, clearance=HULL_RADIUS) == length
+    path = shortest_path(m, clearance=HULL_RADIUS)
+    assert paths._cached_route.cache_info().hits == hits + 2
     assert np.hypot(*np.diff(path, axis=0).T).sum() == pytest.approx(length)
     # Another clearance is another entry; equal maps, even loaded twice, share one.
     assert shortest_path_length(m) > length
     assert shortest_path_length(shipped_map("breakwater")) == shortest_path_length(shipped_map("breakwater"))
-    assert maps._cached_route.cache_info().hits == hits + 3
+    assert paths._cached_route.cache_info().hits == hits + 3
     # A hand-built map holding a list cannot be a key; it is measured all the same.
-    assert shortest_path_length(dataclasses.replace(m, size=list(m.size)), clearance=maps.HULL_RADIUS) == length
+    assert shortest_path_length(dataclasses.replace(m, size=list(m.size)), clearance=HULL_RADIUS) == length
 
 
 # -- the fast paths against the plain computations ------------------------------------------------
 
 
 def reference_rasterize(
-    m: Map, resolution: float, hull_radius: float = maps.HULL_RADIUS, collidable_only: bool = True
+    m: Map, resolution: float, hull_radius: float = HULL_RADIUS, collidable_only: bool = True
 ) -> np.ndarray:
     """One shape at a time over its own window: the plain version of rasterize."""
-    grid = np.zeros(maps._grid_shape(m, resolution), dtype=bool)
+    grid = np.zeros(_grid_shape(m, resolution), dtype=bool)
     for o in m.obstacles:
         if collidable_only and not m.collidable(o, hull_radius):
             continue
@@ -325,7 +338,7 @@ def reference_rasterize(
 
 def reference_connected(m: Map, free: np.ndarray, resolution: float) -> bool:
     """Labels over the whole grid."""
-    start, goal = maps._route_cells(m, free.shape, resolution)
+    start, goal = _route_cells(m, free.shape, resolution)
     labels, _ = ndimage.label(free, structure=np.ones((3, 3), dtype=int))
     return bool(free.flat[start] and np.any(labels.flat[goal[free.flat[goal]]] == labels.flat[start]))
 
@@ -347,14 +360,14 @@ def odd_map() -> Map:
 def test_fast_raster_blocked_cells_and_connectivity_match_the_plain_computations() -> None:
     for m in (generate_map("rocks", 3), generate_map("columns", 3, rows=2), shipped_map("stone-field"), odd_map()):
         for resolution in (0.25, 0.1, 0.37):
-            for hull_radius, collidable_only in ((maps.HULL_RADIUS, True), (0.5, True), (maps.HULL_RADIUS, False)):
+            for hull_radius, collidable_only in ((HULL_RADIUS, True), (0.5, True), (HULL_RADIUS, False)):
                 fast = rasterize(m, resolution, hull_radius, collidable_only)
                 assert np.array_equal(fast, reference_rasterize(m, resolution, hull_radius, collidable_only))
             clear = clearance_grid(m, resolution)
-            for clearance in (0.0, maps.HULL_RADIUS, 0.3, 0.6, 1.0, 2.5, -1.0, 100.0, math.inf):
-                blocked = maps._blocked(m, clearance, resolution)
+            for clearance in (0.0, HULL_RADIUS, 0.3, 0.6, 1.0, 2.5, -1.0, 100.0, math.inf):
+                blocked = blocked_cells(m, clearance, resolution)
                 assert np.array_equal(blocked, clear <= clearance), (m.name, resolution, clearance)
-                assert maps._connected(m, ~blocked, resolution) == reference_connected(m, ~blocked, resolution)
+                assert connected(m, ~blocked, resolution) == reference_connected(m, ~blocked, resolution)
 
 
 def test_connectivity_in_the_box_around_blocked_cells_matches_the_whole_grid() -> None:
@@ -369,12 +382,12 @@ def test_connectivity_in_the_box_around_blocked_cells_matches_the_whole_grid() -
         j0, j1 = np.sort(rng.integers(0, nx + 1, 2))
         free[i0:i1, j0:j1] = rng.random((i1 - i0, j1 - j0)) > rng.uniform(0.2, 0.7)
         want = reference_connected(m, free, 0.25)
-        assert maps._connected(m, free, 0.25) == want
+        assert connected(m, free, 0.25) == want
         outcomes.add(want)
     assert outcomes == {True, False}
 
 
-def reference_graph(free: np.ndarray, resolution: float) -> Any:
+def reference_graph(free: np.ndarray, resolution: float, weight: np.ndarray | None = None) -> Any:
     """The grid graph as COO triplets, converted by scipy."""
     ny, nx = free.shape
     ids = np.arange(ny * nx).reshape(ny, nx)
@@ -385,7 +398,11 @@ def reference_graph(free: np.ndarray, resolution: float) -> Any:
         both = free[src] & free[dst]
         rows.append(ids[src][both])
         cols.append(ids[dst][both])
-        weights.append(np.full(rows[-1].size, resolution * math.hypot(di, dj)))
+        length = resolution * math.hypot(di, dj)
+        if weight is None:
+            weights.append(np.full(rows[-1].size, length))
+        else:
+            weights.append(length * 0.5 * (weight[src][both] + weight[dst][both]))
     shape = (ny * nx,) * 2
     return coo_matrix((np.concatenate(weights), (np.concatenate(rows), np.concatenate(cols))), shape=shape).tocsr()
 
@@ -393,12 +410,29 @@ def reference_graph(free: np.ndarray, resolution: float) -> Any:
 def test_grid_graph_is_the_csr_of_its_edges() -> None:
     rng = np.random.default_rng(1)
     masks = [rng.random(shape) < 0.7 for shape in ((1, 1), (1, 5), (5, 1), (2, 2), (3, 2), (2, 3), (7, 9))]
-    masks.append(~maps._blocked(generate_map("rocks", 2), maps.HULL_RADIUS, 0.25))
+    masks.append(~blocked_cells(generate_map("rocks", 2), HULL_RADIUS, 0.25))
     for free in masks:
-        fast, plain = maps._grid_graph(free, 0.25), reference_graph(free, 0.25)
-        for name in ("indptr", "indices", "data"):
-            assert np.array_equal(getattr(fast, name), getattr(plain, name)), (free.shape, name)
-            assert getattr(fast, name).dtype == getattr(plain, name).dtype
+        weight = 1.0 + rng.uniform(0.0, 4.0, free.shape)
+        for fast, plain in (
+            (grid_graph(free, 0.25), reference_graph(free, 0.25)),
+            (grid_graph(free, weight=weight), reference_graph(free, 1.0, weight)),
+        ):
+            for name in ("indptr", "indices", "data"):
+                assert np.array_equal(getattr(fast, name), getattr(plain, name)), (free.shape, name)
+                assert getattr(fast, name).dtype == getattr(plain, name).dtype
+
+
+def test_cheapest_path_reaches_the_nearest_target() -> None:
+    free = np.ones((3, 5), dtype=bool)
+    free[:2, 2] = False  # a wall with a gap in the bottom row
+    graph = grid_graph(free, 0.5)
+    cost, nodes = cheapest_path(graph, 0, np.array([4, 14]))
+    # Through the gap, the bottom-right target (14) is nearer than the top-right one (4).
+    assert list(nodes) == [0, 6, 12, 13, 14] and cost == pytest.approx(0.5 * (2 * math.sqrt(2) + 2))
+    assert not nodes.flags.writeable
+    free[2, 2] = False
+    cost, nodes = cheapest_path(grid_graph(free, 0.5), 0, np.array([4, 14]))
+    assert cost == math.inf and nodes.size == 0
 
 
 # -- YAML ----------------------------------------------------------------------------------------
@@ -632,7 +666,7 @@ def test_rasterized_circle_area_and_orientation() -> None:
 
 
 def test_low_rocks_only_in_the_full_raster() -> None:
-    keel = 4.0 - maps.HULL_RADIUS
+    keel = 4.0 - HULL_RADIUS
     low = rect(40.0, 20.0, 43.0, 24.0, height=keel - 0.1)
     m = empty_map([low])
     # A bigger hull reaches lower: with a 0.3 m radius the keel is at 3.7 m and touches the rock.
@@ -641,6 +675,28 @@ def test_low_rocks_only_in_the_full_raster() -> None:
     full = rasterize(m, 0.25, collidable_only=False)
     assert full.sum() * 0.25**2 == pytest.approx(12.0, rel=0.03)
     assert np.array_equal(rasterize(m, 0.25, hull_radius=0.3), full)
+
+
+def test_the_hull_radius_decides_feasibility_and_the_shortest_path() -> None:
+    # A wall across the map, below the default keel (3.885 m) but above that of a 0.3 m hull (3.7 m).
+    m = empty_map([rect(50.0, -1.0, 52.0, 61.0, height=3.8)])
+    assert is_feasible(m) and math.isfinite(shortest_path_length(m, clearance=0.3))
+    assert not is_feasible(m, hull_radius=0.3)
+    assert shortest_path_length(m, clearance=0.3, hull_radius=0.3) == math.inf
+    assert shortest_path(m, clearance=0.3, hull_radius=0.3).shape == (0, 2)
+
+
+def test_generators_take_the_hull_radius_of_the_vehicle() -> None:
+    big = generate_map("rocks", 4, hull_radius=0.3)
+    assert big != generate_map("rocks", 4) and big is generate_map("rocks", 4, hull_radius=0.3)
+    assert is_feasible(big, hull_radius=0.3)
+    # Rock heights keep their margin from the keel of the vehicle they were drawn for.
+    assert all(abs(o.height - (4.0 - 0.3)) >= 0.249 for o in polygons(big))
+    assert map_params("columns", {}, 0.3).hull_radius == 0.3
+    with pytest.raises(ValueError, match="unknown rocks parameter 'hull_radius'"):
+        map_params("rocks", {"hull_radius": 0.3})
+    with pytest.raises(ValueError, match=re.escape("min_gap must be > the vehicle width 1.6 m")):
+        generate_map("columns", 1, hull_radius=0.8, clearance=0.8)
 
 
 def test_partly_outside_obstacles_are_clipped() -> None:
@@ -723,7 +779,7 @@ def test_shortest_path_timing_on_generated_map() -> None:
 
 
 def test_shipped_maps_are_valid_and_need_avoidance() -> None:
-    keel = 4.0 - maps.HULL_RADIUS
+    keel = 4.0 - HULL_RADIUS
     stones = shipped_map("stone-field")
     assert 12 <= len(stones.obstacles) <= 20
     assert any(o.height < keel for o in stones.obstacles) and any(o.height > keel for o in stones.obstacles)

@@ -122,7 +122,7 @@ def test_physical_seabed_falls_with_range_and_noise_floor_grows():
 def test_low_rock_is_seen(model):
     rock = make_polygon([(112.0, 98.0), (114.0, 98.0), (114.0, 102.0), (112.0, 102.0)], height=2.0)
     m = world(rock)
-    assert not m.collidable(rock, 0.115)
+    assert not m.collidable(rock, HULL_RADIUS)
     beam = ping(sonar_for(m, model), 0.0)
     face_bin = int(12.0 / 0.5)
     assert beam[face_bin - 1 : face_bin + 2].max() >= 110

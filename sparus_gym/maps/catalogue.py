@@ -1,0 +1,112 @@
+"""The shipped maps and evaluation suites, and resolving a map spec to a map."""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from ..resources import shipped_file, shipped_names
+from ..validation import located, show
+from .generators import FAMILIES, generate_map, map_params
+from .io import check_mapping, load_map, load_yaml, map_from_dict, read_text
+from .model import HULL_RADIUS, Map, MapError
+
+if TYPE_CHECKING:
+    from importlib.abc import Traversable
+
+__all__ = ["Suite", "load_suite", "resolve_map", "shipped_map"]
+
+
+def _shipped(kind: str, name: str) -> tuple[Traversable, str]:
+    file = shipped_file(kind, name)
+    if file is None:
+        shipped = ", ".join(shipped_names(kind)) or "none"
+        raise MapError(f"unknown shipped {kind[:-1]} {name!r} (shipped: {shipped})")
+    return file, f"{kind}/{name}.yaml"
+
+
+def _is_path(spec: str | os.PathLike[str]) -> bool:
+    return not isinstance(spec, str) or spec.endswith((".yaml", ".yml")) or "/" in spec or os.sep in spec
+
+
+def shipped_map(name: str) -> Map:
+    """A map shipped in ``configs/maps/{name}.yaml`` (e.g. "stone-field", "breakwater")."""
+    file, source = _shipped("maps", name)
+    return map_from_dict(load_yaml(read_text(file, source), source), source)
+
+
+def resolve_map(spec: str | os.PathLike[str]) -> Map | None:
+    """The map a spec names: None for a generated family, else a YAML path or a shipped map name."""
+    if spec in FAMILIES:
+        return None
+    return load_map(spec) if _is_path(spec) else shipped_map(str(spec))
+
+
+@dataclass(frozen=True)
+class Suite:
+    """A fixed set of generated maps for evaluation.
+
+    Attributes:
+        name: Suite name.
+        family: Map family.
+        seeds: Map seeds, in order.
+        params: Generator parameters.
+    """
+
+    name: str
+    family: str
+    seeds: tuple[int, ...]
+    params: dict[str, Any]
+
+    def maps(self, hull_radius: float = HULL_RADIUS) -> Iterator[Map]:
+        """The suite's maps for a vehicle of ``hull_radius`` [m], generated one at a time."""
+        for seed in self.seeds:
+            yield generate_map(self.family, seed, hull_radius=hull_radius, **self.params)
+
+
+def _integer(d: dict[str, Any], key: str, where: str, minimum: int) -> int:
+    value = d[key]
+    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
+        raise MapError(located(where, f"'{key}' must be an integer >= {minimum}, got {show(value)}"))
+    return value
+
+
+def _parse_suite(d: dict[str, Any]) -> Suite:
+    check_mapping(d, "", ("name", "family", "seeds"), ("params",))
+    name, family, params = d["name"], d["family"], d.get("params") or {}
+    if not isinstance(name, str) or not name.strip():
+        raise MapError(f"'name' must be a non-empty string, got {show(name)}")
+    if family not in FAMILIES:
+        raise MapError(f"unknown family {show(family)} (valid families: {', '.join(FAMILIES)})")
+    check_mapping(d["seeds"], "seeds", ("start", "count"))
+    start, count = _integer(d["seeds"], "start", "seeds", 0), _integer(d["seeds"], "count", "seeds", 1)
+    if not isinstance(params, dict):
+        raise MapError(f"'params' must be a mapping, got {show(params)}")
+    try:
+        map_params(family, params)
+    except ValueError as exc:
+        raise MapError(f"params: {exc}") from None
+    return Suite(name, family, tuple(range(start, start + count)), dict(params))
+
+
+def load_suite(name_or_path: str | os.PathLike[str]) -> Suite:
+    """An evaluation suite: a shipped name (e.g. "rocks-eval") or a YAML path.
+
+    The file holds ``{name, family, seeds: {start, count}, params}``.
+
+    Raises:
+        MapError: Unknown name, unreadable file or malformed suite.
+    """
+    if _is_path(name_or_path):
+        file: Traversable = Path(name_or_path)
+        source = os.fspath(name_or_path)
+    else:
+        file, source = _shipped("suites", str(name_or_path))
+    data = load_yaml(read_text(file, source), source)
+    try:
+        return _parse_suite(data)
+    except MapError as exc:
+        raise MapError(f"{source}: {exc}") from None
