@@ -65,7 +65,14 @@ class SonarCostmap:
         d = np.stack([np.cos(beams[:, 2]), np.sin(beams[:, 2])], axis=1)
         points = beams[:, None, :2] + t[None, :, None] * d[:, None, :]
         r, c, inside = self.cell(points[along])
-        self.state[r[inside], c[inside]] = FREE
+        r, c = r[inside], c[inside]
+        # A lethal cell is cleared only by a beam through its middle: one grazing its corner on the way
+        # through a gap (columns 0.1 m apart, say) would erase the column beside the gap.
+        ray = np.broadcast_to(np.arange(len(beams))[:, None], along.shape)[along][inside]
+        offset = self.centre(r, c) - beams[ray, :2]
+        off_line = np.abs(offset[:, 0] * d[ray, 1] - offset[:, 1] * d[ray, 0])
+        clear = (self.state[r, c] != LETHAL) | (off_line < 0.25 * self.resolution)
+        self.state[r[clear], c[clear]] = FREE
         hit = beams[:, 3] < sonar_range - 1e-6
         if hit.any():
             ends = beams[hit, :2] + beams[hit, 3:4] * d[hit]

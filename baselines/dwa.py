@@ -14,6 +14,10 @@ Where it departs from move_base, and why (each a failure seen on this benchmark'
 - The costmap is the whole operating area (``area`` in the observation: the mission's bounds, known
   before the start; the obstacles are not), like move_base's static map layer, instead of a window
   around start and goal: a gap outside that window did not exist for the planner.
+- Unknown space is free for the planner, except within ``unknown_obstacle_distance`` of an obstacle
+  seen: a hole between the columns the sonar has picked out of a breakwater is a gap it has not seen
+  through, not an opening; an opening is a gap beams have cleared. Planning through such holes drove
+  the vehicle along a row into columns the sonar had not yet returned.
 - Rollouts add the drift of the current. The vehicle's controller holds the DVL's surge over ground
   at the set-point, but nothing holds its sway: across its heading the vehicle drifts with the current.
   The current (a world-frame vector) is estimated by exponentially forgotten least squares from the
@@ -60,6 +64,7 @@ class DWAParams:
     inflation_radius: float  # [m]
     cost_scaling_factor: float  # Nav2's k in 252 exp(-k (d - r_inscribed))
     unknown: str  # "free" (track_unknown_space false) or "forbidden" (only discovered cells)
+    unknown_obstacle_distance: float  # with "free": unknown cells this close to a lethal cell plan as blocked [m]
     max_vel_x: float  # [m/s] (the env's full-ahead set-point)
     min_vel_x: float  # no reversing, as move_base's default
     max_vel_theta: float  # [rad/s] (the env's full yaw set-point)
@@ -252,6 +257,8 @@ class DWAPolicy(ScriptedPolicy):
             cost[rows, cols] = np.maximum(cost[rows, cols], _DEAD_END_COST)
         if p.unknown == "forbidden":
             passable &= costmap.state != UNKNOWN
+        else:  # a gap the sonar has not seen through, between obstacles it has seen, is presumed closed
+            passable &= ~((costmap.state == UNKNOWN) & (costmap.obstacle_distance() <= p.unknown_obstacle_distance))
         rows, cols, inside = costmap.cell(np.array([[x, y], goal]))
         self._plan_time, self._plan_version = self._time, costmap.version
         if not inside.all():

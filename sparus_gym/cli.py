@@ -42,10 +42,14 @@ def _progress(results: Any, total: int) -> Any:
 
 def cmd_evaluate(args: argparse.Namespace) -> int:
     """Evaluate policies on suites and maps; write results.json, episodes.csv and figures."""
-    from .evaluation import Target, evaluate, summarize
+    from .evaluation import Target, evaluate, summarize, summarize_benchmark
+    from .maps import load_benchmark
 
     env_config = _env_config(args.env_config)
-    targets = [Target("suite", s) for s in args.suite or []] + [Target("map", m) for m in args.map or []]
+    # A benchmark given as --suite stands for its suites; its policies' means come after the table.
+    benchmarks = [(spec, load_benchmark(spec)) for spec in args.suite or []]
+    suites = [name for spec, b in benchmarks for name in (b.suites if b else [spec])]
+    targets = [Target("suite", s) for s in dict.fromkeys(suites)] + [Target("map", m) for m in args.map or []]
     if not targets:
         raise ValueError("give at least one --suite or --map")
     from .agents import agent_names
@@ -75,11 +79,18 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
         ["policy", "suite", "episodes", "success_rate", "collision_rate", "timeout_rate", "spl",
          "mean_path_length", "mean_min_clearance", "decision_ms_median"],
     )
+    overall = [
+        summarize_benchmark(b.name, [s for s in summaries if s["policy"] == policy and s["suite"] in b.suites])
+        for _, b in benchmarks if b for policy in args.policy
+    ]
+    if overall:
+        print()
+        _print_table([_rounded(o) | {"suites": len(o["suites"])} for o in overall],
+                     ["policy", "benchmark", "suites", "success_rate", "collision_rate", "spl"])
     config = make_config(env_config)
     resolved = config_to_dict(config)
-    (out / "results.json").write_text(
-        json.dumps({"command": sys.argv, "env_config": resolved, "results": summaries}, indent=2)
-    )
+    (out / "results.json").write_text(json.dumps(
+        {"command": sys.argv, "env_config": resolved, "results": summaries, "benchmarks": overall}, indent=2))
     rows = [e.row() for e in episodes]
     with open(out / "episodes.csv", "w", newline="") as f:
         writer = csv.DictWriter(f, fieldnames=list(rows[0]))
@@ -138,7 +149,8 @@ def build_parser() -> argparse.ArgumentParser:
     e = sub.add_parser("evaluate", help="evaluate policies on suites and maps")
     e.add_argument("--policy", action="append", required=True,
                    help=f"baseline ({', '.join(BASELINES)}), shipped agent or model .zip (repeatable)")
-    e.add_argument("--suite", action="append", help="shipped suite (rocks-eval, columns-eval) or suite YAML")
+    e.add_argument("--suite", action="append",
+                   help="shipped suite (<family>-eval, <family>-val, or benchmark: every eval suite) or suite YAML")
     e.add_argument("--map", action="append", help="map YAML path or shipped map name (repeatable)")
     e.add_argument("--episodes", type=int, default=100, help="episodes per (policy, suite or map) (default: 100)")
     e.add_argument("--seed", type=int, default=0, help="episode i is reset with seed + i (default: 0)")

@@ -317,7 +317,7 @@ class RewardConfig:
 class EnvConfig:
     """Everything :class:`SparusMSISEnv` needs; see the env card for the meaning of each part."""
 
-    map: str = "random"  # "random" (rocks or columns), "rocks", "columns", a shipped map name or a YAML path
+    map: str = "random"  # "random" (a family each episode), a family name, a shipped map name or a YAML path
     map_params: dict[str, Any] = field(default_factory=dict)  # {"rocks": {...}, "columns": {...}} generator params
     obs_mode: str = "sectors"  # "sectors", "image" or "dict"
     control_period: float = 0.5  # time between agent actions [s]

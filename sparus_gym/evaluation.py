@@ -390,6 +390,20 @@ def _in_order(results: Iterator[EpisodeResult]) -> list[EpisodeResult]:
     return sorted(results, key=lambda r: r.episode)
 
 
+#: What the benchmark summary averages over its suites.
+BENCHMARK_RATES = ("success_rate", "collision_rate", "spl")
+
+
+def summarize_benchmark(name: str, summaries: list[dict[str, Any]]) -> dict[str, Any]:
+    """One policy's row over a benchmark: the mean of :data:`BENCHMARK_RATES` over its suites'
+    summaries (each suite counts once, whatever its number of episodes)."""
+    out: dict[str, Any] = {"policy": summaries[0]["policy"], "benchmark": name,
+                           "suites": [s["suite"] for s in summaries]}
+    for key in BENCHMARK_RATES:
+        out[key] = statistics.fmean(s[key] for s in summaries)
+    return out
+
+
 def summarize(results: list[EpisodeResult]) -> dict[str, Any]:
     """The summary row of one (policy, target) evaluation."""
     n = len(results)

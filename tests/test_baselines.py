@@ -59,9 +59,13 @@ def test_costmap_marks_inflates_and_clears():
     assert cost[r1[0], c1[0]] == math.floor(252 * math.exp(-3.0 * (1.0 - 0.3)))
     assert cost[r1[1], c1[1]] == 0
     version = costmap.version
-    # A later ping sees through the cell (no echo out to the full range): the stale obstacle is
-    # cleared and nothing is marked.
-    costmap.update(beam(2.0, 10.0, 0.0, 50.0), sonar_range=50.0)
+    # A beam through the lethal cell off its middle (0.075 m from its centre) on its way through a gap
+    # does not clear it: a column beside a 0.1 m gap stays.
+    costmap.update(beam(2.0, 10.2, 0.0, 50.0), sonar_range=50.0)
+    assert costmap.state[r[0], c[0]] == LETHAL and costmap.version == version
+    # A later ping through its middle sees through the cell (no echo out to the full range): the stale
+    # obstacle is cleared and nothing is marked.
+    costmap.update(beam(2.0, 10.125, 0.0, 50.0), sonar_range=50.0)
     assert costmap.state[r[0], c[0]] == FREE and costmap.version > version
     assert not (costmap.state == LETHAL).any()
     # An invalid (padding) row changes nothing.

@@ -276,8 +276,8 @@ def test_generated_maps_are_made_for_the_configured_hull():
     env = gym.make("SparusMSIS-v0", map="rocks", vehicle={"diameter": 0.6}).unwrapped
     env.reset(seed=0, options={"map_seed": 4})
     assert env.map == generate_map("rocks", 4, hull_radius=0.3) != generate_map("rocks", 4)
-    with pytest.raises(ConfigError, match=r"map_params: ColumnsParams: min_gap must be > the vehicle width 0\.6 m"):
-        gym.make("SparusMSIS-v0", vehicle={"diameter": 0.6}, map_params={"columns": {"min_gap": 0.5, "clearance": 0.3}})
+    with pytest.raises(ConfigError, match=r"map_params: ColumnsParams: clearance must be >= the hull radius 0\.3"):
+        gym.make("SparusMSIS-v0", vehicle={"diameter": 0.6}, map_params={"columns": {"clearance": 0.25}})
 
 
 def test_shipped_env_configs_load_by_name_and_make_an_env():

@@ -20,6 +20,7 @@ from scipy.sparse import coo_matrix
 
 from sparus_gym.maps import (
     EVAL_SEED_RANGE,
+    FAMILIES,
     HULL_RADIUS,
     TRAIN_SEED_RANGE,
     VALIDATION_SEED_RANGE,
@@ -119,7 +120,7 @@ def line_clearance(m: Map, resolution: float = 0.25) -> float:
 # -- generators ----------------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("family", ["rocks", "columns"])
+@pytest.mark.parametrize("family", FAMILIES)
 def test_generated_maps_are_feasible_reproducible_and_distinct(family: str) -> None:
     generated, times = [], []
     for seed in SEEDS:
@@ -164,47 +165,163 @@ def test_rocks_layout() -> None:
         assert all(np.ptp(np.array(o.points), axis=0).max() <= 4.002 for o in rocks)
 
 
-def test_columns_layout() -> None:
-    for seed in SEEDS:
-        m = generate_map("columns", seed)
-        cols = sorted(circles(m), key=lambda c: c.y)
-        assert all(c.height == 10.0 and 0.4 <= c.radius <= 0.75 for c in cols)
-        assert all(abs(c.x - 55.0) <= 0.3 for c in cols)
-        gaps = [math.hypot(b.x - a.x, b.y - a.y) - a.radius - b.radius for a, b in itertools.pairwise(cols)]
-        assert min(gaps) >= 1.5
-        assert max(gaps) <= 3.6  # at most 4.3 m between centres (plus x jitter), minus two radii >= 0.4 m
-        assert cols[0].y - cols[0].radius < 4.3 and cols[-1].y + cols[-1].radius > 60.0 - 4.3
-        # One column sits across the straight line (the line passes through it).
-        y_line = m.start.y + (m.goal.y - m.start.y) * (55.0 - m.start.x) / (m.goal.x - m.start.x)
-        assert any(abs(c.y - y_line) < c.radius for c in cols)
+def rows_of(m: Map) -> list[list[Circle]]:
+    """The columns of a breakwater map grouped into its parallel rows, each sorted along the row."""
+    xy = np.array([(c.x, c.y) for c in circles(m)])
+    # The rows' direction: each column's nearest neighbour stands in its own row (rows are 12 m apart).
+    d = np.hypot(*(xy[:, None] - xy[None]).transpose(2, 0, 1)) + np.eye(len(xy)) * 1e9
+    steps = xy[d.argmin(axis=1)] - xy
+    steps *= np.where(steps[:, 1:] < 0, -1.0, 1.0)  # all pointing up the map
+    along = steps.sum(axis=0) / np.hypot(*steps.sum(axis=0))
+    normal = np.array([-along[1], along[0]])
+    offset = xy @ normal
+    order = np.argsort(offset)
+    rows, current = [], [order[0]]
+    for i, j in itertools.pairwise(order):
+        if offset[j] - offset[i] > 5.0:  # rows lie 12-20 m apart; a row's jitter is 0.3 m
+            rows.append(current)
+            current = []
+        current.append(j)
+    rows.append(current)
+    cols = circles(m)
+    return [sorted((cols[k] for k in row), key=lambda c: np.dot((c.x, c.y), along)) for row in rows]
 
 
-def test_columns_min_gap_overrides_tight_spacing() -> None:
-    # 2.5 m between centres minus up to 1.5 m of diameter would leave 1 m gaps: the 1.5 m minimum wins.
-    for seed in SEEDS:
-        cols = sorted(circles(generate_map("columns", seed, spacing=2.5)), key=lambda c: c.y)
-        gaps = [math.hypot(b.x - a.x, b.y - a.y) - a.radius - b.radius for a, b in itertools.pairwise(cols)]
-        assert 1.5 <= min(gaps) < 1.6
+def surface_gaps(row: Sequence[Circle]) -> list[float]:
+    return [math.hypot(b.x - a.x, b.y - a.y) - a.radius - b.radius for a, b in itertools.pairwise(row)]
 
 
-def test_columns_rows_are_staggered() -> None:
-    m = generate_map("columns", 3, rows=3)
-    assert is_feasible(m)
-    xs = sorted({round(c.x / 5) * 5 for c in circles(m)})  # rows at 40, 55 and 70 m, ±0.3 m jitter
-    assert xs == [40, 55, 70]
-    y_line = m.start.y + (m.goal.y - m.start.y) * (55.0 - m.start.x) / (m.goal.x - m.start.x)
-    middle = [c for c in circles(m) if abs(c.x - 55.0) < 1.0]
-    # The middle row is offset by half a spacing: a gap, not a column, lies on the line there.
-    assert all(abs(c.y - y_line) > c.radius for c in middle)
+def test_columns_are_1_to_3_rows_closed_but_for_staggered_openings() -> None:
+    counts, angles = set(), []
+    for seed in range(30):
+        m = generate_map("columns", 2_000_000_000 + seed)
+        rows = rows_of(m)
+        counts.add(len(rows))
+        assert all(c.height == 10.0 and 0.4 <= c.radius <= 0.75 for c in circles(m))
+        openings = []
+        for row in rows:
+            gaps = surface_gaps(row)
+            # Closed stretches: 0.05-0.3 m along the row (± 0.3 m of jitter across it widens a gap by
+            # < 0.15 m); openings: 3-8 m, or up to a column (1.5 m) and a gap (0.3 m) more. Nothing between.
+            assert all(0.05 - 2e-3 <= g <= 0.45 or 3.0 - 2e-3 <= g <= 8.0 + 1.5 + 0.3 + 0.15 for g in gaps)
+            wide = [k for k, g in enumerate(gaps) if g > 1.2]
+            assert len(wide) <= 3  # an opening at the map's edge shows as the row's end, not as a gap
+            openings.append([0.5 * (row[k].y + row[k + 1].y) for k in wide])
+            angles.append(math.degrees(math.atan2(row[-1].x - row[0].x, row[-1].y - row[0].y)))
+        for mine, theirs in itertools.pairwise(openings):  # consecutive rows' openings are staggered
+            assert all(abs(a - b) >= 8.0 - 1.0 for a in mine for b in theirs)
+    assert counts == {1, 2, 3}
+    assert min(angles) < -15.0 and max(angles) > 15.0 and all(abs(a) <= 30.5 for a in angles)
+
+
+def test_columns_openings_can_lie_at_the_maps_edges() -> None:
+    ends = []
+    for seed in range(40):
+        for row in rows_of(generate_map("columns", seed)):
+            ends += [min(c.y - c.radius for c in row), 60.0 - max(c.y + c.radius for c in row)]
+    # Most rows cross the whole map; some end short of an edge, where an opening lies.
+    assert np.median(ends) < 1.5 and max(ends) >= 3.0
+
+
+def test_traps_have_a_concave_formation_on_the_route() -> None:
+    for seed in range(10):
+        m = generate_map("traps", seed)
+        walls = [o for o in m.obstacles if o.height >= 5.0 and (isinstance(o, Circle) or len(o.parts) == 1)]
+        assert len(walls) >= 10  # at least one formation's walls
+        assert line_clearance(m) <= 0.6  # the straight route is blocked
+    # Some open towards the start: the straight line runs into a bay, walled on both sides where it ends.
+    assert sum(line_ends_in_a_bay(generate_map("traps", s)) for s in range(20)) >= 5
+
+
+def line_ends_in_a_bay(m: Map, resolution: float = 0.25) -> bool:
+    """Whether the straight start→goal line's first collidable cell has walls within 8 m to both sides
+    of the line, 2 m before it."""
+    grid = rasterize(m, resolution)
+    start, goal = np.array([m.start.x, m.start.y]), np.array([m.goal.x, m.goal.y])
+    ahead = (goal - start) / np.linalg.norm(goal - start)
+    side = np.array([-ahead[1], ahead[0]])
+
+    def hit(p: np.ndarray, direction: np.ndarray, reach: float) -> float | None:
+        for t in np.arange(0.0, reach, resolution / 2):
+            q = p + t * direction
+            i, j = int(q[1] / resolution), int(q[0] / resolution)
+            if not (0 <= i < grid.shape[0] and 0 <= j < grid.shape[1]):
+                return None
+            if grid[i, j]:
+                return t
+        return None
+
+    end = hit(start, ahead, float(np.linalg.norm(goal - start)))
+    if end is None:
+        return False
+    inside = start + (end - 2.0) * ahead
+    return hit(inside, side, 8.0) is not None and hit(inside, -side, 8.0) is not None
+
+
+def test_currents_carry_a_strong_current_in_any_direction() -> None:
+    currents = [generate_map("currents", s).current for s in range(40)]
+    assert all(c is not None and 0.3 <= c.speed <= 0.6 for c in currents)
+    directions = np.degrees([c.direction for c in currents if c is not None])
+    assert directions.min() < 60.0 and directions.max() > 300.0
+    m = generate_map("currents", 3)
+    assert any(isinstance(o, Circle) for o in m.obstacles) and any(isinstance(o, Polygon) for o in m.obstacles)
+    assert all(generate_map(f, 3).current is None for f in FAMILIES if f != "currents")
+
+
+def test_clutter_is_dense_with_passages_of_2_m_at_least() -> None:
+    for seed in range(5):
+        m = generate_map("clutter", seed)
+        keel = m.altitude - HULL_RADIUS
+        assert all(o.height > keel for o in m.obstacles)  # every rock is collidable
+        # Each rock's blobs lie in its bounding disc; discs keep 2 m apart, so rocks 2 m at least.
+        grid = rasterize(m, 0.1)
+        labels, n = ndimage.label(grid, structure=np.ones((3, 3)))  # a rock's blobs touch diagonally too
+        assert 15 * 85 * 60 / 1000 * 0.7 <= n <= 25 * 85 * 60 / 1000  # (nearly all of) 77-128 rocks placed
+        gaps = ndimage.distance_transform_edt(~grid) * 0.1
+        # Between two different rocks the free gap is at least 2 m (less one cell either side).
+        for k in range(1, n + 1, 7):
+            others = (labels > 0) & (labels != k)
+            near = ndimage.distance_transform_edt(~others) * 0.1
+            assert near[labels == k].min() >= 2.0 - 0.3
+        assert gaps.max() > 2.0
+
+
+def test_decoys_are_mostly_below_the_keel() -> None:
+    low = tall = 0
+    for seed in range(10):
+        m = generate_map("decoys", seed)
+        for o in m.obstacles:
+            low += not m.collidable(o, HULL_RADIUS)
+            tall += m.collidable(o, HULL_RADIUS)
+        assert line_clearance(m) <= 0.6  # blocked by a tall rock: only collidable ones count
+    assert 0.6 <= low / (low + tall) <= 0.8
 
 
 def test_generator_parameters_are_validated() -> None:
     with pytest.raises(ValueError, match=r"unknown rocks parameter 'densty'.*density"):
         generate_map("rocks", 1, densty=3.0)
-    with pytest.raises(ValueError, match="min_gap"):
-        generate_map("columns", 1, min_gap=0.2)
-    with pytest.raises(ValueError, match="rows"):
-        generate_map("columns", 1, rows=4)
+    with pytest.raises(ValueError, match="opening_width must satisfy 2 \\* clearance"):
+        generate_map("columns", 1, opening_width=[1.0, 2.0])
+    with pytest.raises(ValueError, match="rows must be whole numbers"):
+        generate_map("columns", 1, rows=[1, 4])
+    with pytest.raises(ValueError, match="rows must be whole numbers"):
+        generate_map("columns", 1, rows=[1.5, 2])
+    with pytest.raises(ValueError, match="row_angle"):
+        generate_map("columns", 1, row_angle=[-60, 0])
+    with pytest.raises(ValueError, match="traps must be whole numbers"):
+        generate_map("traps", 1, traps=[0, 2])
+    with pytest.raises(ValueError, match="wall_height must satisfy"):
+        generate_map("traps", 1, wall_height=[1.0, 2.0])
+    with pytest.raises(ValueError, match="facing_start"):
+        generate_map("traps", 1, facing_start=1.5)
+    with pytest.raises(ValueError, match="current_speed"):
+        generate_map("currents", 1, current_speed=[0.3, 1.5])
+    with pytest.raises(ValueError, match="passage must be > 2 \\* clearance"):
+        generate_map("clutter", 1, passage=1.0)
+    with pytest.raises(ValueError, match="density must satisfy"):
+        generate_map("clutter", 1, density=[20, 10])
+    with pytest.raises(ValueError, match="unknown decoys parameter 'lowfraction'"):
+        generate_map("decoys", 1, lowfraction=0.5)
     with pytest.raises(ValueError, match="low_fraction"):
         generate_map("rocks", 1, low_fraction=1.0)
     with pytest.raises(ValueError, match="density must be a finite number"):
@@ -231,28 +348,26 @@ def test_generator_gives_up_after_50_draws(monkeypatch: pytest.MonkeyPatch) -> N
     assert len(calls) == 50
 
 
-# Maps the generators made before they were sped up; their reprs pin every float.
-PINNED = [
-    *[("rocks", s, {}) for s in range(3)],
-    *[("columns", s, {}) for s in range(3)],
-    ("rocks", 2_000_000_000, {}),
-    ("columns", 2_000_000_000, {}),
-    ("rocks", 1_000_000_000, {}),
-    ("columns", 1_000_000_000, {}),
-    ("columns", 0, {"rows": 3}),
-]
+# Maps the generators made when each family was introduced; their reprs pin every float. (Rocks as
+# in 0.1.0; the other families as in 0.3.0, which also redrew `columns`.)
+PINNED = {
+    "984485484c0d8378": [*[("rocks", s, {}) for s in range(3)], ("rocks", 2_000_000_000, {}),
+                         ("rocks", 1_000_000_000, {})],
+    "3b79a8e520b6dd2b": [(f, s, {}) for f in FAMILIES if f != "rocks" for s in (0, 1_000_000_000, 2_000_000_000)],
+}
 
 
-def test_generated_maps_are_unchanged() -> None:
+@pytest.mark.parametrize("pinned", PINNED)
+def test_generated_maps_are_unchanged(pinned: str) -> None:
     """Evaluation suites are defined by seeds: the generators must keep making the very same maps."""
     digest = hashlib.sha256()
-    for family, seed, params in PINNED:
+    for family, seed, params in PINNED[pinned]:
         digest.update(repr(generate_map(family, seed, **params)).encode())
-    assert digest.hexdigest()[:16] == "22837a1420222c0e"
+    assert digest.hexdigest()[:16] == pinned
 
 
 def test_generation_is_reproducible_without_the_cache() -> None:
-    for family in ("rocks", "columns"):
+    for family in FAMILIES:
         first = generate_map(family, 11)
         clear_caches()
         again = generate_map(family, 11)
@@ -273,15 +388,15 @@ def test_generated_maps_are_cached_per_family_seed_and_params() -> None:
     # The key is the validated parameters: different spellings of one generator share an entry.
     small = generate_map("rocks", 5, rock_size=[0.5, 1])
     assert small != m and generate_map("rocks", 5, rock_size=(0.5, 1.0)) is small
-    assert generate_map("columns", 5, rows=2, spacing=4) is generate_map("columns", 5, spacing=4.0, rows=2)
-    assert generate_columns(5, ColumnsParams(rows=2)) is generate_map("columns", 5, rows=2)
+    assert generate_map("columns", 5, rows=[2, 2], stagger=4) is generate_map("columns", 5, stagger=4.0, rows=(2, 2))
+    assert generate_columns(5, ColumnsParams(rows=(2, 2))) is generate_map("columns", 5, rows=[2, 2])
     # Keys that equal a cached seed are still not seeds, and bad parameters still fail.
     for seed in (True, 1.0):
         generate_map("rocks", 1)
         with pytest.raises(ValueError, match="seed"):
             generate_map("rocks", seed)
     with pytest.raises(ValueError, match="rows"):
-        generate_map("columns", 5, rows=2.0)
+        generate_map("columns", 5, rows=2)
 
 
 def test_shortest_paths_are_cached_per_map() -> None:
@@ -358,7 +473,7 @@ def odd_map() -> Map:
 
 
 def test_fast_raster_blocked_cells_and_connectivity_match_the_plain_computations() -> None:
-    for m in (generate_map("rocks", 3), generate_map("columns", 3, rows=2), shipped_map("stone-field"), odd_map()):
+    for m in (generate_map("rocks", 3), generate_map("columns", 3, rows=[2, 2]), shipped_map("stone-field"), odd_map()):
         for resolution in (0.25, 0.1, 0.37):
             for hull_radius, collidable_only in ((HULL_RADIUS, True), (0.5, True), (HULL_RADIUS, False)):
                 fast = rasterize(m, resolution, hull_radius, collidable_only)
@@ -695,8 +810,10 @@ def test_generators_take_the_hull_radius_of_the_vehicle() -> None:
     assert map_params("columns", {}, 0.3).hull_radius == 0.3
     with pytest.raises(ValueError, match="unknown rocks parameter 'hull_radius'"):
         map_params("rocks", {"hull_radius": 0.3})
-    with pytest.raises(ValueError, match=re.escape("min_gap must be > the vehicle width 1.6 m")):
-        generate_map("columns", 1, hull_radius=0.8, clearance=0.8)
+    with pytest.raises(ValueError, match=re.escape("clearance must be >= the hull radius 0.8")):
+        generate_map("columns", 1, hull_radius=0.8)
+    with pytest.raises(ValueError, match=re.escape("column_height must be > altitude - hull radius = 3.6 m")):
+        generate_map("columns", 1, hull_radius=0.4, column_height=3.5)
 
 
 def test_partly_outside_obstacles_are_clipped() -> None:
@@ -822,18 +939,19 @@ def test_validation_suites_are_disjoint_from_training_and_evaluation(name: str) 
 
 
 def test_suite_files_are_validated(tmp_path: Path) -> None:
-    good = {"name": "mine", "family": "columns", "seeds": {"start": 5, "count": 3}, "params": {"rows": 2}}
+    good = {"name": "mine", "family": "columns", "seeds": {"start": 5, "count": 3}, "params": {"rows": [2, 2]}}
     path = tmp_path / "suite.yaml"
     path.write_text(yaml.safe_dump(good))
     suite = load_suite(path)
-    assert suite.seeds == (5, 6, 7) and suite.params == {"rows": 2}
+    assert suite.seeds == (5, 6, 7) and suite.params == {"rows": [2, 2]}
     cases = [
         ({**good, "extra": 1}, "unknown key 'extra'"),
         ({**good, "family": "reef"}, "unknown family 'reef'"),
         ({**good, "seeds": {"start": 5}}, "seeds: missing key 'count'"),
         ({**good, "seeds": {"start": 5, "count": 0}}, "seeds: 'count' must be an integer >= 1, got 0"),
         ({**good, "params": {"row": 2}}, "params: unknown columns parameter 'row'"),
-        ({**good, "params": {"rows": 9}}, "params: ColumnsParams: rows must be 1, 2 or 3, got 9"),
+        ({**good, "params": {"rows": [1, 9]}},
+         "params: ColumnsParams: rows must be whole numbers 1 <= low <= high <= 3, got (1.0, 9.0)"),
     ]
     for data, problem in cases:
         path.write_text(yaml.safe_dump(data))

@@ -7,6 +7,7 @@ inscribed_radius: 0.45  # hull radius 0.115 + padding 0.335: the cell rounding (
 inflation_radius: 2.5  # [m]
 cost_scaling_factor: 3.0  # Nav2's k in 252 exp(-k (d - r_inscribed))
 unknown: free  # "free" (track_unknown_space false) or "forbidden" (only discovered cells)
+unknown_obstacle_distance: 1.5  # with "free": unknown cells this close to a lethal cell plan as blocked [m]
 max_vel_x: 1.0  # [m/s] (the env's full-ahead set-point)
 min_vel_x: 0.0  # no reversing, as move_base's default
 max_vel_theta: 0.5  # [rad/s] (the env's full yaw set-point)

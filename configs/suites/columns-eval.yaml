@@ -1,4 +1,4 @@
-# Evaluation suite: 100 generated breakwaters of columns with the default parameters.
+# Evaluation suite: 100 generated breakwaters of 1-3 rows of columns with a few openings, with the default parameters.
 # Seeds lie in the evaluation range [2e9, 2.1e9); training draws map seeds below 1e9.
 name: columns-eval
 family: columns

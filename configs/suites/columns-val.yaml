@@ -1,6 +1,6 @@
-# Validation suite: 50 generated breakwaters of columns with the default parameters, for picking the best
-# model during training. Seeds lie in the validation range [1e9, 1.1e9): disjoint from training (below
-# 1e9) and from the evaluation suites (from 2e9).
+# Validation suite: 50 generated breakwaters of 1-3 rows of columns with a few openings, with the default parameters.
+# Seeds lie in the validation range [1e9, 1.1e9): disjoint from training (below 1e9) and from the
+# evaluation suites (from 2e9). For picking the best model during training.
 name: columns-val
 family: columns
 seeds: {start: 1000000000, count: 50}

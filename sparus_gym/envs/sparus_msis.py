@@ -22,8 +22,9 @@ class SparusMSISEnv(gym.Env, EzPickle):
     """
     ## Description
 
-    A Sparus II AUV crosses a field of rocks or a breakwater of columns at a fixed altitude above a
-    flat seabed, to a goal, seeing only through a mechanically scanned imaging sonar (a Tritech
+    A Sparus II AUV crosses a site — a rock field, a breakwater of columns, concave bays, piles in a
+    strong current, dense clutter, rocks mostly below its keel — at a fixed altitude above a flat
+    seabed, to a goal, seeing only through a mechanically scanned imaging sonar (a Tritech
     Miniking: 50 m range, 3° × 40° beam, 1.8° steps, a ±59.4° sector swept back and forth). The
     sonar pings at the rate sound allows (73.6 ms a ping at 50 m), so one sweep takes about 4.9 s and
     the vehicle moves while it scans. An obstacle detector turns each beam into detections, kept for
@@ -87,10 +88,11 @@ class SparusMSISEnv(gym.Env, EzPickle):
     `gym.make("SparusMSIS-v0", render_mode=None, config=None, **overrides)`: `config` is a mapping
     (or an `EnvConfig`) and keyword overrides are applied on top, nested as dictionaries, e.g.
     `gym.make("SparusMSIS-v0", map="columns", obs_mode="image", sonar={"intensity_model": "thesis"},
-    current={"speed": 0.5})`. Unknown keys raise an error naming them. `map` is `"random"` (rocks or
-    columns each episode), `"rocks"`, `"columns"`, a shipped map name (`stone-field`, `breakwater`) or
-    a YAML map path. `reset(options={"map_seed": s})` fixes the generated map (the evaluation suites
-    use seeds from 2e9 upwards; training draws below 1e9). See `sparus_gym.config` for every field.
+    current={"speed": 0.5})`. Unknown keys raise an error naming them. `map` is `"random"` (a family
+    drawn each episode), a generated family (`"rocks"`, `"columns"`, `"traps"`, `"currents"`,
+    `"clutter"`, `"decoys"`), a shipped map name (`stone-field`, `breakwater`) or a YAML map path.
+    `reset(options={"map_seed": s})` fixes the generated map (the evaluation suites use seeds from 2e9
+    upwards; training draws below 1e9). See `sparus_gym.config` for every field.
 
     `info` carries `is_success`, `collision`, `out_of_bounds`, `distance_to_goal` (true),
     `clearance` (true distance from the hull to the nearest collidable obstacle, capped at 10 m),
@@ -105,6 +107,10 @@ class SparusMSISEnv(gym.Env, EzPickle):
 
     ## Version History
 
+    - v0 (sparus-gym 0.3.0): four new map families (`traps`, `currents`, `clutter`, `decoys`) and a
+      new `columns` (1–3 rows drawn per map, closed but for staggered openings anywhere along them,
+      at an angle to the route); `map="random"`, the default, draws from all six, so the default
+      distribution of maps changed. The `dict` observation gains `area`, the operating area's size.
     - v0 (sparus-gym 0.2.0): one batched simulation core (numba kernels) under the single and the
       vector env; the clearance is exact (it was sampled at 5 points of the hull's axis); the speckle
       and noise are drawn through tabulated quantile functions and every random number of a step comes

@@ -8,7 +8,7 @@ Functions that depend on the hull take its radius from the caller's vehicle conf
 
 Map seeds: the environment draws training map seeds from ``[0, 1_000_000_000)``
 (:data:`TRAIN_SEED_RANGE`), the validation suites that pick the best model during training
-(``rocks-val``, ``columns-val``) seeds in ``[1_000_000_000, 1_100_000_000)`` (:data:`VALIDATION_SEED_RANGE`),
+(``<family>-val``) seeds in ``[1_000_000_000, 1_100_000_000)`` (:data:`VALIDATION_SEED_RANGE`),
 and the evaluation suites seeds in ``[2_000_000_000, 2_100_000_000)`` (:data:`EVAL_SEED_RANGE`), so no
 training episode ever sees a validation or evaluation map, and model selection never sees the test maps.
 
@@ -19,7 +19,7 @@ Modules: :mod:`.model` (the data model), :mod:`.polygon` (polygon geometry), :mo
 
 from __future__ import annotations
 
-from .catalogue import Suite, load_suite, resolve_map, shipped_map
+from .catalogue import Benchmark, Suite, load_benchmark, load_suite, resolve_map, shipped_map
 from .generators import FAMILIES, generate_columns, generate_map, generate_rocks, map_params
 from .grid import clearance_grid, rasterize
 from .io import load_map, map_from_dict, map_to_dict, save_map
@@ -37,7 +37,7 @@ from .model import (
     Polygon,
     Start,
 )
-from .params import ColumnsParams, RocksParams, RouteParams
+from .params import ClutterParams, ColumnsParams, CurrentsParams, DecoysParams, RocksParams, RouteParams, TrapsParams
 from .paths import is_feasible, shortest_path, shortest_path_length
 from .polygon import make_polygon
 
@@ -47,9 +47,13 @@ __all__ = [
     "HULL_RADIUS",
     "TRAIN_SEED_RANGE",
     "VALIDATION_SEED_RANGE",
+    "Benchmark",
     "Circle",
+    "ClutterParams",
     "ColumnsParams",
     "Current",
+    "CurrentsParams",
+    "DecoysParams",
     "Goal",
     "Map",
     "MapError",
@@ -59,11 +63,13 @@ __all__ = [
     "RouteParams",
     "Start",
     "Suite",
+    "TrapsParams",
     "clearance_grid",
     "generate_columns",
     "generate_map",
     "generate_rocks",
     "is_feasible",
+    "load_benchmark",
     "load_map",
     "load_suite",
     "make_polygon",

@@ -17,7 +17,7 @@ from .model import HULL_RADIUS, Map, MapError
 if TYPE_CHECKING:
     from importlib.abc import Traversable
 
-__all__ = ["Suite", "load_suite", "resolve_map", "shipped_map"]
+__all__ = ["Benchmark", "Suite", "load_benchmark", "load_suite", "resolve_map", "shipped_map"]
 
 
 def _shipped(kind: str, name: str) -> tuple[Traversable, str]:
@@ -75,6 +75,8 @@ def _integer(d: dict[str, Any], key: str, where: str, minimum: int) -> int:
 
 
 def _parse_suite(d: dict[str, Any]) -> Suite:
+    if "suites" in d:
+        raise MapError("a benchmark (a list of suites), not a suite: evaluate its suites (load_benchmark)")
     check_mapping(d, "", ("name", "family", "seeds"), ("params",))
     name, family, params = d["name"], d["family"], d.get("params") or {}
     if not isinstance(name, str) or not name.strip():
@@ -92,6 +94,52 @@ def _parse_suite(d: dict[str, Any]) -> Suite:
     return Suite(name, family, tuple(range(start, start + count)), dict(params))
 
 
+def _suite_file(name_or_path: str | os.PathLike[str]) -> dict[str, Any]:
+    if _is_path(name_or_path):
+        file: Traversable = Path(name_or_path)
+        source = os.fspath(name_or_path)
+    else:
+        file, source = _shipped("suites", str(name_or_path))
+    return load_yaml(read_text(file, source), source) | {"__source__": source}
+
+
+@dataclass(frozen=True)
+class Benchmark:
+    """Suites scored together: ``sparus-gym evaluate --suite <benchmark>`` runs each and averages them.
+
+    Attributes:
+        name: Benchmark name.
+        suites: The suites, shipped names or paths, in order.
+    """
+
+    name: str
+    suites: tuple[str, ...]
+
+
+def load_benchmark(name_or_path: str | os.PathLike[str]) -> Benchmark | None:
+    """The benchmark a suite spec names (a file ``{name, suites: [...]}``), or None for a single suite.
+
+    Raises:
+        MapError: Unknown name, unreadable file, or a malformed benchmark or one of its suites.
+    """
+    data = _suite_file(name_or_path)
+    source = data.pop("__source__")
+    if "suites" not in data:
+        return None
+    try:
+        check_mapping(data, "", ("name", "suites"))
+        name, suites = data["name"], data["suites"]
+        if not isinstance(name, str) or not name.strip():
+            raise MapError(f"'name' must be a non-empty string, got {show(name)}")
+        if not isinstance(suites, list) or not suites or not all(isinstance(x, str) for x in suites):
+            raise MapError(f"'suites' must be a non-empty list of suite names or paths, got {show(suites)}")
+        for suite in suites:
+            load_suite(suite)
+    except MapError as exc:
+        raise MapError(f"{source}: {exc}") from None
+    return Benchmark(name, tuple(suites))
+
+
 def load_suite(name_or_path: str | os.PathLike[str]) -> Suite:
     """An evaluation suite: a shipped name (e.g. "rocks-eval") or a YAML path.
 
@@ -100,12 +148,8 @@ def load_suite(name_or_path: str | os.PathLike[str]) -> Suite:
     Raises:
         MapError: Unknown name, unreadable file or malformed suite.
     """
-    if _is_path(name_or_path):
-        file: Traversable = Path(name_or_path)
-        source = os.fspath(name_or_path)
-    else:
-        file, source = _shipped("suites", str(name_or_path))
-    data = load_yaml(read_text(file, source), source)
+    data = _suite_file(name_or_path)
+    source = data.pop("__source__")
     try:
         return _parse_suite(data)
     except MapError as exc:

@@ -4,18 +4,28 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import itertools
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
 
 from ..validation import check_keys
 from .grid import blocked_cells
-from .model import HULL_RADIUS, Circle, Goal, Map, Obstacle, Point, Polygon, Start
-from .params import HEIGHT_MARGIN, ColumnsParams, RocksParams, RouteParams
+from .model import HULL_RADIUS, Circle, Current, Goal, Map, Obstacle, Point, Polygon, Start
+from .params import (
+    HEIGHT_MARGIN,
+    ClutterParams,
+    ColumnsParams,
+    CurrentsParams,
+    DecoysParams,
+    RocksParams,
+    RouteParams,
+    TrapsParams,
+)
 from .paths import connected, line_blocked
-from .polygon import convex_hull
+from .polygon import bounds, convex_hull
 
 __all__ = ["FAMILIES", "generate_columns", "generate_map", "generate_rocks", "map_params"]
 
@@ -110,31 +120,168 @@ def _draw_rocks(rng: np.random.Generator, cfg: RocksParams, start: Start, goal: 
     return tuple(obstacles)
 
 
-def _column_row(rng: np.random.Generator, cfg: ColumnsParams, x: float, y0: float, r0: float) -> list[Circle]:
-    """A row of columns grown both ways from one at ``y0`` until it crosses the map."""
-    h, j = cfg.size[1], cfg.column_jitter
-    y0, r0 = _r(y0), _r(r0)
-    placed = [(y0, r0)]
-    for direction in (1.0, -1.0):
-        y, r = y0, r0
-        while (y - r < h) if direction > 0 else (y + r > 0):
-            r_next = _r(rng.uniform(*cfg.diameter) / 2)
-            # The gap guarantee overrides the jittered spacing; 1 mm pays for rounding y.
-            step = max(cfg.spacing + rng.uniform(-j, j), r + r_next + cfg.min_gap + 1e-3)
-            y, r = _r(y + direction * step), r_next
-            placed.append((y, r))
-    return [Circle(_r(x + rng.uniform(-j, j)), y, r, cfg.column_height) for y, r in sorted(placed) if -r < y < h + r]
+def _count(rng: np.random.Generator, bounds: tuple[float, float]) -> int:
+    """A whole number drawn uniformly from the inclusive range ``bounds``."""
+    return int(rng.integers(round(bounds[0]), round(bounds[1]) + 1))
+
+
+def _along(rng: np.random.Generator, centre: Point, direction: Point, extent: tuple[float, float],
+           diameter: tuple[float, float], gap: tuple[float, float], jitter: float, height: float,
+           openings: Sequence[tuple[float, float]] = ()) -> list[Circle]:
+    """Columns along the line through ``centre`` in unit ``direction``, their centres from ``extent[0]``
+    to ``extent[1]`` (arc length along the line), neighbours' surfaces ``gap`` apart, nothing across
+    each opening ``(start, end)`` (arc lengths, in order). Centres move up to ± ``jitter`` across the
+    line, which only widens the gaps."""
+    (cx, cy), (dx, dy) = centre, direction
+    pending = list(openings)
+    columns: list[Circle] = []
+    s, r = extent[0], rng.uniform(*diameter) / 2
+    while pending and s + r > pending[0][0]:  # the first column would stand in an opening
+        s = pending.pop(0)[1] + r
+    while s <= extent[1]:
+        off = rng.uniform(-jitter, jitter)
+        columns.append(Circle(_r(cx + s * dx + off * dy), _r(cy + s * dy - off * dx), _r(r), height))
+        r_next = rng.uniform(*diameter) / 2
+        # 2 mm pay for rounding the centres and radii.
+        s_next = s + r + rng.uniform(*gap) + r_next + 2e-3
+        while pending and s_next + r_next > pending[0][0]:  # the next column reaches into an opening
+            s_next = max(s_next, pending.pop(0)[1] + r_next + 2e-3)
+        s, r = s_next, r_next
+    return columns
 
 
 def _draw_columns(rng: np.random.Generator, cfg: ColumnsParams, start: Start, goal: Goal) -> tuple[Obstacle, ...]:
+    w, h = cfg.size
+    rows = _count(rng, cfg.rows)
+    spacing = rng.uniform(*cfg.row_spacing)
+    angle = math.radians(rng.uniform(*cfg.row_angle))
+    direction = (math.sin(angle), math.cos(angle))  # along a row: +y when the row is square to the route
     columns: list[Obstacle] = []
-    for k in range(cfg.rows):
-        x = cfg.row_x + (k - (cfg.rows - 1) / 2) * cfg.row_spacing
-        r0 = rng.uniform(*cfg.diameter) / 2
-        # Even rows: a column across the straight line; odd rows: a gap there, half a spacing over.
-        y0 = _line_y(start, goal, x) + (k % 2) * cfg.spacing / 2 + rng.uniform(-0.5, 0.5) * r0
-        columns.extend(_column_row(rng, cfg, x, y0, r0))
+    previous: list[float] = []  # y of the last row's openings
+    for k in range(rows):
+        x = cfg.row_x + (k - (rows - 1) / 2) * spacing
+        centre = (x, _line_y(start, goal, x))
+        # Arc lengths where the row crosses y = 0 and y = h, one column beyond.
+        lo = (-cfg.diameter[1] - centre[1]) / direction[1]
+        hi = (h + cfg.diameter[1] - centre[1]) / direction[1]
+        for _ in range(_MAX_ATTEMPTS):  # openings anywhere inside the map, staggered from the last row's
+            widths = rng.uniform(*cfg.opening_width, _count(rng, cfg.openings))
+            middles = rng.uniform(-centre[1] / direction[1], (h - centre[1]) / direction[1], len(widths))
+            spans = sorted(zip((middles - widths / 2).tolist(), (middles + widths / 2).tolist(), strict=True))
+            ys = [centre[1] + 0.5 * (a + b) * direction[1] for a, b in spans]
+            # Openings of a row keep room for a column between them, so two never merge into one.
+            room = 2 * cfg.diameter[1] + cfg.gap[1]
+            apart = all(a1 > b0 + room for (_, b0), (a1, _) in itertools.pairwise(spans))
+            if apart and all(abs(y - p) >= cfg.stagger for y in ys for p in previous):
+                break
+        previous = ys
+        row = _along(rng, centre, direction, (lo, hi), cfg.diameter, cfg.gap, cfg.column_jitter,
+                     cfg.column_height, spans)
+        columns.extend(c for c in row if -c.radius < c.y < h + c.radius and 0 < c.x < w)
     return tuple(columns)
+
+
+def _wall(rng: np.random.Generator, a: Point, b: Point, cfg: TrapsParams, columns: bool, height: float
+          ) -> list[Obstacle]:
+    """A wall from ``a`` to ``b``: columns too close for the hull, or overlapping rock blobs."""
+    length = math.dist(a, b)
+    direction = ((b[0] - a[0]) / length, (b[1] - a[1]) / length)
+    if columns:
+        return list(_along(rng, a, direction, (0.0, length), cfg.wall_size, cfg.wall_gap, 0.0, height))
+    blobs: list[Obstacle] = []
+    s = 0.0
+    while s <= length:
+        size = rng.uniform(*cfg.wall_size)
+        hull = _blob(rng, (a[0] + s * direction[0], a[1] + s * direction[1]), size / 2)
+        blobs.append(Polygon(tuple(hull), height, (tuple(hull),)))
+        s += 0.35 * size  # a blob's radius is at least 0.6 of size / 2: neighbours overlap
+    return blobs
+
+
+#: Each formation's walls in its own frame, mouth facing -x: depth d, mouth width w.
+_FORMATIONS: dict[str, Callable[[float, float], list[tuple[Point, Point]]]] = {
+    "U": lambda d, w: [((0.0, -w / 2), (d, -w / 2)), ((d, -w / 2), (d, w / 2)), ((d, w / 2), (0.0, w / 2))],
+    "L": lambda d, w: [((d, -w / 2), (d, w / 2)), ((d, w / 2), (0.0, w / 2))],
+    "V": lambda d, w: [((0.0, -w / 2), (d, 0.0)), ((d, 0.0), (0.0, w / 2))],
+}
+
+
+def _draw_traps(rng: np.random.Generator, cfg: TrapsParams, start: Start, goal: Goal) -> tuple[Obstacle, ...]:
+    h = cfg.size[1]
+    b0, b1 = cfg.band
+    placed: list[Point] = []
+    obstacles: list[Obstacle] = []
+    for k in range(_count(rng, cfg.traps)):
+        kind = "ULV"[int(rng.integers(3))]
+        depth, width = rng.uniform(*cfg.depth), rng.uniform(*cfg.width)
+        facing = rng.random() < cfg.facing_start
+        for _ in range(_MAX_ATTEMPTS):
+            # The first formation's mouth on the straight route: its back blocks the line.
+            x = rng.uniform(b0, b1 - depth)
+            y = _line_y(start, goal, x) if k == 0 else rng.uniform(0.0, h)
+            if all(math.dist((x, y), p) >= cfg.spread for p in placed):
+                break
+        placed.append((x, y))
+        towards = math.atan2(y - start.y, x - start.x)  # local +x away from the start: the mouth faces it
+        heading = towards + math.radians(rng.uniform(-30.0, 30.0)) if facing else rng.uniform(-math.pi, math.pi)
+        c, s = math.cos(heading), math.sin(heading)
+        columns = rng.random() < cfg.column_walls
+        height = rng.uniform(*cfg.wall_height)
+        for (ax, ay), (bx, by) in _FORMATIONS[kind](depth, width):
+            a, b = (x + c * ax - s * ay, y + s * ax + c * ay), (x + c * bx - s * by, y + s * bx + c * by)
+            obstacles.extend(_wall(rng, a, b, cfg, columns, height))
+    rocks = _draw_rocks(rng, cfg, start, goal)
+    keep = [o for o in obstacles if _clear_of_route(o, start, goal, cfg.keep_out)]
+    return (*keep, *rocks)
+
+
+def _clear_of_route(o: Obstacle, start: Start, goal: Goal, keep_out: float) -> bool:
+    """Whether ``o``'s bounding box keeps ``keep_out`` from the start and the goal."""
+    x0, y0, x1, y1 = bounds(o)
+    for p in (start, goal):
+        dx, dy = max(x0 - p.x, 0.0, p.x - x1), max(y0 - p.y, 0.0, p.y - y1)
+        if math.hypot(dx, dy) < keep_out:
+            return False
+    return True
+
+
+def _draw_currents(rng: np.random.Generator, cfg: CurrentsParams, start: Start, goal: Goal
+                   ) -> tuple[Obstacle, ...]:
+    h = cfg.size[1]
+    b0, b1 = cfg.band
+    n = round(cfg.pile_density * (b1 - b0) * h / 1000.0)
+    xs, ys = rng.uniform(b0, b1, n), rng.uniform(0.0, h, n)
+    radii = rng.uniform(*cfg.pile_diameter, n) / 2
+    piles = [Circle(_r(x), _r(y), _r(r), cfg.pile_height) for x, y, r in zip(xs.tolist(), ys.tolist(), radii.tolist(),
+                                                                         strict=True)]
+    return (*_draw_rocks(rng, cfg, start, goal), *(p for p in piles if _clear_of_route(p, start, goal, cfg.keep_out)))
+
+
+def _draw_clutter(rng: np.random.Generator, cfg: ClutterParams, start: Start, goal: Goal) -> tuple[Obstacle, ...]:
+    h = cfg.size[1]
+    b0, b1 = cfg.band
+    n = round(rng.uniform(*cfg.density) * (b1 - b0) * h / 1000.0)
+    discs: list[tuple[float, float, float]] = []
+    obstacles: list[Obstacle] = []
+    for _ in range(30 * n):  # candidates; a dense field runs out of room before the density is met
+        if len(discs) == n:
+            break
+        cx, cy, size = _r(rng.uniform(b0, b1)), _r(rng.uniform(0.0, h)), rng.uniform(*cfg.rock_size)
+        r = size / 2
+        near = min(math.hypot(cx - start.x, cy - start.y), math.hypot(cx - goal.x, cy - goal.y))
+        if near < cfg.keep_out + r or any(math.hypot(cx - x, cy - y) < r + q + cfg.passage for x, y, q in discs):
+            continue
+        discs.append((cx, cy, r))
+        obstacles.extend(_rock(rng, (cx, cy), size, _r(rng.uniform(*cfg.rock_height))))
+    return tuple(obstacles)
+
+
+def _draw_current(rng: np.random.Generator, cfg: RouteParams) -> Current | None:
+    """The map's current: drawn for the currents family, none for the others (the env then sets it)."""
+    if not isinstance(cfg, CurrentsParams):
+        return None
+    # Whole tenths of a degree, so that the YAML (in degrees) round-trips exactly.
+    return Current(_r(rng.uniform(*cfg.current_speed)), math.radians(round(rng.uniform(0.0, 360.0), 1)))
 
 
 def _check_seed(seed: int) -> None:
@@ -147,7 +294,8 @@ def _generate(family: str, seed: int, cfg: RouteParams, draw: Callable[..., tupl
     rng = np.random.default_rng(seed)
     for _ in range(_MAX_ATTEMPTS):
         start, goal = _draw_route(rng, cfg)
-        m = Map(f"{family}-{seed}", cfg.size, cfg.altitude, start, goal, draw(rng, cfg, start, goal))
+        current = _draw_current(rng, cfg)
+        m = Map(f"{family}-{seed}", cfg.size, cfg.altitude, start, goal, draw(rng, cfg, start, goal), current)
         blocked = blocked_cells(m, cfg.clearance, _GEN_RESOLUTION, cfg.hull_radius)
         # A map whose straight route is open would test nothing.
         if connected(m, ~blocked, _GEN_RESOLUTION) and line_blocked(m, blocked, _GEN_RESOLUTION):
@@ -191,6 +339,10 @@ def generate_columns(seed: int, cfg: ColumnsParams | None = None) -> Map:
 _FAMILIES: dict[str, tuple[type[RouteParams], Callable[..., tuple[Obstacle, ...]]]] = {
     "rocks": (RocksParams, _draw_rocks),
     "columns": (ColumnsParams, _draw_columns),
+    "traps": (TrapsParams, _draw_traps),
+    "currents": (CurrentsParams, _draw_currents),
+    "clutter": (ClutterParams, _draw_clutter),
+    "decoys": (DecoysParams, _draw_rocks),
 }
 #: Generated map families.
 FAMILIES = tuple(_FAMILIES)

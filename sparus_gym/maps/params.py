@@ -3,13 +3,23 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 from typing import Any
 
 from ..validation import finite, show
 from .model import HULL_RADIUS
 
-__all__ = ["HEIGHT_MARGIN", "ColumnsParams", "RocksParams", "RouteParams"]
+__all__ = [
+    "HEIGHT_MARGIN",
+    "ClutterParams",
+    "ColumnsParams",
+    "CurrentsParams",
+    "DecoysParams",
+    "RocksParams",
+    "RouteParams",
+    "TrapsParams",
+]
 
 # Generated rock heights keep this far from the keel height, so that small depth changes of the
 # vehicle do not flip whether a rock is collidable.
@@ -155,67 +165,226 @@ class RocksParams(RouteParams):
         ]
 
 
+def _whole_range(r: tuple[float, float], low: int) -> bool:
+    """Whether ``r`` is a range of whole numbers ``low <= r[0] <= r[1]``."""
+    return all(float(v).is_integer() for v in r) and low <= r[0] <= r[1]
+
+
 @dataclass(frozen=True)
 class ColumnsParams(RouteParams):
-    """A breakwater of aligned columns across the route (thesis test 2).
+    """A breakwater (thesis test 2): 1–3 parallel rows of columns across the route, closed but for a few
+    openings.
 
-    Each row is perpendicular to the x axis and spans the whole map height. Even rows put a column
-    on the straight start→goal line, odd rows a gap (half a spacing offset), so no straight lane
-    crosses every row.
+    Neighbouring columns of a row stand ``gap`` apart: mostly less than the hull's 0.23 m width, all
+    far less than the feasibility disc needs. Each row has ``openings`` passable gaps anywhere along
+    it, the map's edges included; openings of consecutive rows lie ``stagger`` apart at least, so the
+    way through zig-zags. All rows of a map share one angle to the route; the middle row crosses the
+    straight route at ``row_x``.
 
     Attributes:
-        rows: Number of rows, 1–3.
-        row_x: x of the middle of the rows [m].
-        row_spacing: Distance between rows [m].
+        rows: Range of the number of rows, drawn per map (whole numbers, 1–3).
+        row_x: x where the middle of the rows crosses the straight route [m].
+        row_spacing: Range of the distance between consecutive rows, drawn per map [m].
+        row_angle: Range of the rows' angle to the map's y axis, drawn per map [deg] (0: square to the
+            route).
         diameter: Range of column diameters [m].
-        spacing: Nominal centre-to-centre spacing along a row [m].
-        min_gap: Smallest free gap between neighbouring columns [m]; wider than the vehicle and
-            than the feasibility disc.
-        column_jitter: Column centres move by up to ± this in x and the spacing by ± this [m].
+        gap: Range of the surface gap between neighbouring columns of a closed stretch [m].
+        openings: Range of the number of openings per row (whole numbers, at least 1).
+        opening_width: Range of an opening's width [m]; wider than the feasibility disc. The free gap
+            is this or up to a column and a gap more (the closed stretch stops at the last column
+            that fits before the opening).
+        stagger: Openings of consecutive rows lie at least this far apart in y [m].
+        column_jitter: Column centres move by up to ± this across their row [m].
         column_height: Column height above the seabed [m]; must be collidable.
     """
 
-    rows: int = 1
+    rows: tuple[float, float] = (1.0, 3.0)
     row_x: float = 55.0
-    row_spacing: float = 15.0
+    row_spacing: tuple[float, float] = (12.0, 20.0)
+    row_angle: tuple[float, float] = (-30.0, 30.0)
     diameter: tuple[float, float] = (0.8, 1.5)
-    spacing: float = 4.0
-    min_gap: float = 1.5
+    gap: tuple[float, float] = (0.05, 0.3)
+    openings: tuple[float, float] = (1.0, 3.0)
+    opening_width: tuple[float, float] = (3.0, 8.0)
+    stagger: float = 8.0
     column_jitter: float = 0.3
     column_height: float = 10.0
 
     def _checks(self) -> list[tuple[bool, str]]:
-        half = (self.rows - 1) / 2 * self.row_spacing
-        reach = self.diameter[1] / 2 + self.column_jitter + self.keep_out
+        (a0, a1), (s0, s1), (d0, d1) = self.row_angle, self.row_spacing, self.diameter
+        (g0, g1), (w0, w1) = self.gap, self.opening_width
+        tilt = math.tan(math.radians(min(max(abs(a0), abs(a1)), 45.0)))
+        # How far from row_x a column can stand: the outer rows, tilted, at the map's top and bottom.
+        half_height = self.size[1] / 2 + self.endpoint_jitter  # rows are centred on the straight route
+        reach = (self.rows[1] - 1) / 2 * s1 + half_height * tilt + d1 / 2 + self.column_jitter + self.keep_out
         return [
             *super()._checks(),
-            (not 1 <= self.rows <= 3, f"rows must be 1, 2 or 3, got {self.rows}"),
-            (self.row_spacing <= 0, f"row_spacing must be > 0, got {self.row_spacing}"),
+            (not _whole_range(self.rows, 1) or self.rows[1] > 3,
+             f"rows must be whole numbers 1 <= low <= high <= 3, got {self.rows}"),
+            (not 0 < s0 <= s1, f"row_spacing must satisfy 0 < low <= high, got {self.row_spacing}"),
+            (not -45 <= a0 <= a1 <= 45, f"row_angle must satisfy -45 <= low <= high <= 45, got {self.row_angle}"),
             (
-                self.row_x - half - reach < self.start[0] or self.row_x + half + reach > self.goal[0],
-                "rows must lie between start and goal, at least keep_out clear of both",
+                self.row_x - reach < self.start[0] or self.row_x + reach > self.goal[0],
+                "rows must lie between start and goal, keep_out clear of both, at their widest spacing and angle",
             ),
+            (not 0 < d0 <= d1, f"diameter must satisfy 0 < low <= high, got {self.diameter}"),
+            (not 0 < g0 <= g1, f"gap must satisfy 0 < low <= high, got {self.gap}"),
+            (not _whole_range(self.openings, 1),
+             f"openings must be whole numbers 1 <= low <= high, got {self.openings}"),
             (
-                not 0 < self.diameter[0] <= self.diameter[1],
-                f"diameter must satisfy 0 < low <= high, got {self.diameter}",
+                not 2 * self.clearance < w0 <= w1,
+                f"opening_width must satisfy 2 * clearance = {2 * self.clearance:g} < low <= high, "
+                f"got {self.opening_width}",
             ),
-            (self.spacing <= 0, f"spacing must be > 0, got {self.spacing}"),
-            (
-                self.min_gap <= 2 * self.hull_radius,
-                f"min_gap must be > the vehicle width {2 * self.hull_radius:g} m, got {self.min_gap}",
-            ),
-            (
-                self.min_gap <= 2 * self.clearance,
-                f"min_gap must be > 2 * clearance = {2 * self.clearance:g} m (else no map is feasible), "
-                f"got {self.min_gap}",
-            ),
+            (self.stagger < 0, f"stagger must be >= 0, got {self.stagger}"),
             (self.column_jitter < 0, f"column_jitter must be >= 0, got {self.column_jitter}"),
             (
-                self.rows > 1 and self.row_spacing <= self.diameter[1] + 2 * self.column_jitter + self.min_gap,
-                "row_spacing must exceed the largest diameter + 2 * column_jitter + min_gap",
+                self.rows[1] > 1 and s0 <= d1 + 2 * self.column_jitter + 2 * self.clearance,
+                "row_spacing must leave the feasibility disc room between rows: "
+                f"> largest diameter + 2 * column_jitter + 2 * clearance, got {self.row_spacing}",
             ),
             (
                 self.column_height <= self.altitude - self.hull_radius,
                 f"column_height must be > altitude - hull radius = {self.altitude - self.hull_radius:g} m",
             ),
         ]
+
+
+@dataclass(frozen=True)
+class TrapsParams(RocksParams):
+    """Concave formations (U, L and V bays, dead ends) among scattered rocks.
+
+    Each formation is built of walls, either of overlapping rock blobs or of columns too close for the
+    hull; in its own frame its mouth faces -x. The first formation sits on the straight route, which it
+    blocks; ``facing_start`` of them open towards the start, the others face any way. The rocks
+    parameters (inherited) place the scattered rocks.
+
+    Attributes:
+        traps: Range of the number of formations (whole numbers, at least 1).
+        depth: Range of a formation's depth, mouth to back [m].
+        width: Range of its mouth's width [m].
+        facing_start: Fraction of formations that open towards the start (within ± 30°).
+        column_walls: Fraction of formations walled with columns rather than rocks.
+        wall_size: Range of the diameter of a wall's rock blobs or columns [m].
+        wall_gap: Range of the surface gap between a column wall's columns [m].
+        wall_height: Range of the height of a formation's walls [m]; collidable.
+        spread: Formations' reference points lie at least this far apart [m].
+    """
+
+    band: tuple[float, float] = (25.0, 95.0)
+    density: float = 3.0
+    line_fraction: float = 0.0
+    traps: tuple[float, float] = (1.0, 3.0)
+    depth: tuple[float, float] = (8.0, 16.0)
+    width: tuple[float, float] = (6.0, 14.0)
+    facing_start: float = 0.7
+    column_walls: float = 0.5
+    wall_size: tuple[float, float] = (1.0, 2.0)
+    wall_gap: tuple[float, float] = (0.05, 0.2)
+    wall_height: tuple[float, float] = (5.0, 10.0)
+    spread: float = 22.0
+
+    def _checks(self) -> list[tuple[bool, str]]:
+        keel = self.altitude - self.hull_radius
+        (d0, d1), (w0, w1), (z0, z1), (g0, g1), (h0, h1) = (self.depth, self.width, self.wall_size, self.wall_gap,
+                                                            self.wall_height)
+        return [
+            *super()._checks(),
+            (not _whole_range(self.traps, 1), f"traps must be whole numbers 1 <= low <= high, got {self.traps}"),
+            (not 0 < d0 <= d1, f"depth must satisfy 0 < low <= high, got {self.depth}"),
+            (not 0 < w0 <= w1, f"width must satisfy 0 < low <= high, got {self.width}"),
+            (not 0 <= self.facing_start <= 1, f"facing_start must be in [0, 1], got {self.facing_start}"),
+            (not 0 <= self.column_walls <= 1, f"column_walls must be in [0, 1], got {self.column_walls}"),
+            (not 0 < z0 <= z1, f"wall_size must satisfy 0 < low <= high, got {self.wall_size}"),
+            (not 0 < g0 <= g1, f"wall_gap must satisfy 0 < low <= high, got {self.wall_gap}"),
+            (not keel + HEIGHT_MARGIN < h0 <= h1,
+             f"wall_height must satisfy {keel + HEIGHT_MARGIN:g} < low <= high (collidable), got {self.wall_height}"),
+            (self.spread < 0, f"spread must be >= 0, got {self.spread}"),
+        ]
+
+
+@dataclass(frozen=True)
+class CurrentsParams(RocksParams):
+    """Rocks and piles under a strong current (0.3–0.6 m/s in any direction, with the env's slow
+    variation about it), stored as the map's current.
+
+    Attributes:
+        density: Rocks per 1000 m² of the band (inherited rocks parameters place them).
+        pile_density: Piles (columns of ``pile_diameter``) per 1000 m² of the band.
+        pile_diameter: Range of the piles' diameters [m].
+        pile_height: The piles' height [m]; collidable.
+        current_speed: Range of the current's mean speed [m/s].
+    """
+
+    density: float = 8.0
+    line_fraction: float = 0.5
+    line_width: float = 4.0  # the current carries a vehicle heading for the goal off the straight line
+    pile_density: float = 4.0
+    pile_diameter: tuple[float, float] = (0.8, 1.5)
+    pile_height: float = 10.0
+    current_speed: tuple[float, float] = (0.3, 0.6)
+
+    def _checks(self) -> list[tuple[bool, str]]:
+        (p0, p1), (c0, c1) = self.pile_diameter, self.current_speed
+        return [
+            *super()._checks(),
+            (self.pile_density < 0, f"pile_density must be >= 0, got {self.pile_density}"),
+            (not 0 < p0 <= p1, f"pile_diameter must satisfy 0 < low <= high, got {self.pile_diameter}"),
+            (
+                self.pile_height <= self.altitude - self.hull_radius,
+                f"pile_height must be > altitude - hull radius = {self.altitude - self.hull_radius:g} m",
+            ),
+            (not 0 <= c0 <= c1 < 1.0,
+             f"current_speed must satisfy 0 <= low <= high < 1 m/s, got {self.current_speed}"),
+        ]
+
+
+@dataclass(frozen=True)
+class ClutterParams(RouteParams):
+    """A dense field of tall rocks (rocks as the ``rocks`` family draws them) with passages down to
+    ``passage``.
+
+    Rocks are placed one by one where their bounding discs keep ``passage`` from every rock already
+    placed, until the density is reached or no room is left, so every gap is at least that wide.
+
+    Attributes:
+        band: Rocks' centres lie in this x range [m] (and anywhere in y).
+        density: Range of rocks per 1000 m² of the band, drawn per map.
+        rock_size: Range of the diameter of the disc bounding a rock [m].
+        rock_height: Range of rock heights above the seabed [m]; all collidable.
+        passage: Narrowest gap between the bounding discs of two rocks [m].
+    """
+
+    band: tuple[float, float] = (15.0, 100.0)
+    density: tuple[float, float] = (15.0, 25.0)
+    rock_size: tuple[float, float] = (0.6, 3.0)
+    rock_height: tuple[float, float] = (5.0, 10.0)
+    passage: float = 2.0
+
+    def _checks(self) -> list[tuple[bool, str]]:
+        keel = self.altitude - self.hull_radius
+        (b0, b1), (d0, d1), (s0, s1), (h0, h1) = self.band, self.density, self.rock_size, self.rock_height
+        return [
+            *super()._checks(),
+            (not 0 <= b0 < b1 <= self.size[0], f"band must satisfy 0 <= low < high <= width, got {self.band}"),
+            (not 0 < d0 <= d1, f"density must satisfy 0 < low <= high, got {self.density}"),
+            (not 0 < s0 <= s1, f"rock_size must satisfy 0 < low <= high, got {self.rock_size}"),
+            (not keel + HEIGHT_MARGIN < h0 <= h1,
+             f"rock_height must satisfy {keel + HEIGHT_MARGIN:g} < low <= high (collidable), got {self.rock_height}"),
+            (self.passage <= 2 * self.clearance,
+             f"passage must be > 2 * clearance = {2 * self.clearance:g} m (else no map is feasible), "
+             f"got {self.passage}"),
+        ]
+
+
+@dataclass(frozen=True)
+class DecoysParams(RocksParams):
+    """Rocks, most of them below the keel: the sonar sees them all, only the tall ones collide.
+
+    The rocks parameters with more, mostly low rocks: 14 per 1000 m², 70 % below the keel, half of them
+    along the straight route.
+    """
+
+    density: float = 14.0
+    low_fraction: float = 0.7
+    line_fraction: float = 0.5

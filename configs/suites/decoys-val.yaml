@@ -1,0 +1,7 @@
+# Validation suite: 50 generated rock fields where 70 % of the rocks lie below the keel, with the default parameters.
+# Seeds lie in the validation range [1e9, 1.1e9): disjoint from training (below 1e9) and from the
+# evaluation suites (from 2e9). For picking the best model during training.
+name: decoys-val
+family: decoys
+seeds: {start: 1000000000, count: 50}
+params: {}
