@@ -62,6 +62,7 @@ class DWAParams:
     hull_half_length: float  # half the distance between the hull's end-cap centres [m]
     inscribed_radius: float  # hull radius 0.115 + padding 0.185 (covers the cell rounding) [m]
     inflation_radius: float  # [m]
+    area_margin: float  # the hull keeps this much more from the area's edge than from obstacles (drift) [m]
     cost_scaling_factor: float  # Nav2's k in 252 exp(-k (d - r_inscribed))
     unknown: str  # "free" (track_unknown_space false) or "forbidden" (only discovered cells)
     unknown_obstacle_distance: float  # with "free": unknown cells this close to a lethal cell plan as blocked [m]
@@ -336,7 +337,7 @@ class DWAPolicy(ScriptedPolicy):
         # The distance to a straight edge is linear along the axis: one of its ends is nearest.
         ends_x, ends_y = np.stack([px + hx, px - hx]), np.stack([py + hy, py - hy])
         edge = np.minimum(np.minimum(ends_x, self.area[0] - ends_x), np.minimum(ends_y, self.area[1] - ends_y))
-        edge = edge.min(axis=0)
+        edge = edge.min(axis=0) - p.area_margin
         lethal = self.costmap.lethal_points()  # type: ignore[union-attr]
         reach = max(p.max_vel_x, p.backout_speed) * p.sim_time + np.hypot(*self.current) * p.sim_time \
             + p.hull_half_length + p.inflation_radius

@@ -114,9 +114,10 @@ def test_dwa_costmap_spans_the_operating_area_and_rollouts_keep_inside_it():
     costmap = policy.costmap
     assert costmap.origin.tolist() == [0.0, 0.0]
     assert costmap.shape == (round(height / costmap.resolution), round(width / costmap.resolution))
-    # A hull 0.5 m from the bottom edge, heading along it: 0.5 m of clearance to the edge.
-    px, py, heading = np.array([[50.0]]), np.array([[0.5]]), np.array([[0.0]])
-    assert policy._clearance(px, py, heading, 50.0, 0.5)[0, 0] == pytest.approx(0.5, abs=1e-6)
+    # A hull 1.5 m from the bottom edge, heading along it: 1.5 m of clearance less the 1 m margin the
+    # navigation drift asks for.
+    px, py, heading = np.array([[50.0]]), np.array([[1.5]]), np.array([[0.0]])
+    assert policy._clearance(px, py, heading, 50.0, 1.5)[0, 0] == pytest.approx(0.5, abs=1e-6)
 
 
 def drifting(speed: float, direction_deg: float):

@@ -5,6 +5,7 @@ resolution: 0.25  # costmap cell [m]
 hull_half_length: 0.685  # half the distance between the hull's end-cap centres [m]
 inscribed_radius: 0.45  # hull radius 0.115 + padding 0.335: the cell rounding (0.18) and 0.15 m for sideslip [m]
 inflation_radius: 2.5  # [m]
+area_margin: 1.0  # the hull keeps this much more from the area's edge than from obstacles (drift) [m]
 cost_scaling_factor: 3.0  # Nav2's k in 252 exp(-k (d - r_inscribed))
 unknown: free  # "free" (track_unknown_space false) or "forbidden" (only discovered cells)
 unknown_obstacle_distance: 1.5  # with "free": unknown cells this close to a lethal cell plan as blocked [m]
