@@ -38,6 +38,7 @@ from sparus_gym.maps import (
     generate_rocks,
     generators,
     is_feasible,
+    load_benchmark,
     load_map,
     load_suite,
     make_polygon,
@@ -919,7 +920,7 @@ def test_resolve_map(tmp_path: Path) -> None:
     assert resolve_map(str(path)) == resolve_map(path) == shipped_map("stone-field")
 
 
-@pytest.mark.parametrize("name", ["rocks-eval", "columns-eval"])
+@pytest.mark.parametrize("name", [f"{family}-eval" for family in FAMILIES])
 def test_eval_suites(name: str) -> None:
     suite = load_suite(name)
     assert suite.name == name and suite.family == name.split("-")[0] and suite.params == {}
@@ -930,12 +931,27 @@ def test_eval_suites(name: str) -> None:
     assert first == generate_map(suite.family, suite.seeds[0])
 
 
-@pytest.mark.parametrize("name", ["rocks-val", "columns-val"])
+@pytest.mark.parametrize("name", [f"{family}-val" for family in FAMILIES])
 def test_validation_suites_are_disjoint_from_training_and_evaluation(name: str) -> None:
     suite = load_suite(name)
     assert len(set(suite.seeds)) == 50
     assert all(VALIDATION_SEED_RANGE[0] <= s < VALIDATION_SEED_RANGE[1] for s in suite.seeds)
     assert TRAIN_SEED_RANGE[1] <= VALIDATION_SEED_RANGE[0] and VALIDATION_SEED_RANGE[1] <= EVAL_SEED_RANGE[0]
+
+
+def test_the_benchmark_lists_every_eval_suite_and_is_validated(tmp_path: Path) -> None:
+    benchmark = load_benchmark("benchmark")
+    assert benchmark is not None and benchmark.suites == tuple(f"{family}-eval" for family in FAMILIES)
+    assert load_benchmark("rocks-eval") is None  # a single suite
+    with pytest.raises(MapError, match=r"a benchmark .* not a suite"):
+        load_suite("benchmark")
+    path = tmp_path / "mine.yaml"
+    for bad, problem in (({"name": "b", "suites": []}, "'suites' must be a non-empty list"),
+                         ({"name": "b", "suites": ["rocks-eval", "lava-eval"]}, "unknown shipped suite 'lava-eval'"),
+                         ({"name": "b", "suites": ["rocks-eval"], "extra": 1}, "unknown key 'extra'")):
+        path.write_text(yaml.safe_dump(bad))
+        with pytest.raises(MapError, match=f"mine.yaml: .*{problem}"):
+            load_benchmark(path)
 
 
 def test_suite_files_are_validated(tmp_path: Path) -> None:

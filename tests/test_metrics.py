@@ -62,6 +62,30 @@ def test_evaluate_cli_writes_results_and_reproduces_them(tmp_path):
     assert all(math.isfinite(float(r["shortest_path"])) for r in rows)
 
 
+def test_evaluate_cli_summarises_a_benchmark_over_its_suites(tmp_path, capsys):
+    import yaml
+
+    for family in ("rocks", "clutter"):
+        (tmp_path / f"{family}.yaml").write_text(yaml.safe_dump(
+            {"name": f"{family}-two", "family": family, "seeds": {"start": 2_000_000_000, "count": 2}}))
+    bench = tmp_path / "bench.yaml"
+    bench.write_text(yaml.safe_dump({"name": "two-by-two", "suites": [str(tmp_path / "rocks.yaml"),
+                                                                      str(tmp_path / "clutter.yaml")]}))
+    assert main(["evaluate", "--policy", "straight", "--policy", "reactive", "--suite", str(bench), "--episodes", "2",
+                 "--out", str(tmp_path / "out")]) == 0
+    results = json.loads((tmp_path / "out" / "results.json").read_text())
+    rocks, clutter = str(tmp_path / "rocks.yaml"), str(tmp_path / "clutter.yaml")  # suites are named as given
+    assert [(r["policy"], r["suite"]) for r in results["results"]] == [
+        ("straight", rocks), ("straight", clutter), ("reactive", rocks), ("reactive", clutter)]
+    for policy, row in zip(("straight", "reactive"), results["benchmarks"], strict=True):
+        mine = [r for r in results["results"] if r["policy"] == policy]
+        assert row["policy"] == policy and row["benchmark"] == "two-by-two" and len(row["suites"]) == 2
+        for key in ("success_rate", "collision_rate", "spl"):
+            assert row[key] == pytest.approx((mine[0][key] + mine[1][key]) / 2)
+    printed = capsys.readouterr().out
+    assert "two-by-two" in printed.split(clutter)[-1]  # the summary follows the per-suite table
+
+
 def test_evaluate_cli_rejects_bad_input(tmp_path, capsys):
     assert main(["evaluate", "--policy", "teleport", "--map", "breakwater", "--episodes", "1",
                  "--out", str(tmp_path)]) == 2
