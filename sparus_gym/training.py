@@ -35,6 +35,7 @@ import numpy as np
 import yaml
 
 from .evaluation import Target, run_batched
+from .maps import FAMILIES
 from .metrics import OUTCOMES
 from .models import ALGOS, LearnedPolicy, algo_class, vecnormalize_path
 from .resources import shipped_file, shipped_names
@@ -65,7 +66,7 @@ class TrainingError(ValueError):
 class EvalSettings:
     """Validation during training: success rate on fixed maps disjoint from training and test maps."""
 
-    suites: tuple[str, ...] = ("rocks-val", "columns-val")  # shipped suites or suite YAMLs
+    suites: tuple[str, ...] = tuple(f"{family}-val" for family in FAMILIES)  # shipped suites or suite YAMLs
     episodes: int = 20  # per suite, the first maps of each
     freq: int = 100_000  # env steps between evaluations (all envs together)
 

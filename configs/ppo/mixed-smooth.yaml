@@ -1,4 +1,4 @@
-# ppo-mixed fine-tuned on both families with a smoothness penalty on action changes: the one traced
+# ppo-mixed fine-tuned on every family with a smoothness penalty on action changes: the one traced
 # collision came with yaw commands flipping between -1 and +1 from step to step.
 # sparus-gym train --config configs/ppo/mixed-smooth.yaml
 algo: ppo
@@ -21,7 +21,7 @@ hyperparams:
   ent_coef: 0.0
   policy_kwargs: {net_arch: [256, 256], activation_fn: tanh}
 eval:
-  suites: [rocks-val, columns-val]
+  suites: [rocks-val, columns-val, traps-val, currents-val, clutter-val, decoys-val]
   episodes: 20
   freq: 100000
 checkpoint_freq: 100000

@@ -1,4 +1,5 @@
-# PPO on both map families (rocks or columns drawn each episode), default `sectors` observation.
+# PPO on every map family (one drawn each episode, the env's default), default `sectors` observation.
+# (ppo-mixed v1 was trained when the default drew rocks or columns: its card holds that config.)
 # sparus-gym train --config configs/ppo/mixed.yaml
 algo: ppo
 env_id: sparus_gym:SparusMSIS-v0
@@ -22,7 +23,7 @@ hyperparams:
   ent_coef: 0.0
   policy_kwargs: {net_arch: [256, 256], activation_fn: tanh}
 eval:
-  suites: [rocks-val, columns-val]
+  suites: [rocks-val, columns-val, traps-val, currents-val, clutter-val, decoys-val]
   episodes: 20
   freq: 150000
 checkpoint_freq: 100000

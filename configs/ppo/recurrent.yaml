@@ -1,4 +1,4 @@
-# RecurrentPPO (sb3-contrib) with an LSTM policy on both families: the MSIS sees a ±59° sector at a
+# RecurrentPPO (sb3-contrib) with an LSTM policy on every family: the MSIS sees a ±59° sector at a
 # time and the memory fades, so the state is partially observed and a recurrent policy may help.
 # sparus-gym train --config configs/ppo/recurrent.yaml
 algo: recurrent_ppo
@@ -18,7 +18,7 @@ hyperparams:
   learning_rate: 3e-4
   policy_kwargs: {net_arch: [128], lstm_hidden_size: 128, activation_fn: tanh}
 eval:
-  suites: [rocks-val, columns-val]
+  suites: [rocks-val, columns-val, traps-val, currents-val, clutter-val, decoys-val]
   episodes: 20
   freq: 150000
 checkpoint_freq: 100000

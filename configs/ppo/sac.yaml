@@ -1,4 +1,4 @@
-# SAC (stable-baselines3) on both families: off-policy, so each env step is reused from the replay buffer.
+# SAC (stable-baselines3) on every family: off-policy, so each env step is reused from the replay buffer.
 # sparus-gym train --config configs/ppo/sac.yaml
 algo: sac
 env_id: sparus_gym:SparusMSIS-v0
@@ -19,7 +19,7 @@ hyperparams:
   learning_rate: 3e-4
   policy_kwargs: {net_arch: [256, 256]}
 eval:
-  suites: [rocks-val, columns-val]
+  suites: [rocks-val, columns-val, traps-val, currents-val, clutter-val, decoys-val]
   episodes: 20
   freq: 50000
 checkpoint_freq: 50000
