@@ -3,12 +3,11 @@
 from __future__ import annotations
 
 import dataclasses
-import math
-from typing import Any, TypeVar
+from typing import Any, TypeVar, get_type_hints
 
 import numpy as np
 
-from sparus_gym.validation import check_keys
+from sparus_gym.validation import check_keys, check_type
 
 __all__ = ["ScriptedPolicy", "parameters"]
 
@@ -20,10 +19,12 @@ def parameters(cls: type[P], name: str, values: dict[str, Any]) -> P:
     key, numbers finite and non-negative; errors name the baseline and the parameter."""
     valid = [f.name for f in dataclasses.fields(cls)]  # type: ignore[arg-type]
     check_keys(values, valid, where=name, what="parameter", required=valid)
-    for key, v in values.items():
-        if isinstance(v, int | float) and not isinstance(v, bool) and (not math.isfinite(v) or v < 0):
+    hints = get_type_hints(cls)
+    typed = {key: check_type(v, hints[key], f"{name}.{key}") for key, v in values.items()}
+    for key, v in typed.items():
+        if isinstance(v, int | float) and not isinstance(v, bool) and v < 0:
             raise ValueError(f"{name}.{key} must be a finite non-negative number, got {v!r}")
-    return cls(**values)
+    return cls(**typed)
 
 
 class ScriptedPolicy:

@@ -104,6 +104,13 @@ class DWAParams:
             raise ValueError(f"dwa.window_from must be 'measured' or 'command', got {self.window_from!r}")
         if self.unknown not in ("free", "forbidden"):
             raise ValueError(f"dwa.unknown must be 'free' or 'forbidden', got {self.unknown!r}")
+        for name in ("resolution", "max_vel_x", "max_vel_theta", "control_period", "sim_time", "sim_step",
+                     "local_costmap_size", "drift_time_constant", "sway_time_constant", "backout_speed"):
+            if getattr(self, name) <= 0:
+                raise ValueError(f"dwa.{name} must be > 0, got {getattr(self, name)!r}")
+        for name in ("vx_samples", "vth_samples"):
+            if getattr(self, name) < 2:
+                raise ValueError(f"dwa.{name} must be at least 2 (the window's ends), got {getattr(self, name)!r}")
 
 
 _RECOVERIES = ("back_out", "conservative_reset", "rotate", "aggressive_reset", "rotate")
@@ -123,8 +130,6 @@ class DWAPolicy(ScriptedPolicy):
 
     def __init__(self, **params: Any) -> None:
         self.params = parameters(DWAParams, "dwa", params)
-        p = self.params
-        self._n_steps = max(1, round(p.sim_time / p.sim_step))
         self.oracle: Any = None
         self.reset()
 

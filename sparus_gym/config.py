@@ -16,7 +16,7 @@ from typing import Any, TypeVar, get_type_hints
 import yaml
 
 from .resources import shipped_file, shipped_names
-from .validation import check_keys
+from .validation import check_keys, check_type
 
 __all__ = [
     "ConfigError",
@@ -365,16 +365,12 @@ def _build(cls: type[T], values: dict[str, Any], path: str) -> T:
     kwargs: dict[str, Any] = {}
     for key, value in values.items():
         sub = hints[key]
+        name = f"{path}.{key}" if path else key
         if dataclasses.is_dataclass(sub):
-            kwargs[key] = _build(sub, value, f"{path}.{key}" if path else key)  # type: ignore[arg-type]
-        elif isinstance(value, list):
-            kwargs[key] = tuple(value)
+            kwargs[key] = _build(sub, value, name)  # type: ignore[arg-type]
         else:
-            kwargs[key] = value
-    try:
-        return cls(**kwargs)
-    except TypeError as exc:  # e.g. comparing a string with a number in validation
-        raise ConfigError(f"{path or 'config'}: {exc}") from exc
+            kwargs[key] = check_type(value, sub, name, ConfigError)
+    return cls(**kwargs)
 
 
 def config_to_dict(config: Any) -> dict[str, Any]:

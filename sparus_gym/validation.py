@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import math
+import types
 from collections.abc import Iterable
-from typing import Any
+from typing import Any, get_args, get_origin
 
-__all__ = ["check_keys", "finite", "located", "show"]
+__all__ = ["check_keys", "check_type", "finite", "located", "show"]
 
 
 def located(where: str, message: str) -> str:
@@ -60,3 +61,30 @@ def check_keys(
         problems.append(f"missing {_named(what, missing)}")
     if problems:
         raise error(located(where, "; ".join(problems)))
+
+
+def check_type(value: Any, hint: Any, name: str, error: type[Exception] = ValueError) -> Any:
+    """``value`` checked against a field's type ``hint`` (numbers finite, tuples of their length), ints
+    taken for floats and lists for tuples; anything else raises ``error`` naming the field ``name``."""
+    if isinstance(hint, types.UnionType):  # X | None
+        args = [a for a in get_args(hint) if a is not type(None)]
+        return None if value is None else check_type(value, args[0], name, error)
+    origin = get_origin(hint)
+    if origin is tuple:
+        args = get_args(hint)
+        if not isinstance(value, list | tuple) or (args[-1] is not Ellipsis and len(value) != len(args)):
+            size = "numbers" if args[-1] is Ellipsis else f"{len(args)} numbers"
+            raise error(f"{name} must be a list of {size}, got {show(value)}")
+        return tuple(check_type(v, args[0], f"{name}[{k}]", error) for k, v in enumerate(value))
+    if origin is dict:
+        if not isinstance(value, dict):
+            raise error(f"{name} must be a mapping, got {show(value)}")
+        return value
+    if hint is float:
+        x = finite(value)
+        if x is None:
+            raise error(f"{name} must be a finite number, got {show(value)}")
+        return x
+    if hint in (int, str, bool) and (not isinstance(value, hint) or (hint is int and isinstance(value, bool))):
+        raise error(f"{name} must be {'an' if hint is int else 'a'} {hint.__name__}, got {show(value)}")
+    return value

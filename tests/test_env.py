@@ -184,7 +184,7 @@ def test_unknown_config_key_names_the_key_and_the_valid_ones():
         ({"sonar": {"step": 1.7}}, "does not divide"),
         ({"obs_mode": "pixels"}, "obs_mode must be one of"),
         ({"detector": {"min_height": 300}}, r"detector.min_height must be an integer in \[0, 255\]"),
-        ({"sonar": {"range": "far"}}, "sonar.range must be a positive finite number"),
+        ({"sonar": {"range": "far"}}, "sonar.range must be a finite number, got .far."),
         ({"vehicle": "fast"}, "vehicle must be a mapping"),
     ],
 )

@@ -154,7 +154,7 @@ class SparusMSISEnv(gym.Env, EzPickle):
     def step(self, action: Any) -> tuple[Any, float, bool, bool, dict]:
         if not self._started:
             raise RuntimeError("call reset() before step()")
-        result = self.sim.step(check_actions(action, 1))
+        result = self.sim.step(check_actions(action, 1, single=True))
         obs = row_of(self.sim.observe(), 0)
         info = step_info(self.sim, 0, result)
         if self.render_mode == "human":
@@ -180,10 +180,14 @@ class SparusMSISEnv(gym.Env, EzPickle):
             self.renderer = None
 
 
-def check_actions(action: Any, n: int) -> np.ndarray:
-    """``action`` as an ``(n, 2)`` float array clipped to [-1, 1]; a wrong shape, NaN or infinity raises."""
-    act = np.asarray(action, dtype=np.float64)
-    shape = (2,) if n == 1 and act.ndim == 1 else (n, 2)
+def check_actions(action: Any, n: int, single: bool = False) -> np.ndarray:
+    """``action`` (shape ``(2,)`` for a ``single`` env, else ``(n, 2)``) as an ``(n, 2)`` float array
+    clipped to [-1, 1]; anything but numbers, a wrong shape, NaN or infinity raises ``ValueError``."""
+    try:
+        act = np.asarray(action, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"action must be an array of numbers, got {action!r}") from None
+    shape = (2,) if single else (n, 2)
     if act.shape != shape:
         raise ValueError(f"action must have shape {shape}, got {act.shape}")
     out = np.empty((n, 2))

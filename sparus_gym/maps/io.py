@@ -40,6 +40,14 @@ def _number(d: dict[str, Any], key: str, where: str, *, minimum: float | None = 
     return x
 
 
+def _angle(d: dict[str, Any], key: str, where: str) -> float:
+    """An angle in degrees, within one turn either way (further is a typo, and would not round-trip)."""
+    x = _number(d, key, where)
+    if abs(x) > 360.0:
+        raise MapError(located(where, f"'{key}' must be an angle in degrees within [-360, 360], got {x:g}"))
+    return math.radians(x)
+
+
 def _pair(value: Any) -> Point | None:
     if not isinstance(value, list | tuple) or len(value) != 2:
         return None
@@ -60,7 +68,7 @@ def _parse_obstacle(d: Any, where: str) -> Obstacle:
     if "shape" not in d:
         raise MapError(located(where, "missing key 'shape'"))
     shape = d["shape"]
-    if shape not in _SHAPE_KEYS:
+    if not isinstance(shape, str) or shape not in _SHAPE_KEYS:  # a list or mapping cannot even be looked up
         raise MapError(located(where, f"unknown shape {show(shape)} (valid shapes: {', '.join(_SHAPE_KEYS)})"))
     check_keys(d, _SHAPE_KEYS[shape], where=where, required=_SHAPE_KEYS[shape], error=MapError)
     height = _number(d, "height", where, minimum=0.0, strict=True)
@@ -91,7 +99,7 @@ def _parse_map(d: Any) -> Map:
         check_mapping(current, "current", ("speed", "direction"))
         current = Current(
             _number(current, "speed", "current", minimum=0.0),
-            math.radians(_number(current, "direction", "current")),
+            _angle(current, "direction", "current"),
         )
     obstacles = d.get("obstacles") or []
     if not isinstance(obstacles, list):
@@ -103,7 +111,7 @@ def _parse_map(d: Any) -> Map:
         start=Start(
             _number(start, "x", "start"),
             _number(start, "y", "start"),
-            math.radians(_number(start, "heading", "start")),
+            _angle(start, "heading", "start"),
         ),
         goal=Goal(
             _number(goal, "x", "goal"),
