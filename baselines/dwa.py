@@ -233,7 +233,7 @@ class DWAPolicy(ScriptedPolicy):
             self._drift_a += np.outer(n, n)
             self._drift_b += sway * n
         # A small ridge keeps the unobserved component at zero instead of undetermined.
-        self.current = np.linalg.solve(self._drift_a + 1e-3 * np.eye(2), self._drift_b)
+        self.current = np.asarray(np.linalg.solve(self._drift_a + 1e-3 * np.eye(2), self._drift_b), dtype=float)
 
     def _needs_plan(self, x: float, y: float) -> bool:
         if len(self.plan) == 0 or self._time - self._plan_time >= self.params.replan_period:
@@ -463,14 +463,16 @@ class DWAPolicy(ScriptedPolicy):
                     and self._clear(x, y, yaw, -p.backout_speed, 0.0, 4 * p.control_period)):
                 return -p.backout_speed, 0.0
             self._backing = 0.0
-            return self._recovered(x, y)
+            self._recovered(x, y)
+            return None
         self._rotating -= p.max_vel_theta * p.control_period
         side = math.remainder(math.atan2(goal[1] - y, goal[0] - x) - yaw, math.tau)
         w = math.copysign(p.max_vel_theta, side if side != 0 else 1.0)
         # As RotateRecovery, stop turning where the turn would touch something.
         if self._rotating <= 0 or not self._clear(x, y, yaw, 0.0, w):
             self._rotating = 0.0
-            return self._recovered(x, y)
+            self._recovered(x, y)
+            return None
         return 0.0, w
 
     def _clear(self, x: float, y: float, yaw: float, v: float, w: float, horizon: float | None = None) -> bool:

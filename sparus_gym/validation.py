@@ -67,8 +67,8 @@ def check_type(value: Any, hint: Any, name: str, error: type[Exception] = ValueE
     """``value`` checked against a field's type ``hint`` (numbers finite, tuples of their length), ints
     taken for floats and lists for tuples; anything else raises ``error`` naming the field ``name``."""
     if isinstance(hint, types.UnionType):  # X | None
-        args = [a for a in get_args(hint) if a is not type(None)]
-        return None if value is None else check_type(value, args[0], name, error)
+        options = [a for a in get_args(hint) if a is not type(None)]
+        return None if value is None else check_type(value, options[0], name, error)
     origin = get_origin(hint)
     if origin is tuple:
         args = get_args(hint)
