@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -28,6 +28,18 @@ _YAW_RATE = NAV_FIELDS.index("yaw_rate")
 @dataclass(frozen=True)
 class APFParams:
     """Potential-field parameters; values in ``configs/baselines/apf.yaml``."""
+
+    #: Sane ranges: zeros that divide, and values that would size a grid beyond memory, are refused.
+    BOUNDS: ClassVar[dict[str, tuple[float, float]]] = {
+        "k_att": (0.001, 100.0),
+        "k_rep": (0.0, 10000.0),
+        "influence": (0.001, 100.0),
+        "min_distance": (0.001, 10.0),
+        "cell": (0.05, 10.0),
+        "heading_gain": (0.0, 100.0),
+        "damping": (0.0, 10.0),
+        "max_surge": (0.0, 1.0),
+    }
 
     k_att: float  # attractive force towards the goal (constant magnitude)
     k_rep: float  # repulsive gain [m²]

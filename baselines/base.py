@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 from typing import Any, TypeVar, get_type_hints
 
 import numpy as np
@@ -16,14 +17,17 @@ P = TypeVar("P")
 
 def parameters(cls: type[P], name: str, values: dict[str, Any]) -> P:
     """Build the parameter dataclass ``cls`` of baseline ``name``: every field required, no unknown
-    key, numbers finite and non-negative; errors name the baseline and the parameter."""
+    key, each of its type, numbers finite and within the class's ``BOUNDS`` (non-negative where it has
+    none); errors name the baseline and the parameter."""
     valid = [f.name for f in dataclasses.fields(cls)]  # type: ignore[arg-type]
     check_keys(values, valid, where=name, what="parameter", required=valid)
     hints = get_type_hints(cls)
     typed = {key: check_type(v, hints[key], f"{name}.{key}") for key, v in values.items()}
+    bounds: dict[str, tuple[float, float]] = getattr(cls, "BOUNDS", {})
     for key, v in typed.items():
-        if isinstance(v, int | float) and not isinstance(v, bool) and v < 0:
-            raise ValueError(f"{name}.{key} must be a finite non-negative number, got {v!r}")
+        low, high = bounds.get(key, (0.0, math.inf))
+        if isinstance(v, int | float) and not isinstance(v, bool) and not low <= v <= high:
+            raise ValueError(f"{name}.{key} must be within [{low:g}, {high:g}], got {v!r}")
     return cls(**typed)
 
 

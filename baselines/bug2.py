@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -29,6 +29,23 @@ _YAW_RATE = NAV_FIELDS.index("yaw_rate")
 @dataclass(frozen=True)
 class Bug2Params:
     """Bug2 parameters; values in ``configs/baselines/bug2.yaml``."""
+
+    #: Sane ranges: zeros that divide, and values that would size a grid beyond memory, are refused.
+    BOUNDS: ClassVar[dict[str, tuple[float, float]]] = {
+        "hit_distance": (0.001, 50.0),
+        "hit_cone": (0.001, 180.0),
+        "wall_distance": (0.001, 50.0),
+        "front_distance": (0.001, 50.0),
+        "wall_gain": (0.0, 100.0),
+        "mline_tolerance": (0.001, 50.0),
+        "leave_margin": (0.0, 50.0),
+        "clear_distance": (0.001, 100.0),
+        "loop_radius": (0.001, 50.0),
+        "follow_surge": (0.0, 1.0),
+        "go_surge": (0.0, 1.0),
+        "heading_gain": (0.0, 100.0),
+        "damping": (0.0, 10.0),
+    }
 
     hit_distance: float  # an obstacle this close ahead ends motion along the M-line [m]
     hit_cone: float  # half-angle of "ahead" [deg]

@@ -39,7 +39,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 from scipy import ndimage
@@ -57,6 +57,48 @@ __all__ = ["DWAOraclePolicy", "DWAParams", "DWAPolicy"]
 @dataclass(frozen=True)
 class DWAParams:
     """Parameters of the stack; move_base names where they exist. Values: ``configs/baselines/dwa.yaml``."""
+
+    #: Sane ranges: zeros that divide, and values that would size a grid beyond memory, are refused.
+    BOUNDS: ClassVar[dict[str, tuple[float, float]]] = {
+        "resolution": (0.05, 2.0),
+        "hull_half_length": (0.0, 5.0),
+        "inscribed_radius": (0.0, 5.0),
+        "inflation_radius": (0.0, 20.0),
+        "area_margin": (0.0, 10.0),
+        "cost_scaling_factor": (0.0, 100.0),
+        "unknown_obstacle_distance": (0.0, 20.0),
+        "max_vel_x": (0.01, 5.0),
+        "min_vel_x": (0.0, 5.0),
+        "max_vel_theta": (0.01, 5.0),
+        "acc_lim_x": (0.001, 10.0),
+        "acc_lim_theta": (0.001, 10.0),
+        "min_vel_trans": (0.0, 5.0),
+        "min_vel_theta": (0.0, 5.0),
+        "control_period": (0.01, 10.0),
+        "vx_samples": (2, 100),
+        "vth_samples": (2, 200),
+        "sim_time": (0.1, 60.0),
+        "sim_step": (0.01, 5.0),
+        "path_distance_bias": (0.0, 1000.0),
+        "goal_distance_bias": (0.0, 1000.0),
+        "occdist_scale": (0.0, 1000.0),
+        "forward_point_distance": (0.0, 10.0),
+        "local_goal_distance": (0.1, 200.0),
+        "local_costmap_size": (2.0, 200.0),
+        "replan_period": (0.1, 1000.0),
+        "oscillation_reset_dist": (0.0, 50.0),
+        "controller_patience": (0.0, 1000.0),
+        "oscillation_timeout": (0.0, 10000.0),
+        "oscillation_distance": (0.0, 50.0),
+        "conservative_reset_dist": (0.0, 200.0),
+        "aggressive_reset_dist": (0.0, 200.0),
+        "backout_distance": (0.0, 100.0),
+        "backout_speed": (0.01, 5.0),
+        "dead_end_radius": (0.0, 100.0),
+        "drift_time_constant": (0.1, 10000.0),
+        "sway_time_constant": (0.1, 1000.0),
+        "sonar_range": (1.0, 500.0),
+    }
 
     resolution: float  # costmap cell [m]
     hull_half_length: float  # half the distance between the hull's end-cap centres [m]
@@ -104,13 +146,6 @@ class DWAParams:
             raise ValueError(f"dwa.window_from must be 'measured' or 'command', got {self.window_from!r}")
         if self.unknown not in ("free", "forbidden"):
             raise ValueError(f"dwa.unknown must be 'free' or 'forbidden', got {self.unknown!r}")
-        for name in ("resolution", "max_vel_x", "max_vel_theta", "control_period", "sim_time", "sim_step",
-                     "local_costmap_size", "drift_time_constant", "sway_time_constant", "backout_speed"):
-            if getattr(self, name) <= 0:
-                raise ValueError(f"dwa.{name} must be > 0, got {getattr(self, name)!r}")
-        for name in ("vx_samples", "vth_samples"):
-            if getattr(self, name) < 2:
-                raise ValueError(f"dwa.{name} must be at least 2 (the window's ends), got {getattr(self, name)!r}")
 
 
 _RECOVERIES = ("back_out", "conservative_reset", "rotate", "aggressive_reset", "rotate")

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -31,6 +31,28 @@ _SURGE, _YAW_RATE = NAV_FIELDS.index("surge"), NAV_FIELDS.index("yaw_rate")
 @dataclass(frozen=True)
 class VFHParams:
     """VFH+ parameters; values in ``configs/baselines/vfh.yaml``."""
+
+    #: Sane ranges: zeros that divide, and values that would size a grid beyond memory, are refused.
+    BOUNDS: ClassVar[dict[str, tuple[float, float]]] = {
+        "sectors": (8, 720),
+        "cell": (0.05, 10.0),
+        "certainty_max": (1.0, 1000.0),
+        "window": (1.0, 100.0),
+        "robot_radius": (0.0, 10.0),
+        "safety_distance": (0.0, 10.0),
+        "threshold_low": (0.0, 1000000.0),
+        "threshold_high": (0.0, 1000000.0),
+        "wide_valley": (1, 720),
+        "mu_goal": (0.0, 1000.0),
+        "mu_heading": (0.0, 1000.0),
+        "mu_previous": (0.0, 1000.0),
+        "max_surge": (0.0, 1.0),
+        "narrow_surge": (0.0, 1.0),
+        "max_yaw_rate": (0.001, 10.0),
+        "max_speed": (0.001, 10.0),
+        "heading_gain": (0.0, 100.0),
+        "damping": (0.0, 10.0),
+    }
 
     sectors: int  # polar histogram sectors (alpha = 360° / sectors)
     cell: float  # certainty-grid cell [m]

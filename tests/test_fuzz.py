@@ -113,6 +113,25 @@ def test_a_mutated_env_config_builds_or_raises_config_error_naming_the_key(case,
     assert make_config(config_to_dict(config)) == config
 
 
+# -- baselines' parameter files ---------------------------------------------------------------------
+
+from sparus_gym.baselines import BASELINES, baseline_params  # noqa: E402
+
+PARAMETERISED = [name for name in sorted(BASELINES) if baseline_params(name)]
+
+
+@pytest.mark.parametrize("name", PARAMETERISED)
+@given(data=st.data())
+def test_mutated_baseline_parameters_build_or_raise_value_error_naming_the_parameter(name, data) -> None:
+    params, _, where = data.draw(mutated(baseline_params(name)))
+    try:
+        BASELINES[name](**params)
+    except ValueError as exc:
+        # The baseline, and the parameter (an added or removed key is named as unknown or missing).
+        message = str(exc)
+        assert name.split("-")[0] in message and (str(where[0]) in message or "surplus_key" in message), message
+
+
 # -- actions ----------------------------------------------------------------------------------------
 
 import gymnasium as gym  # noqa: E402
