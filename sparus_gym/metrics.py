@@ -6,6 +6,8 @@ import math
 from collections.abc import Sequence
 from typing import Any
 
+from scipy.stats import binomtest
+
 __all__ = ["OUTCOMES", "classify", "spl", "wilson_interval"]
 
 #: Mutually exclusive episode outcomes. ``aborted``: the policy declared the goal unreachable.
@@ -30,17 +32,14 @@ def classify(info: dict[str, Any], truncated: bool, aborted: bool = False) -> st
     raise ValueError("the episode has not ended: not terminated, truncated nor aborted")
 
 
-def wilson_interval(successes: int, n: int, z: float = 1.959964) -> tuple[float, float]:
-    """Wilson score interval of a binomial proportion (95 % for the default ``z``)."""
+def wilson_interval(successes: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
+    """Wilson score interval of a binomial proportion (scipy's ``binomtest(...).proportion_ci``)."""
     if n <= 0:
         raise ValueError(f"need at least one trial, got n={n}")
     if not 0 <= successes <= n:
         raise ValueError(f"successes must be in [0, n], got {successes} of {n}")
-    p = successes / n
-    denom = 1 + z * z / n
-    centre = (p + z * z / (2 * n)) / denom
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
-    return max(0.0, centre - half), min(1.0, centre + half)
+    ci = binomtest(successes, n).proportion_ci(confidence_level=confidence, method="wilson")
+    return float(ci.low), float(ci.high)
 
 
 def spl(success: Sequence[bool], shortest: Sequence[float], travelled: Sequence[float]) -> float:
