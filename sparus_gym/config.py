@@ -56,7 +56,14 @@ def _choice(name: str, value: str, choices: tuple[str, ...]) -> None:
 
 @dataclass(frozen=True)
 class VehicleConfig:
-    """Sparus II 3-DOF model (surge, sway, yaw); values from ``msis-sparus-physics.md`` §4."""
+    """Sparus II 3-DOF model (surge, sway, yaw).
+
+    Sources: dimensions, rigid + added masses and drag from the public Sparus II models of Elkholy
+    (github.com/Elkholy2021/marine_modeling_sparus_II, ``Parameters.m``, ``Drag_Matrices.m``) and of the
+    Université de Toulon course (github.com/AndreasKing-Goks/MIR_SPARUS-ROV-Dynamic-Modelling); thruster
+    positions, the astern/ahead thrust ratio and the DVL noise from Stonefish's Sparus II scenario
+    (github.com/miquelmassot/cola2_stonefish, ``scenarios/sparus2.scn``).
+    """
 
     length: float = 1.6  # hull length [m]
     diameter: float = 0.23  # hull diameter [m]
