@@ -24,7 +24,7 @@ def test_predictor_interface_single_and_batched(name):
         policy.use_true_pose(info["pose"])
     action, state = policy.predict(obs, state=None, episode_start=np.ones(1, dtype=bool), deterministic=True)
     assert action.shape == (2,) and action.dtype == np.float32 and state is None
-    assert env.action_space.contains(np.clip(action, -1, 1))
+    assert env.action_space.contains(action)  # inside [-1, 1] as given, not after clipping
     batch = {k: np.stack([v, v]) for k, v in obs.items()} if isinstance(obs, dict) else np.stack([obs, obs])
     actions, _ = policy.predict(batch, episode_start=np.array([True, True]))
     assert actions.shape == (2, 2)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import pickle
 import subprocess
 import sys
@@ -204,8 +205,19 @@ def test_info_carries_the_documented_fields():
     env = gym.make("SparusMSIS-v0", map="breakwater")
     _, info = env.reset(seed=0)
     _, reward, _, _, info = env.step(np.array([1.0, 0.0]))
-    for key in ("is_success", "collision", "out_of_bounds", "distance_to_goal", "clearance", "cost", "rewards"):
-        assert key in info
+    # Every key the env card documents, with the values they must have half a second into the thesis's
+    # breakwater: under way, within centimetres of the start pose (the thrusters lag 0.8 s and the
+    # 0.1 m/s current acts at once), far from the columns.
+    assert set(info) == {"is_success", "collision", "out_of_bounds", "distance_to_goal", "clearance", "cost",
+                         "rewards", "pose", "pose_est", "time", "map_name"}
+    assert not (info["is_success"] or info["collision"] or info["out_of_bounds"])
+    m = env.unwrapped.map
+    x, y, yaw = info["pose"]
+    assert math.hypot(x - m.start.x, y - m.start.y) < 0.2 and abs(yaw - m.start.heading) < 0.1
+    assert info["distance_to_goal"] == pytest.approx(math.hypot(m.goal.x - x, m.goal.y - y))
+    assert info["pose_est"] == pytest.approx(info["pose"], abs=0.05)  # dead reckoning, 1 % drift
+    assert info["time"] == 0.5 and info["map_name"] == "breakwater"
+    assert 5.0 < info["clearance"] <= 10.0 and info["cost"] == 0.0  # the columns stand 50 m away
     assert set(info["rewards"]) == {"progress", "success", "collision", "time", "proximity", "action_change"}
     assert reward == pytest.approx(sum(info["rewards"].values()))
     assert info["rewards"]["time"] == pytest.approx(-0.05)

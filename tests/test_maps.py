@@ -883,14 +883,15 @@ def test_shortest_path_when_infeasible() -> None:
     assert shortest_path(column_wall()).shape == (0, 2)
 
 
-def test_shortest_path_timing_on_generated_map() -> None:
+def test_shortest_path_on_a_generated_map_detours_a_little_and_is_found_fast() -> None:
     m = generate_map("rocks", 5)
     t0 = time.perf_counter()
-    length = shortest_path_length(m)
+    length = shortest_path_length(m, clearance=0.6)
     elapsed = time.perf_counter() - t0
     straight = math.hypot(m.goal.x - m.start.x, m.goal.y - m.start.y) - m.goal.radius
-    assert straight <= length < 1.2 * straight
-    print(f"shortest_path_length, rocks-5: {length:.1f} m in {1e3 * elapsed:.0f} ms")
+    assert straight < length < 1.2 * straight  # the straight line is blocked; a detour of a few % remains
+    # One Dijkstra over the 480 x 240 grid; generous for a loaded 2-core machine (about 30 ms idle).
+    assert elapsed < 2.0
 
 
 # -- shipped maps and suites ---------------------------------------------------------------------
