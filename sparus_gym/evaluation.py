@@ -335,11 +335,18 @@ def evaluate(
     """
     if episodes < 1:
         raise ValueError(f"episodes must be at least 1, got {episodes}")
-    make_config(env_config)  # bad configs fail here, before any worker starts
+    config = make_config(env_config)  # bad configs fail here, before any worker starts
     if target.kind == "suite":
         target.map_seed(episodes - 1)
-    elif resolve_map(target.name) is None:
-        raise ValueError(f"--map needs a map file or a shipped map name, got {target.name!r}")
+    else:
+        world = target.world or resolve_map(target.name)
+        if world is None:
+            raise ValueError(f"--map needs a map file or a shipped map name, got {target.name!r}")
+        # A map no route crosses cannot be scored: its shortest path, and so SPL, is undefined.
+        hull = config.vehicle.hull_radius
+        if not math.isfinite(shortest_path_length(world, clearance=hull, hull_radius=hull)):
+            raise ValueError(f"{target.name}: no route from start to goal clears the hull (radius {hull:g} m): "
+                             "the map cannot be scored (SPL is undefined); open a way through")
     traced, recorded = trace_episodes or set(), record_episodes or set()
     if recorded and record_dir is None:
         raise ValueError("recording episodes needs a record_dir")

@@ -36,7 +36,13 @@ def test_every_baseline_runs_an_episode_on_both_families(name, family):
     policy = make_baseline(name)
     env = gym.make("SparusMSIS-v0", obs_mode=policy.obs_mode, map=family, max_episode_steps=60)
     result = run_episode(policy, env, name, Target("map", family), 0, 1)
-    assert result.steps > 0 and result.outcome in ("success", "collision", "out_of_bounds", "timeout", "aborted")
+    # The outcome agrees with the episode's measures: a timeout runs the full 60 steps and nothing
+    # else does (but an episode that ends on its last step); a collision touched; a success arrived.
+    assert 0 < result.steps <= 60
+    assert (result.outcome == "timeout") <= (result.steps == 60)
+    assert (result.outcome == "collision") == (result.min_clearance == 0.0) or result.outcome == "out_of_bounds"
+    if result.outcome == "success":
+        assert result.path_length >= result.shortest_path * 0.95
 
 
 def beam(x, y, bearing, free, valid=1.0):

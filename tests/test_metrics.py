@@ -86,6 +86,21 @@ def test_evaluate_cli_summarises_a_benchmark_over_its_suites(tmp_path, capsys):
     assert "two-by-two" in printed.split(clutter)[-1]  # the summary follows the per-suite table
 
 
+def test_a_map_no_route_crosses_is_refused_not_scored(tmp_path, capsys):
+    from sparus_gym.maps import Circle, Goal, Map, Start, save_map
+
+    # A wall of overlapping columns from y = 0 to y = 60 across the route: nothing gets through.
+    wall = tuple(Circle(60.0, y, 1.0, 10.0) for y in range(0, 61, 1))
+    closed = Map("closed", (120.0, 60.0), 4.0, Start(5.0, 30.0, 0.0), Goal(110.0, 30.0, 2.0), wall)
+    path = tmp_path / "closed.yaml"
+    save_map(closed, path)
+    assert main(["evaluate", "--policy", "straight", "--map", str(path), "--episodes", "1",
+                 "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert "closed.yaml: no route from start to goal clears the hull" in err and "SPL is undefined" in err
+    assert not (tmp_path / "out" / "results.json").exists()
+
+
 def test_evaluate_cli_rejects_bad_input(tmp_path, capsys):
     assert main(["evaluate", "--policy", "teleport", "--map", "breakwater", "--episodes", "1",
                  "--out", str(tmp_path)]) == 2
