@@ -71,7 +71,8 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
         for target in targets:
             results = evaluate(policy, target, args.episodes, args.seed, env_config, args.workers,
                                trace_episodes=set(range(args.plot)), record_episodes=set(range(args.record)),
-                               record_dir=out, progress=_progress)
+                               record_dir=out, progress=_progress,
+                               vecnormalize=False if args.no_vecnormalize else args.vecnormalize)
             summaries.append(summarize(results))
             episodes.extend(results)
     _print_table(
@@ -157,6 +158,12 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--workers", type=int, default=1, help="parallel processes (default: 1)")
     e.add_argument("--env-config", help="YAML file (or shipped name) of env config overrides")
     e.add_argument("--plot", type=int, default=0, help="draw figures of the first N episodes (default: 0)")
+    stats = e.add_mutually_exclusive_group()
+    stats.add_argument("--vecnormalize", metavar="PATH",
+                       help="VecNormalize statistics of the model zips given (default: found beside each model, "
+                            "X_vecnormalize.pkl or rl_zoo3's */vecnormalize.pkl; none found is an error)")
+    stats.add_argument("--no-vecnormalize", action="store_true",
+                       help="the model zips were trained without VecNormalize: score them without statistics")
     e.add_argument("--record", type=int, nargs="?", const=1, default=0, metavar="N",
                    help="write a GIF of the first N episodes of each policy and target (--record alone: 1)")
     e.add_argument("--out", default="results", help="output folder (default: results)")

@@ -93,11 +93,12 @@ class EpisodeResult:
         return d
 
 
-def make_policy(spec: str) -> tuple[Any, str]:
+def make_policy(spec: str, vecnormalize: str | bool | None = None) -> tuple[Any, str]:
     """The policy ``spec`` names and the observation mode it reads.
 
     ``spec`` is a scripted baseline (``sparus_gym.baselines.BASELINES``), a shipped agent (checked
-    against its SHA-256 first, ``sparus_gym.agents``) or the path of a model zip.
+    against its SHA-256 first, ``sparus_gym.agents``) or the path of a model zip, whose statistics
+    ``vecnormalize`` gives (see :func:`~sparus_gym.models.load_policy`).
     """
     from .agents import agent_names
     from .baselines import BASELINES, make_baseline
@@ -106,7 +107,7 @@ def make_policy(spec: str) -> tuple[Any, str]:
         policy = make_baseline(spec)
         return policy, policy.obs_mode
     if spec in agent_names() or spec.endswith(".zip") or Path(spec).is_file():
-        learned = _learned(spec)
+        learned = _learned(spec, vecnormalize)
         return learned, learned.obs_mode
     raise ValueError(
         f"unknown policy {spec!r}: not a baseline ({', '.join(BASELINES)}), a shipped agent "
@@ -115,13 +116,15 @@ def make_policy(spec: str) -> tuple[Any, str]:
 
 
 @functools.lru_cache(maxsize=8)
-def _learned(spec: str) -> Any:
+def _learned(spec: str, vecnormalize: str | bool | None) -> Any:
     """A model loads once per process: it keeps no state between episodes (a recurrent policy's
     state is passed in and out of ``predict``)."""
     from .agents import agent_files, agent_names
     from .models import load_policy
 
-    return load_policy(agent_files(spec)["model"] if spec in agent_names() else spec)
+    if spec in agent_names():
+        return load_policy(agent_files(spec)["model"])
+    return load_policy(spec, vecnormalize=vecnormalize)
 
 
 class _Episode:
@@ -286,11 +289,11 @@ def run_batched(
     return [results[e] for e in episodes]
 
 
-def _job(args: tuple[str, Target, int, int, dict[str, Any], bool, str | None]) -> EpisodeResult:
-    policy_name, target, episode, seed, env_config, keep_trace, record_dir = args
+def _job(args: tuple[str, Target, int, int, dict[str, Any], bool, str | None, str | bool | None]) -> EpisodeResult:
+    policy_name, target, episode, seed, env_config, keep_trace, record_dir, vecnormalize = args
     import sparus_gym  # noqa: F401 (registers the env in worker processes)
 
-    policy, obs_mode = make_policy(policy_name)
+    policy, obs_mode = make_policy(policy_name, vecnormalize)
     env = gym.make("SparusMSIS-v0", render_mode="rgb_array" if record_dir else None, config=env_config,
                    obs_mode=obs_mode, **target.env_kwargs())
     recorder = Recorder() if record_dir else None
@@ -303,11 +306,12 @@ def _job(args: tuple[str, Target, int, int, dict[str, Any], bool, str | None]) -
     return result
 
 
-def _batch_job(args: tuple[str, Target, list[int], int, dict[str, Any], set[int]]) -> list[EpisodeResult]:
-    policy_name, target, episodes, seed, env_config, traced = args
+def _batch_job(args: tuple[str, Target, list[int], int, dict[str, Any], set[int], str | bool | None]
+               ) -> list[EpisodeResult]:
+    policy_name, target, episodes, seed, env_config, traced, vecnormalize = args
     import sparus_gym  # noqa: F401 (registers the env in worker processes)
 
-    policy, _ = make_policy(policy_name)
+    policy, _ = make_policy(policy_name, vecnormalize)
     return run_batched(policy, policy_name, target, episodes, seed, env_config, BATCH, traced)
 
 
@@ -327,11 +331,13 @@ def evaluate(
     record_episodes: set[int] | None = None,
     record_dir: Path | None = None,
     progress: Callable[[Iterator[EpisodeResult], int], Iterator[EpisodeResult]] | None = None,
+    vecnormalize: str | bool | None = None,
 ) -> list[EpisodeResult]:
     """Evaluate ``policy_name`` on ``episodes`` episodes of ``target``; results in episode order.
 
     Episodes in ``trace_episodes`` keep their trajectories (for figures); those in ``record_episodes``
-    are rendered and written as GIFs into ``record_dir``.
+    are rendered and written as GIFs into ``record_dir``. ``vecnormalize`` says where a model zip's
+    statistics are (see :func:`~sparus_gym.models.load_policy`).
     """
     if episodes < 1:
         raise ValueError(f"episodes must be at least 1, got {episodes}")
@@ -357,14 +363,14 @@ def evaluate(
     together = [i for i in range(episodes) if learned and i not in recorded]
     jobs: list[tuple[Callable[[Any], Any], Any]] = [
         (_job, (policy_name, target, i, seed + i, env_config or {}, i in traced,
-                str(record_dir) if i in recorded else None))
+                str(record_dir) if i in recorded else None, vecnormalize))
         for i in alone
     ] + [
-        (_batch_job, (policy_name, target, together[k : k + BATCH], seed, env_config or {}, traced))
+        (_batch_job, (policy_name, target, together[k : k + BATCH], seed, env_config or {}, traced, vecnormalize))
         for k in range(0, len(together), BATCH)
     ]
     if workers > 1:
-        warm_up(config=env_config, obs_mode=make_policy(policy_name)[1], **target.env_kwargs())
+        warm_up(config=env_config, obs_mode=make_policy(policy_name, vecnormalize)[1], **target.env_kwargs())
         with multiprocessing.get_context("spawn").Pool(workers, initializer=_one_thread) as pool:
             done: Iterator[Any] = pool.imap(_call, jobs)
             return _in_order(progress(_flat(done), episodes) if progress else _flat(done))

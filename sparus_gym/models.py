@@ -19,7 +19,7 @@ import gymnasium as gym
 import numpy as np
 
 __all__ = ["ALGOS", "LearnedPolicy", "ModelError", "algo_class", "is_batched", "load_policy", "obs_mode_of",
-           "vecnormalize_path"]
+           "vecnormalize_candidates", "vecnormalize_path"]
 
 #: Algorithm name (as in the training configs) → "module:class".
 ALGOS = {
@@ -164,15 +164,41 @@ def _pad(rows: np.ndarray, size: int, fill: Any = 0) -> np.ndarray:
     return np.concatenate([rows, pad])
 
 
-def load_policy(path: str | Path, device: str = "cpu") -> LearnedPolicy:
-    """Load a model zip (PPO, RecurrentPPO or SAC, told from the zip) and its statistics if beside it."""
+def vecnormalize_candidates(model: Path) -> list[Path]:
+    """Where a model's ``VecNormalize`` statistics may be: beside it (this package's runs and SB3's
+    checkpoints), or in a folder beside it (rl_zoo3's ``<run>/<env id>/vecnormalize.pkl``)."""
+    return [vecnormalize_path(model), *sorted(model.parent.glob("*/vecnormalize.pkl"))]
+
+
+def load_policy(path: str | Path, device: str = "cpu", vecnormalize: str | Path | bool | None = None
+                ) -> LearnedPolicy:
+    """Load a model zip (PPO, RecurrentPPO or SAC, told from the zip) with its observation statistics.
+
+    A model trained with ``VecNormalize`` scored without its statistics sees observations on another
+    scale and its score means nothing, and the zip does not say whether it had them. So with
+    ``vecnormalize`` None they are looked for (:func:`vecnormalize_candidates`) and their absence is an
+    error; a path gives them; False states the model was trained without normalisation.
+    """
     path = Path(path)
     if not path.is_file():
         raise ModelError(f"{path}: no such model file")
     model = algo_class(_algo_of_zip(path)).load(path, device=device)
-    stats = vecnormalize_path(path)
     normalizer = None
-    if stats.is_file():
+    if vecnormalize is None:
+        found = [c for c in vecnormalize_candidates(path) if c.is_file()]
+        if not found:
+            raise ModelError(
+                f"{path}: no VecNormalize statistics found (looked for {vecnormalize_path(path).name} beside it and "
+                "*/vecnormalize.pkl in its folder); a model trained with VecNormalize must be scored with them: "
+                "give --vecnormalize PATH, or --no-vecnormalize if it was trained without")
+        stats = found[0]
+    elif vecnormalize is False:
+        stats = None
+    else:
+        stats = Path(vecnormalize)  # type: ignore[arg-type]
+        if not stats.is_file():
+            raise ModelError(f"{stats}: no such VecNormalize statistics file")
+    if stats is not None:
         from stable_baselines3.common.vec_env import VecNormalize
 
         stand_in: Any = _StatsOnly(model.observation_space, model.action_space)

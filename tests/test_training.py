@@ -185,9 +185,33 @@ def test_agent_checksums_are_verified_and_a_tampered_file_refused(tmp_path):
 
 def test_a_model_refuses_an_env_with_another_observation(tmp_path):
     _fake_agent(tmp_path)
-    policy = load_policy(tmp_path / "tiny.zip")
+    policy = load_policy(tmp_path / "tiny.zip", vecnormalize=False)
     with pytest.raises(ModelError, match="expects observations"):
         policy.check_space(gym.make("SparusMSIS-v0", observation={"sectors": 12}).observation_space)
+
+
+def test_a_model_is_not_scored_without_its_normalisation_statistics(tmp_path, capsys):
+    import shutil
+
+    from sparus_gym.cli import main
+
+    _fake_agent(tmp_path)
+    model = tmp_path / "tiny.zip"
+    # Nothing beside it: refused, saying what is missing and how to go on.
+    with pytest.raises(ModelError, match=r"no VecNormalize statistics found .* --vecnormalize PATH, or --no-vecno"):
+        load_policy(model)
+    args = ["evaluate", "--policy", str(model), "--map", "breakwater", "--episodes", "1", "--out", str(tmp_path / "o")]
+    assert main(args) == 2 and "no VecNormalize statistics found" in capsys.readouterr().err
+    assert main([*args, "--no-vecnormalize"]) == 0  # stated trained without: scored as it is
+    # Statistics where rl_zoo3 keeps them, <run>/<env id>/vecnormalize.pkl, are found; so is a given path.
+    shipped = agent_files("ppo-mixed")
+    stats = next(p for k, p in shipped.items() if k != "model")
+    (tmp_path / "SparusMSIS-v0").mkdir()
+    shutil.copy(stats, tmp_path / "SparusMSIS-v0" / "vecnormalize.pkl")
+    assert load_policy(model).normalizer is not None
+    assert load_policy(model, vecnormalize=stats).normalizer is not None
+    with pytest.raises(ModelError, match="no such VecNormalize statistics file"):
+        load_policy(model, vecnormalize=tmp_path / "nope.pkl")
 
 
 @pytest.mark.parametrize("name", agent_names())
