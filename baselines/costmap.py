@@ -129,9 +129,11 @@ class SonarCostmap:
             return np.full(self.shape, np.inf)
         return ndimage.distance_transform_edt(~lethal) * self.resolution
 
-    def inflated_cost(self, inscribed: float, inflation_radius: float, scaling: float) -> np.ndarray:
-        """costmap_2d's inflation: 254 lethal, 253 inscribed, ``252 exp(-k (d - r))`` out to the radius."""
-        d = self.obstacle_distance()
+    def inflated_cost(self, inscribed: float, inflation_radius: float, scaling: float,
+                      distance: np.ndarray | None = None) -> np.ndarray:
+        """costmap_2d's inflation: 254 lethal, 253 inscribed, ``252 exp(-k (d - r))`` out to the radius;
+        ``distance`` is :meth:`obstacle_distance` when the caller has it already."""
+        d = self.obstacle_distance() if distance is None else distance
         cost = np.where(d <= inflation_radius, np.floor(252 * np.exp(-scaling * (d - inscribed))), 0.0)
         cost[d <= inscribed] = 253
         cost[d == 0] = 254

@@ -291,7 +291,8 @@ class DWAPolicy(ScriptedPolicy):
         p = self.params
         costmap = self.costmap
         assert costmap is not None
-        cost = costmap.inflated_cost(p.inscribed_radius, p.inflation_radius, p.cost_scaling_factor)
+        distance = costmap.obstacle_distance()  # one distance transform serves the inflation and the unknown rule
+        cost = costmap.inflated_cost(p.inscribed_radius, p.inflation_radius, p.cost_scaling_factor, distance)
         passable = cost < 253
         for place in self.dead_ends:
             rows, cols = costmap.disc(place, p.dead_end_radius)
@@ -299,7 +300,7 @@ class DWAPolicy(ScriptedPolicy):
         if p.unknown == "forbidden":
             passable &= costmap.state != UNKNOWN
         else:  # a gap the sonar has not seen through, between obstacles it has seen, is presumed closed
-            passable &= ~((costmap.state == UNKNOWN) & (costmap.obstacle_distance() <= p.unknown_obstacle_distance))
+            passable &= ~((costmap.state == UNKNOWN) & (distance <= p.unknown_obstacle_distance))
         rows, cols, inside = costmap.cell(np.array([[x, y], goal]))
         self._plan_time, self._plan_version = self._time, costmap.version
         if not inside.all():
