@@ -242,7 +242,7 @@ def run_batched(
     A decision's time is its batch call's divided by the episodes in it.
     """
     from . import MAX_EPISODE_STEPS
-    from .envs.sparus_msis import check_actions, step_info
+    from .envs.sparus_msis import check_actions, step_infos
     from .envs.vector import SparusMSISVectorEnv
 
     n = max(1, min(batch, len(episodes)))
@@ -261,7 +261,8 @@ def run_batched(
             return
         episode = queue.pop(0)
         venv.reset_env(i, seed + episode, _reset_options(target, episode))
-        slots[i] = _Episode(target, episode, seed + episode, step_info(sim, i, None), episode in (keep_trace or ()))
+        first = step_infos(sim, None, [i])[0]
+        slots[i] = _Episode(target, episode, seed + episode, first, episode in (keep_trace or ()))
         starts[i] = True
 
     for i in range(n):
@@ -275,9 +276,9 @@ def run_batched(
         decision = (time.perf_counter() - tick) * 1e3 / live.sum()
         starts[:] = False
         result = sim.step(check_actions(actions, n), live=live)
-        for i in np.flatnonzero(live).tolist():
+        rows = np.flatnonzero(live).tolist()
+        for i, info in zip(rows, step_infos(sim, result, rows), strict=True):
             run = slots[i]
-            info = step_info(sim, i, result)
             assert run is not None and sim.maps[i] is not None
             run.record(float(result.reward[i]), info, decision)
             if result.terminated[i] or result.truncated[i]:

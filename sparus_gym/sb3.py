@@ -20,7 +20,7 @@ from gymnasium.vector import AutoresetMode
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvObs, VecEnvStepReturn
 
 from . import MAX_EPISODE_STEPS
-from .envs.sparus_msis import check_actions, row_of, step_info
+from .envs.sparus_msis import check_actions, row_of, step_infos
 from .envs.vector import SparusMSISVectorEnv
 from .jit import warm_up
 
@@ -55,7 +55,7 @@ class BatchedVecEnv(VecEnv):
             self.venv.reset_env(i, self._seeds[i], self._options[i])
         self._reset_seeds()
         self._reset_options()
-        self.reset_infos = [step_info(self.sim, i, None) for i in range(self.num_envs)]
+        self.reset_infos = step_infos(self.sim, None)
         return self.sim.observe()
 
     def step_async(self, actions: np.ndarray) -> None:
@@ -67,14 +67,14 @@ class BatchedVecEnv(VecEnv):
         result = self.sim.step(self._actions)
         self._actions = None
         obs = self.sim.observe()
-        infos = [step_info(self.sim, i, result) for i in range(self.num_envs)]
+        infos = step_infos(self.sim, result)
         done = result.terminated | result.truncated
         if done.any():
             for i in np.flatnonzero(done).tolist():
                 infos[i]["TimeLimit.truncated"] = bool(result.truncated[i] and not result.terminated[i])
                 infos[i]["terminal_observation"] = row_of(obs, i)
                 self.venv.reset_env(i)
-                self.reset_infos[i] = step_info(self.sim, i, None)
+                self.reset_infos[i] = step_infos(self.sim, None, [i])[0]
             obs = self.sim.observe()
         return obs, result.reward.astype(np.float32), done, infos
 

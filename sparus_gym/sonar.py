@@ -369,7 +369,7 @@ def _surfaces(t_in, t_out, cos_incidence, height, start, env, altitude, seabed, 
         for b in range(n_bins):
             echo[p, b] = seabed_w[b] * seabed_cos[b]
             area[p, b] = seabed_w[b]
-        lost[:] = 0.0
+        first_lost = n_bins  # seabed bins before this one are all open: lost[:first_lost] stays 0
         for s in range(k):
             ray = p * k + s
             prev = -a
@@ -404,12 +404,15 @@ def _surfaces(t_in, t_out, cos_incidence, height, start, env, altitude, seabed, 
                 lo = max(np.searchsorted(seabed_d, d_in), shadow_end)
                 hi = np.searchsorted(seabed_e, block, side="right")
                 if hi > lo:
+                    if lo < first_lost:
+                        lost[lo:first_lost] = 0.0
+                        first_lost = lo
                     lost[lo] += h_weight[s]
                     lost[hi] -= h_weight[s]
                 shadow_end = max(shadow_end, hi)
                 prev = max(prev, block)
         hidden = 0.0
-        for b in range(n_bins):
+        for b in range(first_lost, n_bins):
             hidden += lost[b]
             echo[p, b] -= hidden * seabed_w[b] * seabed_cos[b]
             area[p, b] -= hidden * seabed_w[b]

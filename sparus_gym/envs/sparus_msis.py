@@ -15,7 +15,7 @@ from ..config import EnvConfig, make_config
 from ..maps import Map
 from ..simulation import CLEARANCE_CAP, REWARD_TERMS, Simulation, StepResult
 
-__all__ = ["CLEARANCE_CAP", "SparusMSISEnv", "check_actions", "row_of", "step_info"]
+__all__ = ["CLEARANCE_CAP", "SparusMSISEnv", "check_actions", "row_of", "step_infos"]
 
 
 class SparusMSISEnv(gym.Env, EzPickle):
@@ -146,7 +146,7 @@ class SparusMSISEnv(gym.Env, EzPickle):
         self.sim.reset(0, self.np_random, options)
         self._started = True
         obs = row_of(self.sim.observe(), 0)
-        info = step_info(self.sim, 0, None)
+        info = step_infos(self.sim, None)[0]
         if self.render_mode == "human":
             self.render()
         return obs, info
@@ -156,7 +156,7 @@ class SparusMSISEnv(gym.Env, EzPickle):
             raise RuntimeError("call reset() before step()")
         result = self.sim.step(check_actions(action, 1, single=True))
         obs = row_of(self.sim.observe(), 0)
-        info = step_info(self.sim, 0, result)
+        info = step_infos(self.sim, result)[0]
         if self.render_mode == "human":
             self.render()
         return obs, float(result.reward[0]), bool(result.terminated[0]), False, info
@@ -215,20 +215,38 @@ def row_of(obs: Any, i: int) -> Any:
     return obs[i]
 
 
-def step_info(sim: Simulation, i: int, result: StepResult | None) -> dict[str, Any]:
-    """The info dict of env ``i`` (after a reset when ``result`` is None)."""
-    clearance = float(sim.clearance[i])
-    rewards = {} if result is None else dict(zip(REWARD_TERMS, result.terms[i].tolist(), strict=True))
-    return {
-        "is_success": False if result is None else bool(result.success[i]),
-        "collision": False if result is None else bool(result.collision[i]),
-        "out_of_bounds": False if result is None else bool(result.out_of_bounds[i]),
-        "distance_to_goal": float(sim.goal_distance[i]),
-        "clearance": clearance,
-        "cost": float(clearance < sim.config.reward.safety_distance),
-        "rewards": rewards,
-        "pose": sim.world.pose(i),
-        "pose_est": sim.nav.pose(i),
-        "time": float(sim.time[i]),
-        "map_name": sim.maps[i].name,  # type: ignore[union-attr]
-    }
+def step_infos(sim: Simulation, result: StepResult | None, rows: list[int] | None = None) -> list[dict[str, Any]]:
+    """The info dicts of envs ``rows`` (all if None), after a reset when ``result`` is None.
+
+    Built from whole arrays at once: a batch of 64 envs asks for 64 of them every step.
+    """
+    rows = list(range(sim.n)) if rows is None else rows
+    safety = sim.config.reward.safety_distance
+    clearance = sim.clearance[rows].tolist()
+    columns = [sim.goal_distance[rows].tolist(), clearance, [float(c < safety) for c in clearance],
+               sim.world.x[rows].tolist(), sim.world.y[rows].tolist(), sim.world.yaw[rows].tolist(),
+               sim.nav.x[rows].tolist(), sim.nav.y[rows].tolist(), sim.nav.yaw[rows].tolist(),
+               sim.time[rows].tolist()]
+    if result is None:
+        flags: list[Any] = [[False] * len(rows)] * 3
+        terms: list[dict[str, float]] = [{} for _ in rows]
+    else:
+        flags = [result.success[rows].tolist(), result.collision[rows].tolist(), result.out_of_bounds[rows].tolist()]
+        terms = [dict(zip(REWARD_TERMS, t, strict=True)) for t in result.terms[rows].tolist()]
+    return [
+        {
+            "is_success": success,
+            "collision": collision,
+            "out_of_bounds": outside,
+            "distance_to_goal": goal,
+            "clearance": clear,
+            "cost": cost,
+            "rewards": rewards,
+            "pose": (x, y, yaw),
+            "pose_est": (x_est, y_est, yaw_est),
+            "time": t,
+            "map_name": sim.maps[i].name,  # type: ignore[union-attr]
+        }
+        for i, success, collision, outside, rewards, goal, clear, cost, x, y, yaw, x_est, y_est, yaw_est, t
+        in zip(rows, *flags, terms, *columns, strict=True)
+    ]

@@ -38,6 +38,12 @@ def _r(x: float) -> float:
     return round(float(x), _DECIMALS)
 
 
+def _mm(x: float) -> float:
+    """``x`` rounded to millimetres as numpy's ``round`` does it: ``rint(x * 1000) / 1000``, which differs
+    from ``round(x, 3)`` at some halves and keeps the sign of a zero."""
+    return math.copysign(round(x * 1e3), x) / 1e3
+
+
 def _draw_route(rng: np.random.Generator, cfg: RouteParams) -> tuple[Start, Goal]:
     j = cfg.endpoint_jitter
     # Headings are whole tenths of a degree so that the YAML (in degrees) round-trips exactly.
@@ -56,11 +62,17 @@ def _blob(rng: np.random.Generator, centre: Point, radius: float) -> list[Point]
     Angular gaps stay below 180°, so the hull contains ``centre``.
     """
     n = int(rng.integers(5, 10))
-    angles = (np.arange(n) + rng.uniform(-0.3, 0.3, n)) * (2 * np.pi / n) + rng.uniform(0, 2 * np.pi)
-    radii = radius * rng.uniform(0.6, 1.0, n)
-    xs = (centre[0] + radii * np.cos(angles)).round(_DECIMALS).tolist()
-    ys = (centre[1] + radii * np.sin(angles)).round(_DECIMALS).tolist()
-    return convex_hull(zip(xs, ys, strict=True))
+    # One call draws the angles' jitter, the turn and the radii: uniform(lo, hi) is lo + (hi - lo) * random().
+    # Python floats from here on: the same arithmetic as numpy's on these few points, at a third of the cost.
+    u = rng.random(2 * n + 1).tolist()
+    step, turn = 2 * math.pi / n, (2 * math.pi - 0.0) * u[n]
+    cx, cy = centre
+    points = []
+    for k in range(n):
+        angle = (k + (-0.3 + (0.3 - -0.3) * u[k])) * step + turn
+        r = radius * (0.6 + (1.0 - 0.6) * u[n + 1 + k])
+        points.append((_mm(cx + r * math.cos(angle)), _mm(cy + r * math.sin(angle))))
+    return convex_hull(points)
 
 
 _BLOB_OFFSET = (0.4, 0.9)  # extra blobs' centres, as a fraction of the way to a vertex of the first

@@ -146,22 +146,19 @@ def make_polygon(points: Iterable[Sequence[float]], height: float) -> Polygon:
     return Polygon(tuple(pts), float(height), _convex_parts(pts))
 
 
-def convex_hull(points: Iterable[Point]) -> list[Point]:
-    """Andrew's monotone chain: strictly convex hull, counter-clockwise."""
-    pts = sorted(set(points))
-
-    def chain(seq: Iterable[Point]) -> list[Point]:
-        out: list[Point] = []
-        for p in seq:
-            while len(out) >= 2:
-                (ox, oy), (ax, ay) = out[-2], out[-1]
-                if (ax - ox) * (p[1] - oy) - (ay - oy) * (p[0] - ox) > _EPS:  # _cross, inlined: hot in generation
-                    break
-                out.pop()
-            out.append(p)
-        return out
-
-    return chain(pts)[:-1] + chain(reversed(pts))[:-1]
+def convex_hull(points: Sequence[Point]) -> list[Point]:
+    """Strictly convex hull, counter-clockwise from the lowest-x vertex, of ``points`` given
+    counter-clockwise by angle around a point inside their hull (Graham's scan: no sort needed)."""
+    first = min(range(len(points)), key=points.__getitem__)  # the lexicographic minimum is a hull vertex
+    out: list[Point] = []
+    for p in [*points[first:], *points[:first], points[first]]:  # round to the first again, to close
+        while len(out) >= 2:
+            (ox, oy), (ax, ay) = out[-2], out[-1]
+            if (ax - ox) * (p[1] - oy) - (ay - oy) * (p[0] - ox) > _EPS:  # _cross, inlined: hot in generation
+                break
+            out.pop()
+        out.append(p)
+    return out[:-1]
 
 
 def bounds(obstacle: Obstacle) -> tuple[float, float, float, float]:
