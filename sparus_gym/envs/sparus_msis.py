@@ -245,7 +245,7 @@ def step_infos(sim: Simulation, result: StepResult | None, rows: list[int] | Non
             "pose": (x, y, yaw),
             "pose_est": (x_est, y_est, yaw_est),
             "time": t,
-            "map_name": sim.maps[i].name,  # type: ignore[union-attr]
+            "map_name": sim.maps[i].name,
         }
         for i, success, collision, outside, rewards, goal, clear, cost, x, y, yaw, x_est, y_est, yaw_est, t
         in zip(rows, *flags, terms, *columns, strict=True)
