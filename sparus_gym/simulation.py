@@ -162,6 +162,10 @@ class Simulation:
         #: The pings' part of each env's draws: a block (speckle, noise) of uniforms per ping.
         self._blocks = self._uniforms[:, 2 + 2 * c.substeps :].reshape(n, self.max_beams, 2, c.sonar.bins)
         self._step_start = np.zeros(n, dtype=np.int64)  # ticks at the start of the last step
+        # Scratch of _simulate, kept to spare allocations: substeps done and whether still moving, then
+        # the current's and the DVL's innovations, the set-points and the current velocity.
+        self._substep, self._active = np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.bool_)
+        self._step_buffers = (np.empty((n, 2 + 2 * c.substeps)), np.empty(n), np.empty(n), np.empty(n), np.empty(n))
         r = c.reward  # the weights _outcome reads, in its order
         self._weights = np.array([r.progress, r.success, r.collision, r.time * c.control_period,
                                   r.proximity * c.control_period, r.proximity_distance, r.action_change])
@@ -278,10 +282,10 @@ class Simulation:
         world, nav, vehicle, flow = self.world, self.nav, self.vehicle, self.current
         n = self.n
         outside = np.zeros(n, dtype=np.bool_)
-        substep = np.zeros(n, dtype=np.int64)
-        active = live.copy()
-        normals = np.empty((n, 2 + 2 * c.substeps))  # the current's and the DVL's innovations
-        u_ref, r_ref, cx, cy = np.empty(n), np.empty(n), np.empty(n), np.empty(n)  # set-points, current velocity
+        substep, active = self._substep, self._active
+        substep[:] = 0
+        active[:] = live
+        normals, u_ref, r_ref, cx, cy = self._step_buffers
         # Far from obstacles every substep of every env runs in one call; an env whose hull may touch
         # something stops there until pymunk has stepped it, then the call resumes where it stopped.
         while _physics(c.physics_period, c.substeps, actions, vehicle.limits, flow.gains(c.control_period),

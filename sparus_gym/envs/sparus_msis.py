@@ -220,19 +220,20 @@ def step_infos(sim: Simulation, result: StepResult | None, rows: list[int] | Non
 
     Built from whole arrays at once: a batch of 64 envs asks for 64 of them every step.
     """
-    rows = list(range(sim.n)) if rows is None else rows
+    def values(array: np.ndarray) -> list[Any]:
+        return (array if rows is None else array[rows]).tolist()
+
     safety = sim.config.reward.safety_distance
-    clearance = sim.clearance[rows].tolist()
-    columns = [sim.goal_distance[rows].tolist(), clearance, [float(c < safety) for c in clearance],
-               sim.world.x[rows].tolist(), sim.world.y[rows].tolist(), sim.world.yaw[rows].tolist(),
-               sim.nav.x[rows].tolist(), sim.nav.y[rows].tolist(), sim.nav.yaw[rows].tolist(),
-               sim.time[rows].tolist()]
+    clearance = values(sim.clearance)
+    columns = [values(sim.goal_distance), clearance, [float(c < safety) for c in clearance], values(sim.world.x),
+               values(sim.world.y), values(sim.world.yaw), values(sim.nav.x), values(sim.nav.y), values(sim.nav.yaw),
+               values(sim.time)]
     if result is None:
-        flags: list[Any] = [[False] * len(rows)] * 3
-        terms: list[dict[str, float]] = [{} for _ in rows]
+        flags: list[Any] = [[False] * len(clearance)] * 3
+        terms: list[dict[str, float]] = [{} for _ in clearance]
     else:
-        flags = [result.success[rows].tolist(), result.collision[rows].tolist(), result.out_of_bounds[rows].tolist()]
-        terms = [dict(zip(REWARD_TERMS, t, strict=True)) for t in result.terms[rows].tolist()]
+        flags = [values(result.success), values(result.collision), values(result.out_of_bounds)]
+        terms = [dict(zip(REWARD_TERMS, t, strict=True)) for t in values(result.terms)]
     return [
         {
             "is_success": success,
@@ -248,5 +249,5 @@ def step_infos(sim: Simulation, result: StepResult | None, rows: list[int] | Non
             "map_name": sim.maps[i].name,
         }
         for i, success, collision, outside, rewards, goal, clear, cost, x, y, yaw, x_est, y_est, yaw_est, t
-        in zip(rows, *flags, terms, *columns, strict=True)
+        in zip(range(sim.n) if rows is None else rows, *flags, terms, *columns, strict=True)
     ]
