@@ -142,9 +142,14 @@ def step_one(i, dt, u_ref, r_ref, u_meas, r_meas, p, u_, v_, r_, thrust, integra
     e_u, e_r = u_ref - u_meas, r_ref - r_meas
     tau_u = (p.x_u + p.x_uu * abs(u_ref)) * u_ref + p.surge_kp * e_u + p.surge_ki * integral[i, 0]
     tau_r = (p.n_r + p.n_rr * abs(r_ref)) * r_ref + p.yaw_kp * e_r + p.yaw_ki * integral[i, 1]
-    mean, diff, saturated = _allocate(0.5 * tau_u, tau_r / (2 * p.arm), p.thrust_forward, p.thrust_reverse)
-    if not saturated:  # conditional integration: no wind-up while the thrusters saturate
+    mean_req, diff_req = 0.5 * tau_u, tau_r / (2 * p.arm)
+    mean, diff = _allocate(mean_req, diff_req, p.thrust_forward, p.thrust_reverse)
+    # Conditional integration, loop by loop: a loop's integrator stops only while its own request is
+    # cut and its error asks for more in that direction. Freezing both whenever either saturated left
+    # the yaw loop on feed-forward alone at speed, where surge is given up to turn: it overshot by 30 %.
+    if e_u * (mean_req - mean) <= 0.0:
         integral[i, 0] += e_u * dt
+    if e_r * (diff_req - diff) <= 0.0:
         integral[i, 1] += e_r * dt
     alpha = 1.0 - math.exp(-dt / p.time_constant)
     t_l = thrust[i, 0] + alpha * (mean - diff - thrust[i, 0])
@@ -171,15 +176,15 @@ def _allocate(mean, diff, fwd, rev):  # pragma: no cover - compiled
     place stays in place.
 
     Returns:
-        The feasible mean and half-difference, and whether the request was cut.
+        The feasible mean and half-difference.
     """
     room = min(fwd - mean, mean + rev)
     if abs(diff) <= room:
-        return mean, diff, False
+        return mean, diff
     middle = 0.5 * (fwd - rev)  # the mean with the most room for a difference
     if mean > middle:
         mean = max(middle, fwd - abs(diff))
     else:
         mean = min(max(mean, -rev), fwd)
     room = min(fwd - mean, mean + rev)
-    return mean, math.copysign(min(abs(diff), room), diff), True
+    return mean, math.copysign(min(abs(diff), room), diff)

@@ -55,6 +55,31 @@ def test_yaw_rate_request_turns_at_that_rate(surge, yaw, rate):
     assert np.sign(v.v) == -np.sign(rate)
 
 
+@pytest.mark.parametrize("surge", [0.8, 1.0])
+@pytest.mark.parametrize("yaw", [0.2, 0.4, 1.0])
+def test_yaw_rate_is_tracked_at_speed_by_giving_up_surge(surge, yaw):
+    # Turning at speed, the stern housings' cross-flow drag asks for more thrust difference than is
+    # left at full surge: the allocation gives up surge, and the yaw loop must still reach its set-point.
+    v = run_vehicle(surge, yaw)
+    assert v.r == pytest.approx(0.5 * yaw, rel=0.05)
+    assert v.u < surge - 0.03
+
+
+def test_an_unreachable_turn_does_not_wind_up_the_yaw_loop():
+    # At zero surge 0.5 rad/s is beyond the reverse thrust (see below). However long it was asked for,
+    # the turn that follows it is the same: nothing accumulates while the request cannot be met.
+    rates = []
+    for seconds in (60.0, 180.0):
+        v = run_vehicle(0.0, 1.0, seconds)
+        trace = []
+        for _ in range(200):
+            v.step(0.1, np.array([0.0]), np.array([0.2]), v.u, v.r)
+            trace.append(float(v.r[0]))
+        rates.append(trace)
+    assert rates[0] == pytest.approx(rates[1], abs=1e-3)
+    assert rates[0][-1] == pytest.approx(0.2, abs=0.002)
+
+
 def test_turn_in_place_is_limited_by_reverse_thrust():
     # At zero surge both thrusters give ±12.6 N (reverse limit): N = 0.17 * 25.2 = 4.28 N m against
     # 3 r + 19 r² plus the stern housings' drag, so the rate stays below 0.40 rad/s.

@@ -40,8 +40,10 @@ class SparusMSISEnv(gym.Env, EzPickle):
     node). `action[0]` is the surge set-point: +1 → 1.0 m/s ahead, -1 → 0.2 m/s astern (linear in
     between); `action[1]` the yaw-rate set-point: ±1 → ±0.5 rad/s (positive turns counter-clockwise).
     Out-of-range actions are clipped; a NaN or infinite action raises `ValueError`. The vehicle's
-    thrusters (30 N ahead, 12.6 N astern, 0.8 s lag) limit how fast it follows: at full surge little
-    yaw authority is left.
+    thrusters (30 N ahead, 12.6 N astern, 0.8 s lag) limit how fast it follows. A turn at speed needs
+    more thrust difference than full surge leaves, so the controller gives up surge to hold the
+    yaw rate (full surge at 0.5 rad/s settles at 0.72 m/s); turning in place, reverse thrust caps the
+    rate at 0.36 rad/s.
 
     ## Observation Space
 
@@ -107,6 +109,9 @@ class SparusMSISEnv(gym.Env, EzPickle):
 
     ## Version History
 
+    - v0 (sparus-gym 0.4.0): the velocity controller stops each PI integrator only while its own
+      request is cut (it stopped both whenever either was, so at speed the vehicle turned up to 30 %
+      faster than asked); episodes of a given seed differ from 0.3.0's.
     - v0 (sparus-gym 0.3.0): four new map families (`traps`, `currents`, `clutter`, `decoys`) and a
       new `columns` (1–3 rows drawn per map, closed but for staggered openings anywhere along them,
       at an angle to the route); `map="random"`, the default, draws from all six, so the default
