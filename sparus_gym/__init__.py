@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from gymnasium.envs.registration import register, registry
 
-from .jit import align_stamps
+from .jit import drop_stale_kernels
 
 __version__ = "0.4.0"
 __all__ = ["MAX_EPISODE_STEPS", "__version__"]
@@ -29,5 +29,5 @@ def _register() -> None:
         )
 
 
-align_stamps()
+drop_stale_kernels()
 _register()

@@ -1,42 +1,67 @@
 """numba's cache for the simulation core, kept consistent across modules.
 
-numba checks a cached kernel only against the file that defines it, yet the step kernels of
-:mod:`sparus_gym.simulation` compile in functions of :mod:`~sparus_gym.vehicle`,
-:mod:`~sparus_gym.world`, :mod:`~sparus_gym.navigation`…: an edit to one of those would leave a
-stale kernel in the cache. :func:`align_stamps`, run when the package is imported and before any
-kernel module is, gives every kernel module the modification time of the newest one, so an edit
-anywhere invalidates every cached kernel.
+numba checks a cached kernel only against the file that defines it (its content since numba 0.62,
+its modification time before), yet the step kernels of :mod:`sparus_gym.simulation` compile in
+functions of :mod:`~sparus_gym.vehicle`, :mod:`~sparus_gym.world`, :mod:`~sparus_gym.current`…: an
+edit to one of those, or an upgrade that changes one of them, would leave a stale kernel in the cache
+that still runs the old physics. :func:`drop_stale_kernels`, run when the package is imported and
+before any kernel is, deletes every cached kernel of these modules when any of them differs from what
+the cache was built from.
 """
 
 from __future__ import annotations
 
-import os
+import hashlib
 from pathlib import Path
 from typing import Any
 
-__all__ = ["KERNEL_MODULES", "align_stamps", "warm_up"]
+__all__ = ["KERNEL_MODULES", "drop_stale_kernels", "warm_up"]
 
 #: The modules whose numba kernels call one another.
-KERNEL_MODULES = ("vehicle", "navigation", "world", "geometry", "sonar", "detector", "memory", "observation",
-                  "simulation")
+KERNEL_MODULES = ("vehicle", "current", "navigation", "world", "geometry", "sonar", "detector", "memory",
+                  "observation", "simulation")
+
+_STAMP = "sparus_gym-kernels.sha256"  # beside the cached kernels: the digest of the sources they came from
 
 
-def align_stamps(folder: Path | None = None) -> None:
-    """Set the modification time of every kernel module (in ``folder``, the package's by default) to the
-    newest one's, where the files are writable."""
-    here = folder or Path(__file__).parent
-    paths = [here / f"{name}.py" for name in KERNEL_MODULES]
+def _cache_dir(source: Path) -> Path | None:
+    """Where numba caches the kernels of ``source``: the first of its own locators that accepts it."""
     try:
-        stamps = [p.stat() for p in paths]
+        from numba.core.caching import _CacheImpl
+
+        for locator_class in _CacheImpl._locator_classes:
+            locator = locator_class.from_function(_cache_dir, str(source))
+            if locator is not None:
+                return Path(locator.get_cache_path())
+    except (ImportError, AttributeError, OSError):  # another numba layout: its default, in the tree
+        return source.parent / "__pycache__"
+    return None
+
+
+def drop_stale_kernels(folder: Path | None = None, modules: tuple[str, ...] = KERNEL_MODULES) -> None:
+    """Delete the cached kernels of ``modules`` (in ``folder``, the package's by default) unless the
+    cache was built from the modules as they are now, then record what it is built from."""
+    here = folder or Path(__file__).parent
+    paths = [here / f"{name}.py" for name in modules]
+    try:
+        digest = hashlib.sha256(b"".join(p.read_bytes() for p in paths)).hexdigest()
     except OSError:  # e.g. a zipped install: numba cannot cache there anyway
         return
-    newest = max(s.st_mtime_ns for s in stamps)
-    for path, stamp in zip(paths, stamps, strict=True):
-        if stamp.st_mtime_ns != newest:
-            try:
-                os.utime(path, ns=(stamp.st_atime_ns, newest))
-            except OSError:  # a read-only install is never edited in place
-                pass
+    for cache in {_cache_dir(p) for p in paths} - {None}:
+        assert cache is not None
+        stamp = cache / _STAMP
+        try:
+            if stamp.read_text() == digest:
+                continue
+        except OSError:  # no stamp yet: a cache from before this check, or none
+            pass
+        try:
+            for name in modules:
+                for kernel in [*cache.glob(f"{name}.*.nbi"), *cache.glob(f"{name}.*.nbc")]:
+                    kernel.unlink(missing_ok=True)
+            stamp.write_text(digest)
+        except OSError:  # a read-only cache is never written by this install either
+            pass
 
 
 def warm_up(**env_kwargs: Any) -> None:

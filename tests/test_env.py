@@ -321,14 +321,37 @@ def test_bad_env_config_files_name_the_file_and_the_problem(tmp_path):
         load_config("no-such-config")
 
 
-def test_an_edit_to_any_kernel_module_gives_them_all_its_stamp(tmp_path):
-    import os
+def test_an_edit_to_a_called_kernel_module_is_not_hidden_by_the_cache(tmp_path):
+    # numba checks a cached kernel against its own file only: `caller.run` compiles in `callee.gain`, so
+    # an edit to callee.py alone would leave the cached `run` returning the old gain.
+    import subprocess
+    import sys
+    import textwrap
 
-    from sparus_gym.jit import KERNEL_MODULES, align_stamps
+    (tmp_path / "caller.py").write_text(textwrap.dedent("""
+        from numba import njit
+        import callee
 
-    for k, name in enumerate(KERNEL_MODULES):
-        (tmp_path / f"{name}.py").write_text("")
-        os.utime(tmp_path / f"{name}.py", ns=(0, 1_000_000_000 * (k + 1)))
-    os.utime(tmp_path / "vehicle.py", ns=(0, 5_000_000_000_000))  # just edited
-    align_stamps(tmp_path)
-    assert {(tmp_path / f"{name}.py").stat().st_mtime_ns for name in KERNEL_MODULES} == {5_000_000_000_000}
+        @njit(cache=True)
+        def run(x):
+            return callee.gain(x)
+    """))
+    script = textwrap.dedent(f"""
+        import sys; sys.path.insert(0, {str(tmp_path)!r})
+        from pathlib import Path
+        from sparus_gym.jit import drop_stale_kernels
+        drop_stale_kernels(Path({str(tmp_path)!r}), ("callee", "caller"))
+        import caller
+        print(caller.run(1.0))
+    """)
+
+    def run_with(gain: float) -> float:
+        (tmp_path / "callee.py").write_text(f"from numba import njit\n\n@njit(cache=True)\ndef gain(x):\n"
+                                            f"    return {gain} * x\n")
+        out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, check=True)
+        return float(out.stdout)
+
+    assert run_with(2.0) == 2.0
+    assert list((tmp_path / "__pycache__").glob("caller.run-*.nbi"))  # cached
+    assert run_with(3.0) == 3.0  # the edit shows
+    assert run_with(3.0) == 3.0  # and the cache is used again (nothing changed)

@@ -26,6 +26,7 @@ from sparus_gym.maps import (
     VALIDATION_SEED_RANGE,
     Circle,
     ColumnsParams,
+    Current,
     Goal,
     Map,
     MapError,
@@ -33,6 +34,7 @@ from sparus_gym.maps import (
     Polygon,
     Start,
     clearance_grid,
+    drift_track,
     generate_columns,
     generate_map,
     generate_rocks,
@@ -54,7 +56,7 @@ from sparus_gym.maps import (
     shortest_path_length,
 )
 from sparus_gym.maps.grid import _grid_shape, blocked_cells
-from sparus_gym.maps.paths import _route_cells, cheapest_path, connected, grid_graph
+from sparus_gym.maps.paths import _route_cells, cheapest_path, connected, grid_graph, line_blocked
 
 SEEDS = range(10)
 
@@ -269,6 +271,27 @@ def test_currents_carry_a_strong_current_in_any_direction() -> None:
     assert all(generate_map(f, 3).current is None for f in FAMILIES if f != "currents")
 
 
+def test_the_drift_track_of_a_vehicle_heading_for_the_goal() -> None:
+    start, goal = Start(0.0, 0.0, 0.0), Goal(100.0, 0.0, 2.0)
+    # 0.5 m/s across the route: first step of 0.5 m at 1 m/s ahead takes 0.5 s and drifts 0.25 m to port.
+    track = drift_track(start, goal, Current(0.5, math.pi / 2), 1.0)
+    assert track[1] == pytest.approx([0.5, 0.25])
+    # Heading for the goal, it turns into the current: the drift stays bounded and the track ends in the goal.
+    assert 0.0 < track[:, 1].max() < 25.0 and math.dist(track[-1], (goal.x, goal.y)) <= goal.radius + 0.5
+    # A current along the route: the surge over ground is held, so the track is the straight line.
+    along = drift_track(start, goal, Current(0.5, 0.0), 1.0)
+    assert np.allclose(along[:, 1], 0.0) and along[1, 0] == pytest.approx(0.5)
+
+
+def test_currents_maps_block_the_drifted_track_as_well_as_the_line() -> None:
+    for seed in range(10):
+        m = generate_map("currents", seed)
+        assert m.current is not None
+        blocked = blocked_cells(m, 0.6, 0.25)
+        assert line_blocked(m, blocked, 0.25)
+        assert line_blocked(m, blocked, 0.25, drift_track(m.start, m.goal, m.current, 1.0))
+
+
 def test_clutter_is_dense_with_passages_of_2_m_at_least() -> None:
     for seed in range(5):
         m = generate_map("clutter", seed)
@@ -350,11 +373,14 @@ def test_generator_gives_up_after_50_draws(monkeypatch: pytest.MonkeyPatch) -> N
 
 
 # Maps the generators made when each family was introduced; their reprs pin every float. (Rocks as
-# in 0.1.0; the other families as in 0.3.0, which also redrew `columns`.)
+# in 0.1.0; the other families as in 0.3.0, which also redrew `columns`; currents as in 0.4.0, which
+# blocked the drifted track.)
+SEEDS = (0, 1_000_000_000, 2_000_000_000)
 PINNED = {
     "984485484c0d8378": [*[("rocks", s, {}) for s in range(3)], ("rocks", 2_000_000_000, {}),
                          ("rocks", 1_000_000_000, {})],
-    "3b79a8e520b6dd2b": [(f, s, {}) for f in FAMILIES if f != "rocks" for s in (0, 1_000_000_000, 2_000_000_000)],
+    "eb372208c22ed422": [(f, s, {}) for f in FAMILIES if f not in ("rocks", "currents") for s in SEEDS],
+    "af92002f1d44a0a6": [("currents", s, {}) for s in SEEDS],
 }
 
 

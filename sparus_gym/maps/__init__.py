@@ -20,7 +20,7 @@ Modules: :mod:`.model` (the data model), :mod:`.polygon` (polygon geometry), :mo
 from __future__ import annotations
 
 from .catalogue import Benchmark, Suite, load_benchmark, load_suite, resolve_map, shipped_map
-from .generators import FAMILIES, generate_columns, generate_map, generate_rocks, map_params
+from .generators import FAMILIES, drift_track, generate_columns, generate_map, generate_rocks, map_params
 from .grid import clearance_grid, rasterize
 from .io import load_map, map_from_dict, map_to_dict, save_map
 from .model import (
@@ -65,6 +65,7 @@ __all__ = [
     "Suite",
     "TrapsParams",
     "clearance_grid",
+    "drift_track",
     "generate_columns",
     "generate_map",
     "generate_rocks",

@@ -7,7 +7,7 @@ import functools
 import itertools
 import math
 from collections.abc import Callable, Sequence
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -27,7 +27,7 @@ from .params import (
 from .paths import connected, line_blocked
 from .polygon import bounds, convex_hull
 
-__all__ = ["FAMILIES", "generate_columns", "generate_map", "generate_rocks", "map_params"]
+__all__ = ["FAMILIES", "drift_track", "generate_columns", "generate_map", "generate_rocks", "map_params"]
 
 _DECIMALS = 3  # generated coordinates are rounded to millimetres so saved YAML stays readable
 _GEN_RESOLUTION = 0.25  # grid of the generators' feasibility check [m]
@@ -44,12 +44,21 @@ def _mm(x: float) -> float:
     return math.copysign(round(x * 1e3), x) / 1e3
 
 
-def _draw_route(rng: np.random.Generator, cfg: RouteParams) -> tuple[Start, Goal]:
+class _Route(NamedTuple):
+    """What the obstacles are drawn around: the start, the goal and the map's current (None: the env's)."""
+
+    start: Start
+    goal: Goal
+    current: Current | None
+
+
+def _draw_route(rng: np.random.Generator, cfg: RouteParams) -> _Route:
     j = cfg.endpoint_jitter
     # Headings are whole tenths of a degree so that the YAML (in degrees) round-trips exactly.
     heading = math.radians(round(rng.uniform(-cfg.heading_jitter_deg, cfg.heading_jitter_deg), 1))
     start = Start(cfg.start[0], _r(cfg.start[1] + rng.uniform(-j, j)), heading)
-    return start, Goal(cfg.goal[0], _r(cfg.goal[1] + rng.uniform(-j, j)), cfg.goal_radius)
+    goal = Goal(cfg.goal[0], _r(cfg.goal[1] + rng.uniform(-j, j)), cfg.goal_radius)
+    return _Route(start, goal, _draw_current(rng, cfg))
 
 
 def _line_y(start: Start, goal: Goal, x: Any) -> Any:
@@ -110,14 +119,22 @@ def _rock_heights(rng: np.random.Generator, cfg: RocksParams, n: int) -> np.ndar
     return np.round(np.where(low, low_h, high_h), _DECIMALS)
 
 
-def _draw_rocks(rng: np.random.Generator, cfg: RocksParams, start: Start, goal: Goal) -> tuple[Obstacle, ...]:
+def _draw_rocks(rng: np.random.Generator, cfg: RocksParams, route: _Route,
+                lines: Sequence[Callable[[np.ndarray], np.ndarray]] = ()) -> tuple[Obstacle, ...]:
+    """Rocks across the band, ``line_fraction`` of them near the route's lines (``y`` of ``x``; the
+    straight start→goal line if none), taken in turn."""
+    start, goal = route.start, route.goal
+    lines = lines or [functools.partial(_line_y, start, goal)]
     h = cfg.size[1]
     b0, b1 = cfg.band
     n = max(1, round(cfg.density * (b1 - b0) * h / 1000.0))
     n_line = round(cfg.line_fraction * n)
     xs = rng.uniform(b0, b1, n)
     ys = rng.uniform(0.0, h, n)
-    ys[:n_line] = _line_y(start, goal, xs[:n_line]) + rng.uniform(-cfg.line_width, cfg.line_width, n_line)
+    on_line = np.empty(n_line)
+    for k, line in enumerate(lines):
+        on_line[k :: len(lines)] = line(xs[:n_line][k :: len(lines)])
+    ys[:n_line] = on_line + rng.uniform(-cfg.line_width, cfg.line_width, n_line)
     centres = np.round(np.column_stack([xs, np.clip(ys, 0.0, h)]), _DECIMALS)
     sizes = rng.uniform(*cfg.rock_size, n)
     heights = _rock_heights(rng, cfg, n)
@@ -162,7 +179,8 @@ def _along(rng: np.random.Generator, centre: Point, direction: Point, extent: tu
     return columns
 
 
-def _draw_columns(rng: np.random.Generator, cfg: ColumnsParams, start: Start, goal: Goal) -> tuple[Obstacle, ...]:
+def _draw_columns(rng: np.random.Generator, cfg: ColumnsParams, route: _Route) -> tuple[Obstacle, ...]:
+    start, goal = route.start, route.goal
     w, h = cfg.size
     rows = _count(rng, cfg.rows)
     spacing = rng.uniform(*cfg.row_spacing)
@@ -218,7 +236,8 @@ _FORMATIONS: dict[str, Callable[[float, float], list[tuple[Point, Point]]]] = {
 }
 
 
-def _draw_traps(rng: np.random.Generator, cfg: TrapsParams, start: Start, goal: Goal) -> tuple[Obstacle, ...]:
+def _draw_traps(rng: np.random.Generator, cfg: TrapsParams, route: _Route) -> tuple[Obstacle, ...]:
+    start, goal = route.start, route.goal
     h = cfg.size[1]
     b0, b1 = cfg.band
     placed: list[Point] = []
@@ -242,7 +261,7 @@ def _draw_traps(rng: np.random.Generator, cfg: TrapsParams, start: Start, goal: 
         for (ax, ay), (bx, by) in _FORMATIONS[kind](depth, width):
             a, b = (x + c * ax - s * ay, y + s * ax + c * ay), (x + c * bx - s * by, y + s * bx + c * by)
             obstacles.extend(_wall(rng, a, b, cfg, columns, height))
-    rocks = _draw_rocks(rng, cfg, start, goal)
+    rocks = _draw_rocks(rng, cfg, route)
     keep = [o for o in obstacles if _clear_of_route(o, start, goal, cfg.keep_out)]
     return (*keep, *rocks)
 
@@ -257,8 +276,35 @@ def _clear_of_route(o: Obstacle, start: Start, goal: Goal, keep_out: float) -> b
     return True
 
 
-def _draw_currents(rng: np.random.Generator, cfg: CurrentsParams, start: Start, goal: Goal
-                   ) -> tuple[Obstacle, ...]:
+def drift_track(start: Start, goal: Goal, current: Current, speed: float, step: float = 0.5) -> np.ndarray:
+    """Ground track [m] (k, 2) of a vehicle that keeps pointing at the goal under ``current``, from the
+    start into the goal circle: its controller holds ``speed`` [m/s] over ground along the heading, and
+    nothing holds its sway, so across the heading it moves with the current (a pursuit curve). The
+    track stops where it no longer gains ground towards the goal."""
+    cx, cy = current.speed * math.cos(current.direction), current.speed * math.sin(current.direction)
+    x, y = start.x, start.y
+    points = [(x, y)]
+    dt = step / speed
+    for _ in range(math.ceil(3 * math.hypot(goal.x - x, goal.y - y) / step)):
+        dx, dy = goal.x - x, goal.y - y
+        distance = math.hypot(dx, dy)
+        if distance <= goal.radius:
+            break
+        hx, hy = dx / distance, dy / distance
+        across = -hy * cx + hx * cy  # the current's component to port of the heading
+        x, y = x + (speed * hx - across * hy) * dt, y + (speed * hy + across * hx) * dt
+        if x <= points[-1][0]:
+            break
+        points.append((x, y))
+    return np.array(points)
+
+
+def _draw_currents(rng: np.random.Generator, cfg: CurrentsParams, route: _Route) -> tuple[Obstacle, ...]:
+    start, goal = route.start, route.goal
+    assert route.current is not None
+    track = drift_track(start, goal, route.current, cfg.track_speed)
+    # Half of the line rocks block the straight line, half the track a vehicle heading for the goal drifts along.
+    lines = [functools.partial(_line_y, start, goal), functools.partial(np.interp, xp=track[:, 0], fp=track[:, 1])]
     h = cfg.size[1]
     b0, b1 = cfg.band
     n = round(cfg.pile_density * (b1 - b0) * h / 1000.0)
@@ -266,10 +312,11 @@ def _draw_currents(rng: np.random.Generator, cfg: CurrentsParams, start: Start, 
     radii = rng.uniform(*cfg.pile_diameter, n) / 2
     piles = [Circle(_r(x), _r(y), _r(r), cfg.pile_height) for x, y, r in zip(xs.tolist(), ys.tolist(), radii.tolist(),
                                                                          strict=True)]
-    return (*_draw_rocks(rng, cfg, start, goal), *(p for p in piles if _clear_of_route(p, start, goal, cfg.keep_out)))
+    return (*_draw_rocks(rng, cfg, route, lines), *(p for p in piles if _clear_of_route(p, start, goal, cfg.keep_out)))
 
 
-def _draw_clutter(rng: np.random.Generator, cfg: ClutterParams, start: Start, goal: Goal) -> tuple[Obstacle, ...]:
+def _draw_clutter(rng: np.random.Generator, cfg: ClutterParams, route: _Route) -> tuple[Obstacle, ...]:
+    start, goal = route.start, route.goal
     h = cfg.size[1]
     b0, b1 = cfg.band
     n = round(rng.uniform(*cfg.density) * (b1 - b0) * h / 1000.0)
@@ -305,12 +352,15 @@ def _generate(family: str, seed: int, cfg: RouteParams, draw: Callable[..., tupl
     _check_seed(seed)
     rng = np.random.default_rng(seed)
     for _ in range(_MAX_ATTEMPTS):
-        start, goal = _draw_route(rng, cfg)
-        current = _draw_current(rng, cfg)
-        m = Map(f"{family}-{seed}", cfg.size, cfg.altitude, start, goal, draw(rng, cfg, start, goal), current)
+        route = _draw_route(rng, cfg)
+        m = Map(f"{family}-{seed}", cfg.size, cfg.altitude, route.start, route.goal, draw(rng, cfg, route),
+                route.current)
         blocked = blocked_cells(m, cfg.clearance, _GEN_RESOLUTION, cfg.hull_radius)
-        # A map whose straight route is open would test nothing.
-        if connected(m, ~blocked, _GEN_RESOLUTION) and line_blocked(m, blocked, _GEN_RESOLUTION):
+        # A map whose straight route is open would test nothing; under a current, nor one where heading for
+        # the goal drifts the vehicle round the obstacles.
+        open_track = isinstance(cfg, CurrentsParams) and not line_blocked(
+            m, blocked, _GEN_RESOLUTION, drift_track(m.start, m.goal, m.current, cfg.track_speed))  # type: ignore[arg-type]
+        if connected(m, ~blocked, _GEN_RESOLUTION) and line_blocked(m, blocked, _GEN_RESOLUTION) and not open_track:
             return m
     raise RuntimeError(
         f"no feasible {family} map with a blocked straight route for seed {seed} in {_MAX_ATTEMPTS} draws"

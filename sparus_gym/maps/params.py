@@ -314,6 +314,8 @@ class CurrentsParams(RocksParams):
         pile_diameter: Range of the piles' diameters [m].
         pile_height: The piles' height [m]; collidable.
         current_speed: Range of the current's mean speed [m/s].
+        track_speed: Speed over ground along its heading of the vehicle heading for the goal whose
+            drifted track half of the line rocks block (the Sparus II's full ahead) [m/s].
     """
 
     density: float = 8.0
@@ -323,12 +325,14 @@ class CurrentsParams(RocksParams):
     pile_diameter: tuple[float, float] = (0.8, 1.5)
     pile_height: float = 10.0
     current_speed: tuple[float, float] = (0.3, 0.6)
+    track_speed: float = 1.0
 
     def _checks(self) -> list[tuple[bool, str]]:
         (p0, p1), (c0, c1) = self.pile_diameter, self.current_speed
         return [
             *super()._checks(),
             (self.pile_density < 0, f"pile_density must be >= 0, got {self.pile_density}"),
+            (not self.track_speed > 0, f"track_speed must be > 0, got {self.track_speed}"),
             (not 0 < p0 <= p1, f"pile_diameter must satisfy 0 < low <= high, got {self.pile_diameter}"),
             (
                 self.pile_height <= self.altitude - self.hull_radius,

@@ -182,10 +182,14 @@ def shortest_path(
     return np.column_stack([(j + 0.5) * resolution, (i + 0.5) * resolution]).reshape(-1, 2)
 
 
-def line_blocked(m: Map, blocked: np.ndarray, resolution: float) -> bool:
-    """Whether the straight start→goal segment passes a blocked cell (within the clearance of an obstacle)."""
-    length = math.hypot(m.goal.x - m.start.x, m.goal.y - m.start.y)
-    t = np.linspace(0.0, 1.0, max(2, math.ceil(2 * length / resolution)))
-    i = np.clip(((m.start.y + t * (m.goal.y - m.start.y)) / resolution).astype(int), 0, blocked.shape[0] - 1)
-    j = np.clip(((m.start.x + t * (m.goal.x - m.start.x)) / resolution).astype(int), 0, blocked.shape[1] - 1)
-    return bool(np.any(blocked[i, j]))
+def line_blocked(m: Map, blocked: np.ndarray, resolution: float, path: np.ndarray | None = None) -> bool:
+    """Whether the straight start→goal segment, or the polyline through ``path`` (k, 2) [m] if given,
+    passes a blocked cell (within the clearance of an obstacle)."""
+    points = np.array([[m.start.x, m.start.y], [m.goal.x, m.goal.y]]) if path is None else path
+    for (x0, y0), (x1, y1) in zip(points[:-1].tolist(), points[1:].tolist(), strict=True):
+        t = np.linspace(0.0, 1.0, max(2, math.ceil(2 * math.hypot(x1 - x0, y1 - y0) / resolution)))
+        i = np.clip(((y0 + t * (y1 - y0)) / resolution).astype(int), 0, blocked.shape[0] - 1)
+        j = np.clip(((x0 + t * (x1 - x0)) / resolution).astype(int), 0, blocked.shape[1] - 1)
+        if np.any(blocked[i, j]):
+            return True
+    return False
