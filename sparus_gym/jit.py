@@ -27,9 +27,11 @@ _STAMP = "sparus_gym-kernels.sha256"  # beside the cached kernels: the digest of
 def _cache_dir(source: Path) -> Path | None:
     """Where numba caches the kernels of ``source``: the first of its own locators that accepts it."""
     try:
-        from numba.core.caching import _CacheImpl
+        from numba.core import caching
 
-        for locator_class in _CacheImpl._locator_classes:
+        # CacheImpl since numba 0.62, _CacheImpl before.
+        impl = getattr(caching, "CacheImpl", None) or caching._CacheImpl  # type: ignore[attr-defined]
+        for locator_class in impl._locator_classes:
             locator = locator_class.from_function(_cache_dir, str(source))
             if locator is not None:
                 return Path(locator.get_cache_path())
