@@ -90,8 +90,8 @@ def floor(seconds: float, num_envs: int = 64, seed: int = 0) -> tuple[float, flo
         actions = rng.uniform(-1, 1, (num_envs, 2))
         uniforms = rng.random((num_envs, 2 + 2 * c.substeps))  # the current's and the DVL's innovations
         collided, outside = sim._simulate(actions, live, uniforms)
-        env, t, head, _ = sim.head.take(sim.time)
-        _, origins, _, bearing = _ping_poses(t, env, head, sim.head_angles, sim._step_start, sim.ticks,
+        env, t, position, _ = sim.schedule.take(sim.time)
+        _, origins, _, bearing = _ping_poses(t, env, position, sim.head_positions, sim._step_start, sim.ticks,
                                              c.physics_period, sim._poses, sim.mount)
         angles = bearing[:, None] + sim.sonar.offsets
         sim.obstacles.cast(np.repeat(env, k), np.repeat(origins[:, 0], k), np.repeat(origins[:, 1], k),

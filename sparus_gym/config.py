@@ -193,8 +193,8 @@ class SonarConfig:
         return (1 + self.ping_overhead) * 2 * self.range / self.sound_speed + self.motor_step_time
 
     @property
-    def head_angles(self) -> tuple[float, ...]:
-        """Head positions of one sweep, relative to the bow [rad]."""
+    def head_positions(self) -> tuple[float, ...]:
+        """Angles of the head positions of one sweep, relative to the bow [rad]."""
         if self.scan == "continuous":
             n = round(360.0 / self.step)
             return tuple(math.radians(-180.0 + i * self.step) for i in range(n))
@@ -304,7 +304,8 @@ class RewardConfig:
 
     progress: float = 1.0  # per metre of true distance gained towards the goal
     success: float = 50.0  # on reaching the goal
-    collision: float = -50.0  # on touching a collidable obstacle or leaving the map
+    collision: float = -50.0  # on touching a collidable obstacle
+    out_of_bounds: float = -50.0  # on leaving the operating area, a failure like a collision (no walls)
     time: float = -0.1  # per second
     proximity: float = -1.0  # per second, times (1 - clearance / proximity_distance)²
     proximity_distance: float = 3.0  # true clearance below which the proximity penalty applies [m]
@@ -312,7 +313,7 @@ class RewardConfig:
     safety_distance: float = 1.0  # ``info["cost"]`` is 1 when the true clearance is below this [m]
 
     def __post_init__(self) -> None:
-        for f in ("progress", "success", "collision", "time", "proximity", "action_change"):
+        for f in ("progress", "success", "collision", "out_of_bounds", "time", "proximity", "action_change"):
             v = getattr(self, f)
             if not isinstance(v, int | float) or not math.isfinite(v):
                 raise ConfigError(f"reward.{f} must be a finite number, got {v!r}")

@@ -60,7 +60,7 @@ class Snapshot:
     velocity_est: np.ndarray  # (N, 3) DVL u, v [m/s], gyro r [rad/s]
     goal: np.ndarray  # (N, 3) goal x, y, radius [m] (known mission target)
     area: np.ndarray  # (N, 2) width and height of the operating area [0, w] x [0, h] [m] (known mission bounds)
-    head_angle: np.ndarray  # (N,) sonar head angle relative to the bow [rad]
+    head_angle: np.ndarray  # (N,) where the sonar head points now (its next ping's), from the bow [rad]
     prev_action: np.ndarray  # (N, 2) last clipped action
     time: np.ndarray  # (N,) [s]
     image: np.ndarray  # (N, head positions, bins) uint8, latest beam at each head position
@@ -159,7 +159,7 @@ class ImageObservation:
     """Dict for ``MultiInputPolicy``: the polar sonar image (1, head positions, bins) and navigation."""
 
     def __init__(self, config: EnvConfig) -> None:
-        self.shape = (1, len(config.sonar.head_angles), config.sonar.bins)
+        self.shape = (1, len(config.sonar.head_positions), config.sonar.bins)
         self.nav = _Nav(config)
 
     def space(self) -> spaces.Dict:

@@ -25,7 +25,7 @@ def _pyplot() -> Any:
     return plt
 
 
-def _draw_map(ax: Any, world_map: Map, hull_radius: float) -> None:
+def _plot_map(ax: Any, world_map: Map, hull_radius: float) -> None:
     from matplotlib.patches import Circle as Disc
     from matplotlib.patches import Polygon as Poly
 
@@ -89,7 +89,7 @@ def plot_episode(result: EpisodeResult, path: Path, hull_radius: float = HULL_RA
         shade = np.where(state == 2, 0.0, np.where(state == 0, 1.0, 0.82))  # lethal, free, unknown
         ax.imshow(shade, origin="lower", extent=extent, cmap="gray", vmin=0, vmax=1, zorder=1,
                   interpolation="nearest")
-    _draw_map(ax, world_map, hull_radius)
+    _plot_map(ax, world_map, hull_radius)
     if trace.get("plan"):
         for _, plan in trace["plan"][:-1]:
             if len(plan):

@@ -1,10 +1,12 @@
-"""The obstacles of a batch of worlds as arrays, and ray casting against them (numba kernels).
+"""The ray caster: the obstacles of a batch of worlds as arrays, and the sonar's rays cast against them
+(numba kernels).
 
 Each env of a batch has its own map. Its obstacles are laid out as *elements* — circles first, then
-the convex parts of polygons (concave rocks are unions of convex parts) — in one row of padded
-arrays, so one kernel call casts the rays of every env of the batch. Circles are their own bounding
-circle; a part carries its outward edge normals and offsets for Cyrus–Beck clipping, and its
-vertices for distance queries.
+the convex parts of polygons (concave rocks are unions of convex parts; the polygon geometry that
+makes them is :mod:`sparus_gym.maps.polygon`) — in one row of padded arrays, so one kernel call casts
+the rays of every env of the batch. Circles are their own bounding circle; a part carries its outward
+edge normals and offsets for Cyrus–Beck clipping, and its vertices for the hull's clearance query and
+pymunk shapes (:mod:`~sparus_gym.world`).
 """
 
 from __future__ import annotations
@@ -152,7 +154,7 @@ def _empty_hits(capacity: int) -> tuple[np.ndarray, ...]:
 
 @njit(cache=True)
 def cast_rays(env, ox, oy, dx, dy, max_range, count, kind, bound, n_vert, normal, offset, height,
-          out_ray, out_in, out_out, out_cos, out_h, start):  # pragma: no cover - compiled
+              out_ray, out_in, out_out, out_cos, out_h, start):  # pragma: no cover - compiled
     """Crossings of every ray with the obstacles of its env, sorted per ray by entry distance.
 
     Per env, the axis-aligned box around its rays keeps the few elements any of them can reach; each

@@ -103,15 +103,15 @@ class _Fan:
         self.rows, self.cols = (order // side).astype(np.int32), (order % side).astype(np.int32)
         self.theta = theta[order]
         self.bins = (dist[order] / sonar.bin_length).astype(np.intp)
-        self.n = len(sonar.head_angles)
+        self.n = len(sonar.head_positions)
         self.step = math.radians(sonar.step)
         self.span = min(self.n * self.step, 2 * math.pi)
         # Pixel angles within half a step of a head position belong to that position's beam.
-        self.first = sonar.head_angles[0] - self.step / 2
+        self.first = sonar.head_positions[0] - self.step / 2
         self.bgra = np.zeros(side * side, dtype=np.uint32)
 
     def paint(self, image: np.ndarray, heading: float, lut: np.ndarray) -> tuple[np.ndarray, tuple[int, ...]]:
-        """Paint ``image`` (heads × bins) with the bow at world angle ``heading``.
+        """Paint ``image`` (head positions × bins) with the bow at world angle ``heading``.
 
         Args:
             image: Intensities, head positions × bins.
@@ -133,8 +133,8 @@ class _Fan:
             if first == last:
                 continue
             run = slice(first, last)
-            head = np.minimum(((self.theta[run] - start) / self.step).astype(np.intp), self.n - 1)
-            self.bgra[self.pixels[run]] = lut[image[head, self.bins[run]]]
+            position = np.minimum(((self.theta[run] - start) / self.step).astype(np.intp), self.n - 1)
+            self.bgra[self.pixels[run]] = lut[image[position, self.bins[run]]]
             rows, cols = self.rows[run], self.cols[run]
             top, bottom = min(top, rows.min()), max(bottom, rows.max() + 1)
             left, right = min(left, cols.min()), max(right, cols.max() + 1)

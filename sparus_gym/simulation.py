@@ -22,12 +22,12 @@ from . import current, navigation, vehicle, world
 from .config import ConfigError, EnvConfig
 from .current import OceanCurrent
 from .detector import make_detector
-from .geometry import ObstacleBatch, ObstacleSet
 from .maps import FAMILIES, TRAIN_SEED_RANGE, Map, generate_map, map_params, resolve_map
 from .memory import DetectionMemory
 from .navigation import DeadReckoning
 from .observation import Snapshot, make_observation
-from .sonar import Pings, Sonar, SonarHead
+from .raycast import ObstacleBatch, ObstacleSet
+from .sonar import Pings, PingSchedule, Sonar
 from .validation import check_keys
 from .vehicle import SparusII
 from .world import World
@@ -37,7 +37,7 @@ __all__ = ["CLEARANCE_CAP", "RESET_OPTIONS", "REWARD_TERMS", "RenderState", "Sim
 #: True clearance is measured up to this distance [m]; farther obstacles read as this value.
 CLEARANCE_CAP = 10.0
 #: Terms of the reward, in ``info["rewards"]``.
-REWARD_TERMS = ("progress", "success", "collision", "time", "proximity", "action_change")
+REWARD_TERMS = ("progress", "success", "collision", "out_of_bounds", "time", "proximity", "action_change")
 #: What ``RenderState.status`` says of each code of ``Simulation._status``.
 _STATUS = ("under way", "goal reached", "collision", "out of bounds")
 #: Keys of ``reset(options=...)``.
@@ -125,7 +125,7 @@ class Simulation:
                 map_params(family, params, c.vehicle.hull_radius)
             except ValueError as exc:
                 raise ConfigError(f"map_params: {exc}") from exc
-        self.head_angles = np.array(c.sonar.head_angles)
+        self.head_positions = np.array(c.sonar.head_positions)  # angles of one sweep's head positions [rad]
         self.max_beams = math.ceil(c.control_period / c.sonar.ping_period) + 1
         self.mount = c.vehicle.sonar_mount
         self.observation = make_observation(c, self.max_beams)
@@ -137,9 +137,9 @@ class Simulation:
         self.current = OceanCurrent(c.current, n)
         self.obstacles = ObstacleBatch(n)
         self.sonar = Sonar(c.sonar, n)
-        self.head = SonarHead(c.sonar, n)
+        self.schedule = PingSchedule(c.sonar, n)
         self.memory = DetectionMemory(c.memory, n)
-        self.image = np.zeros((n, len(self.head_angles), c.sonar.bins), dtype=np.uint8)
+        self.image = np.zeros((n, len(self.head_positions), c.sonar.bins), dtype=np.uint8)
         self.maps: list[Map | None] = [None] * n
         self.rngs: list[np.random.Generator | None] = [None] * n
         self.trails: list[list[tuple[float, float]]] = [[] for _ in range(n)]
@@ -150,7 +150,7 @@ class Simulation:
         self.size = np.zeros((n, 2))  # map width and height [m]
         self.goal_distance = np.zeros(n)
         self.clearance = np.zeros(n)
-        self.head_angle = np.zeros(n)  # where each sonar head points next, relative to the bow [rad]
+        self.next_head_angle = np.zeros(n)  # where each head points for its next ping, from the bow [rad]
         self.last_pings: Pings | None = None
         self.last_detections = (np.zeros(0, dtype=np.int64), np.zeros((0, 2)))  # env and xy of the last step's
         # Poses during the last step, at each physics tick: true x, y, yaw then estimated x, y, yaw.
@@ -167,7 +167,7 @@ class Simulation:
         self._substep, self._active = np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.bool_)
         self._step_buffers = (np.empty((n, 2 + 2 * c.substeps)), np.empty(n), np.empty(n), np.empty(n), np.empty(n))
         r = c.reward  # the weights _outcome reads, in its order
-        self._weights = np.array([r.progress, r.success, r.collision, r.time * c.control_period,
+        self._weights = np.array([r.progress, r.success, r.collision, r.out_of_bounds, r.time * c.control_period,
                                   r.proximity * c.control_period, r.proximity_distance, r.action_change])
 
     @property
@@ -176,7 +176,7 @@ class Simulation:
         return self.ticks * self.config.physics_period
 
     # -- episode set-up ------------------------------------------------------------------------
-    def draw_map(self, options: dict[str, Any], rng: np.random.Generator) -> Map:
+    def episode_map(self, options: dict[str, Any], rng: np.random.Generator) -> Map:
         """The map of a new episode: given in ``options``, fixed by the config, or generated."""
         if "map" in options:
             given = options["map"]
@@ -200,7 +200,7 @@ class Simulation:
         options = dict(options or {})
         check_keys(options, RESET_OPTIONS, what="reset option")
         self.rngs[row] = rng
-        self.maps[row] = world_map = self.draw_map(options, rng)
+        self.maps[row] = world_map = self.episode_map(options, rng)
         start = (world_map.start.x, world_map.start.y, world_map.start.heading)
         obstacles = self._obstacle_sets(world_map)
         self.obstacles.set(row, obstacles)
@@ -210,7 +210,7 @@ class Simulation:
         self.nav.reset(row, start, rng)
         speed, direction = self._current(world_map, rng)
         self.current.reset(row, speed, direction, rng)
-        self.head.reset(row, int(rng.integers(1 << 30)))
+        self.schedule.reset(row, int(rng.integers(1 << 30)))
         self.memory.reset(row)
         self.image[row] = 0
         self.ticks[row] = self.steps[row] = 0
@@ -220,7 +220,7 @@ class Simulation:
         self.trails[row] = [start[:2]]
         self._status[row] = 0
         self.goal_distance[row] = math.hypot(world_map.goal.x - start[0], world_map.goal.y - start[1])
-        self.head_angle[row] = self.head_angles[self.head.next_head[row]]
+        self.next_head_angle[row] = self.head_positions[self.schedule.next_position[row]]
         self.clearance[row] = self.world.clearance(self.obstacles, CLEARANCE_CAP, row)[row]
         self._forget_pings(np.array([row]))
 
@@ -242,7 +242,7 @@ class Simulation:
             p = self.last_pings
             index = np.cumsum(keep) - 1
             det = keep[p.beam]
-            self.last_pings = Pings(p.env[keep], p.time[keep], p.head[keep], p.angle[keep], p.pose_true[keep],
+            self.last_pings = Pings(p.env[keep], p.time[keep], p.position[keep], p.angle[keep], p.pose_true[keep],
                                     p.pose_est[keep], p.intensity[keep], index[p.beam[det]], p.bin[det])
         env, xy = self.last_detections
         keep = ~np.isin(env, rows)
@@ -304,20 +304,20 @@ class Simulation:
     def _scan(self, live: np.ndarray) -> None:
         """Fire the pings due in the last control period, detect, and remember."""
         c = self.config
-        env, ping_t, head, slot = self.head.take(np.where(live, self.time, -1.0))
-        self.head_angle = self.head_angles[self.head.next_head]
+        env, ping_t, position, slot = self.schedule.take(np.where(live, self.time, -1.0))
+        self.next_head_angle = self.head_positions[self.schedule.next_position]
         if len(env) == 0:
             self.last_pings = None
             self.last_detections = (np.zeros(0, dtype=np.int64), np.zeros((0, 2)))
             return
-        poses, origins, angle, bearing = _ping_poses(ping_t, env, head, self.head_angles, self._step_start,
+        poses, origins, angle, bearing = _ping_poses(ping_t, env, position, self.head_positions, self._step_start,
                                                      self.ticks, c.physics_period, self._poses, self.mount)
         pose_true, pose_est = poses[:, :3], poses[:, 3:]
         # Ping k of an env this step takes the k-th block of its draws.
         intensity = self.sonar.ping(self.obstacles, env, origins, bearing, self._blocks, slot)
-        self.image[env, head] = intensity
+        self.image[env, position] = intensity
         beam, bins = self.detector.detect(intensity)
-        self.last_pings = Pings(env, ping_t, head, angle, pose_true, pose_est, intensity, beam, bins)
+        self.last_pings = Pings(env, ping_t, position, angle, pose_true, pose_est, intensity, beam, bins)
         # Each detection is placed with the estimated pose of its own ping: motion compensation.
         xy = self.memory.add_detections(self.last_pings, self.sonar.centres, self.mount)
         self.last_detections = env[beam], xy
@@ -331,7 +331,7 @@ class Simulation:
             velocity_est=nav.velocity,
             goal=self.goal,
             area=self.size,
-            head_angle=self.head_angle,
+            head_angle=self.next_head_angle,
             prev_action=self.prev_action,
             time=self.time,
             image=self.image,
@@ -427,12 +427,13 @@ def _keep_pose(poses, i, tick, x, y, yaw, x_est, y_est, yaw_est):  # pragma: no 
 
 
 @njit(cache=True)
-def _ping_poses(t, env, head, head_angles, start_tick, end_tick, dt, poses, mount):  # pragma: no cover - compiled
+def _ping_poses(t, env, position, head_positions, start_tick, end_tick, dt, poses,
+                mount):  # pragma: no cover - compiled
     """Each ping's true and estimated pose, linearly interpolated between the poses its env kept at
     the ticks of the step; where its sonar head was (``mount`` ahead of the true pose); its head angle
     relative to the bow and its world bearing.
 
-    Headings are continuous (never wrapped) along an episode, so they interpolate like positions.
+    Headings are continuous (never wrapped) along an episode, so they interpolate like x and y.
     """
     out, origins = np.empty((t.shape[0], 6)), np.empty((t.shape[0], 2))
     angle, bearing = np.empty(t.shape[0]), np.empty(t.shape[0])
@@ -446,7 +447,7 @@ def _ping_poses(t, env, head, head_angles, start_tick, end_tick, dt, poses, moun
             out[j, k] = poses[e, i, k] + w * (poses[e, min(i + 1, last), k] - poses[e, i, k])
         origins[j, 0] = out[j, 0] + mount * math.cos(out[j, 2])
         origins[j, 1] = out[j, 1] + mount * math.sin(out[j, 2])
-        angle[j] = head_angles[head[j]]
+        angle[j] = head_positions[position[j]]
         bearing[j] = out[j, 2] + angle[j]
     return out, origins, angle, bearing
 
@@ -455,8 +456,9 @@ def _ping_poses(t, env, head, head_angles, start_tick, end_tick, dt, poses, moun
 def _outcome(actions, live, prev_action, x, y, goal, goal_distance, clearance, collided, outside, steps, limit, w,
              terms, outcome, status):  # pragma: no cover - compiled
     """Rewards and episode ends of the live envs (see the env card); ``w`` holds the reward weights:
-    progress, success, collision, time and proximity per step, proximity distance, action change.
-    The last column of ``terms`` is the reward, their sum in order (as numpy sums a row of six).
+    progress, success, collision, out of bounds, time and proximity per step, proximity distance,
+    action change. The last column of ``terms`` is the reward, their sum in order (as numpy sums a
+    row of seven).
 
     ``outcome`` columns: success, collision, out of bounds, terminated, truncated.
     """
@@ -467,19 +469,22 @@ def _outcome(actions, live, prev_action, x, y, goal, goal_distance, clearance, c
             continue
         distance = math.hypot(goal[i, 0] - x[i], goal[i, 1] - y[i])
         success = distance <= goal[i, 2] and not collided[i]
-        near = max(0.0, 1.0 - clearance[i] / w[5])
+        near = max(0.0, 1.0 - clearance[i] / w[6])
         change = 0.0
-        if w[6] != 0.0:  # the action-change term, off by default
-            change = w[6] * ((actions[i, 0] - prev_action[i, 0]) ** 2 + (actions[i, 1] - prev_action[i, 1]) ** 2)
+        if w[7] != 0.0:  # the action-change term, off by default
+            change = w[7] * ((actions[i, 0] - prev_action[i, 0]) ** 2 + (actions[i, 1] - prev_action[i, 1]) ** 2)
         terms[i, 0] = w[0] * (goal_distance[i] - distance)
         terms[i, 1] = w[1] if success else 0.0
-        terms[i, 2] = w[2] if collided[i] or outside[i] else 0.0
-        terms[i, 3] = w[3]
-        terms[i, 4] = w[4] * near * near
-        terms[i, 5] = change
-        terms[i, 6] = 0.0
-        for k in range(6):
-            terms[i, 6] += terms[i, k]
+        terms[i, 2] = w[2] if collided[i] else 0.0
+        # A hull that touches an obstacle as it leaves the area has collided (as status says): one of
+        # the two failure terms is paid, never both.
+        terms[i, 3] = w[3] if outside[i] and not collided[i] else 0.0
+        terms[i, 4] = w[4]
+        terms[i, 5] = w[5] * near * near
+        terms[i, 6] = change
+        terms[i, 7] = 0.0
+        for k in range(7):
+            terms[i, 7] += terms[i, k]
         goal_distance[i] = distance
         prev_action[i, 0], prev_action[i, 1] = actions[i, 0], actions[i, 1]
         steps[i] += 1

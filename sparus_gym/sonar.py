@@ -31,22 +31,22 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from . import geometry
+from . import raycast
 from .config import SonarConfig
-from .geometry import ObstacleBatch
+from .raycast import ObstacleBatch
 
-__all__ = ["Pings", "QuantileTable", "Sonar", "SonarHead"]
+__all__ = ["PingSchedule", "Pings", "QuantileTable", "Sonar"]
 
 _FOUR_LN2 = 4.0 * math.log(2.0)
 
 
-class SonarHead:
+class PingSchedule:
     """Schedule of pings of ``n`` sonars: when each happens and where the head points, on the
     sonar's own clock.
 
     Pings are numbered from the episode start; ping ``k`` happens at ``k * ping_period``. In ``sector``
     mode the head ping-pongs between the limits; in ``continuous`` mode it wraps. Each env starts its
-    episode at its own position of the sweep cycle.
+    episode at its own phase of the sweep cycle.
 
     Args:
         config: Sonar configuration.
@@ -54,23 +54,23 @@ class SonarHead:
     """
 
     def __init__(self, config: SonarConfig, n: int = 1) -> None:
-        self.angles = np.array(config.head_angles)
+        self.head_positions = np.array(config.head_positions)  # angles of the sweep's positions [rad]
         self.period = config.ping_period
-        m = len(self.angles)
+        m = len(self.head_positions)
         self.cycle = m if config.scan == "continuous" or m == 1 else 2 * (m - 1)
-        position = np.arange(self.cycle)
+        phase = np.arange(self.cycle)
         #: Head position index of each ping of one sweep cycle.
-        ping_pong = np.where(position < m, position, self.cycle - position)
-        self.sequence = position if config.scan == "continuous" else ping_pong
+        ping_pong = np.where(phase < m, phase, self.cycle - phase)
+        self.sequence = phase if config.scan == "continuous" else ping_pong
         self.start_index = np.zeros(n, dtype=np.int64)
         self.next_ping = np.zeros(n, dtype=np.int64)
-        self.next_head = np.zeros(n, dtype=np.int64)  # head position index of each env's next ping
+        self.next_position = np.zeros(n, dtype=np.int64)  # head position index of each env's next ping
 
     def reset(self, row: int, start_index: int) -> None:
-        """Start env ``row``'s episode with ping 0 at position ``start_index`` of the cycle."""
+        """Start env ``row``'s episode with ping 0 at phase ``start_index`` of the cycle."""
         self.start_index[row] = start_index % self.cycle
         self.next_ping[row] = 0
-        self.next_head[row] = self.sequence[self.start_index[row]]
+        self.next_position[row] = self.sequence[self.start_index[row]]
 
     def index(self, k: np.ndarray | int, row: np.ndarray | int = 0) -> np.ndarray | int:
         """Head position index of ping ``k`` of env ``row``."""
@@ -83,12 +83,12 @@ class SonarHead:
             For each ping its env, time [s], head position index and its number among its env's
             pings of this call (grouped by env, in time order).
         """
-        return _schedule(self.next_ping, self.next_head, self.start_index, np.asarray(until, dtype=np.float64),
+        return _schedule(self.next_ping, self.next_position, self.start_index, np.asarray(until, dtype=np.float64),
                          self.period, self.sequence)
 
 
 @njit(cache=True)
-def _schedule(next_ping, next_head, start_index, until, period, sequence):  # pragma: no cover - compiled
+def _schedule(next_ping, next_position, start_index, until, period, sequence):  # pragma: no cover - compiled
     n = next_ping.shape[0]
     cycle = sequence.shape[0]
     count = np.zeros(n, dtype=np.int64)
@@ -97,17 +97,17 @@ def _schedule(next_ping, next_head, start_index, until, period, sequence):  # pr
     total = count.sum()
     env = np.empty(total, dtype=np.int64)
     time = np.empty(total)
-    head = np.empty(total, dtype=np.int64)
+    position = np.empty(total, dtype=np.int64)
     slot = np.empty(total, dtype=np.int64)
     j = 0
     for e in range(n):
         for k in range(count[e]):
             ping = next_ping[e] + k
-            env[j], time[j], head[j], slot[j] = e, ping * period, sequence[(ping + start_index[e]) % cycle], k
+            env[j], time[j], position[j], slot[j] = e, ping * period, sequence[(ping + start_index[e]) % cycle], k
             j += 1
         next_ping[e] += count[e]
-        next_head[e] = sequence[(next_ping[e] + start_index[e]) % cycle]
-    return env, time, head, slot
+        next_position[e] = sequence[(next_ping[e] + start_index[e]) % cycle]
+    return env, time, position, slot
 
 
 @dataclass(slots=True)
@@ -116,7 +116,7 @@ class Pings:
 
     env: np.ndarray  # env index of each ping
     time: np.ndarray  # [s]
-    head: np.ndarray  # head position index into ``SonarHead.angles``
+    position: np.ndarray  # head position index into ``PingSchedule.head_positions``
     angle: np.ndarray  # head angle relative to the bow [rad]
     pose_true: np.ndarray  # (P, 3) true vehicle pose x, y, yaw at the ping
     pose_est: np.ndarray  # (P, 3) dead-reckoned pose at the ping
@@ -132,7 +132,7 @@ class Pings:
         rows = np.flatnonzero(self.env == env)
         lo = rows[0] if len(rows) else 0
         det = (self.beam >= lo) & (self.beam < lo + len(rows))
-        return Pings(self.env[rows], self.time[rows], self.head[rows], self.angle[rows], self.pose_true[rows],
+        return Pings(self.env[rows], self.time[rows], self.position[rows], self.angle[rows], self.pose_true[rows],
                      self.pose_est[rows], self.intensity[rows], self.beam[det] - lo, self.bin[det])
 
 
@@ -332,8 +332,8 @@ def _ping(env, origins, bearings, uniforms, block, offsets, max_range, count, ki
     while True:
         ray, t_in, t_out = np.empty(capacity, dtype=np.int64), np.empty(capacity), np.empty(capacity)
         cos_inc, hit_height = np.empty(capacity), np.empty(capacity)
-        found = geometry.cast_rays(ray_env, ox, oy, dx, dy, max_range, count, kind, bound, n_vert, normal, offset,
-                                   height, ray, t_in, t_out, cos_inc, hit_height, start)
+        found = raycast.cast_rays(ray_env, ox, oy, dx, dy, max_range, count, kind, bound, n_vert, normal, offset,
+                                  height, ray, t_in, t_out, cos_inc, hit_height, start)
         if found >= 0:
             break
         capacity *= 4  # more crossings than room: rare (dense fields at long range), cast again

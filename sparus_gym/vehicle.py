@@ -170,10 +170,12 @@ def step_one(i, dt, u_ref, r_ref, u_meas, r_meas, p, u_, v_, r_, thrust, integra
 def _allocate(mean, diff, fwd, rev):  # pragma: no cover - compiled
     """Fit the mean and half-difference thrust into the thruster limits.
 
-    Each thruster gives ``mean ± diff`` within ``[-rev, fwd]``. When both cannot be met, a fast
-    vehicle gives up surge thrust to keep yaw authority (down to the mean that leaves the most room),
-    while a slow one keeps its surge and turns only as fast as the remaining room allows — a turn in
-    place stays in place.
+    Each thruster gives ``mean ± diff`` within ``[-rev, fwd]``. When both do not fit, a mean above
+    the middle of that range (at speed ahead) is lowered until the difference fits, but not below the
+    middle, the mean that leaves the most room: at speed surge is given up to hold the yaw rate. A
+    mean at or below the middle (slow ahead, stopped or astern) is kept, clipped to the range: a slow
+    vehicle keeps its surge, and a turn in place stays in place. Whatever difference still does not
+    fit is cut, so the vehicle turns only as fast as the room left allows.
 
     Returns:
         The feasible mean and half-difference.

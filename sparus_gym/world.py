@@ -15,7 +15,7 @@ import pymunk
 from numba import njit
 
 from .config import VehicleConfig
-from .geometry import ObstacleBatch, ObstacleSet
+from .raycast import ObstacleBatch, ObstacleSet
 
 __all__ = ["World"]
 

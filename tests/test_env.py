@@ -5,9 +5,12 @@ from __future__ import annotations
 import json
 import math
 import pickle
+import re
 import subprocess
 import sys
 import warnings
+from pathlib import Path
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -218,7 +221,8 @@ def test_info_carries_the_documented_fields():
     assert info["pose_est"] == pytest.approx(info["pose"], abs=0.05)  # dead reckoning, 1 % drift
     assert info["time"] == 0.5 and info["map_name"] == "breakwater"
     assert 5.0 < info["clearance"] <= 10.0 and info["cost"] == 0.0  # the columns stand 50 m away
-    assert set(info["rewards"]) == {"progress", "success", "collision", "time", "proximity", "action_change"}
+    assert set(info["rewards"]) == {"progress", "success", "collision", "out_of_bounds", "time", "proximity",
+                                    "action_change"}
     assert reward == pytest.approx(sum(info["rewards"].values()))
     assert info["rewards"]["time"] == pytest.approx(-0.05)
     assert info["rewards"]["action_change"] == 0.0  # off by default
@@ -253,17 +257,33 @@ def test_reaching_the_goal_terminates_with_success():
     assert 17.0 < total - 50.0 + 0.05 * (step + 1) < 19.5
 
 
-def test_leaving_the_map_ends_the_episode_as_a_failure():
+def drive_off_the_edge(**overrides: Any) -> tuple[float, dict[str, Any]]:
+    """The last reward and info of full surge from the start, 5 m inside the map's edge, out of it."""
     from sparus_gym.maps import Current, Goal, Map, Start
 
     m = Map("edge", (60.0, 20.0), 4.0, Start(5.0, 10.0, 3.1416), Goal(50.0, 10.0, 2.0), (), Current(0.0, 0.0))
-    env = gym.make("SparusMSIS-v0")
+    env = gym.make("SparusMSIS-v0", **overrides)
     env.reset(seed=0, options={"map": m})
     for _ in range(100):
-        _, _, terminated, _, info = env.step(np.array([1.0, 0.0]))
+        _, reward, terminated, _, info = env.step(np.array([1.0, 0.0]))
         if terminated:
             break
-    assert info["out_of_bounds"] and not info["is_success"]
+    return float(reward), info
+
+
+def test_leaving_the_map_ends_the_episode_as_a_failure():
+    reward, info = drive_off_the_edge()
+    assert info["out_of_bounds"] and not (info["is_success"] or info["collision"])
+    # Paid as leaving the area, not as a collision: each term says what happened.
+    assert info["rewards"]["out_of_bounds"] == -50.0 and info["rewards"]["collision"] == 0.0
+    assert reward == pytest.approx(sum(info["rewards"].values()))
+
+
+def test_the_out_of_bounds_penalty_has_its_own_weight():
+    _, info = drive_off_the_edge(reward={"out_of_bounds": -7.0, "collision": -100.0})
+    assert info["out_of_bounds"] and info["rewards"]["out_of_bounds"] == -7.0 and info["rewards"]["collision"] == 0.0
+    with pytest.raises(ConfigError, match=r"reward\.out_of_bounds must be a finite number"):
+        gym.make("SparusMSIS-v0", reward={"out_of_bounds": float("nan")})
 
 
 def test_reset_rejects_unknown_options():
@@ -319,6 +339,17 @@ def test_bad_env_config_files_name_the_file_and_the_problem(tmp_path):
         load_config(bad)
     with pytest.raises(ConfigError, match=r"no-such-config.*cannot read env config"):
         load_config("no-such-config")
+
+
+def test_the_cache_check_covers_every_module_with_kernels_of_the_core():
+    # drop_stale_kernels gives up without a word when a listed file cannot be read (a zipped install),
+    # so a renamed module left in the list would switch the check off; an unlisted one would escape it.
+    from sparus_gym.jit import KERNEL_MODULES
+
+    package = Path(sparus_gym.__file__).parent
+    assert all((package / f"{name}.py").is_file() for name in KERNEL_MODULES)
+    kernels = re.compile(r"^@(numba\.)?njit\(cache=True", re.MULTILINE)
+    assert set(KERNEL_MODULES) == {p.stem for p in package.glob("*.py") if kernels.search(p.read_text())}
 
 
 def test_an_edit_to_a_called_kernel_module_is_not_hidden_by_the_cache(tmp_path):

@@ -77,7 +77,7 @@ def test_dict_mode_lists_detections_in_the_body_frame_nearest_first_and_the_beam
     pings = Pings(
         env=np.array([0, 0]),
         time=np.array([99.9, 100.0]),
-        head=np.array([10, 11]),
+        position=np.array([10, 11]),
         angle=np.radians([0.0, 1.8]),
         pose_true=np.array([pose, pose]),
         pose_est=np.array([pose, pose]),

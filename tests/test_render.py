@@ -90,11 +90,11 @@ def test_sonar_fan_puts_a_cell_where_the_beam_points(env):
     u = env.unwrapped
     u.sim.image[:] = 0
     blank = env.render().astype(int)
-    head, bin_ = len(u.sim.head_angles) // 3, 40
-    u.sim.image[0, head, bin_] = 255
+    position, bin_ = len(u.sim.head_positions) // 3, 40
+    u.sim.image[0, position, bin_] = 255
     frame = env.render().astype(int)
     x, y, yaw = u.sim.world.pose(0)
-    bearing = yaw + u.sim.head_angles[head]
+    bearing = yaw + u.sim.head_positions[position]
     reach = (bin_ + 0.5) * u.config.sonar.bin_length
     mount = u.config.vehicle.sonar_mount
     expected = u.renderer.to_pixel(

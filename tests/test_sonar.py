@@ -11,9 +11,9 @@ from scipy import stats
 from sparus_gym.config import DetectorConfig, SonarConfig
 from sparus_gym.detector import ThesisDetector, ThresholdDetector
 from sparus_gym.envs.sparus_msis import SparusMSISEnv
-from sparus_gym.geometry import ObstacleBatch, ObstacleSet
 from sparus_gym.maps import HULL_RADIUS, Circle, Current, Goal, Map, Start, make_polygon
-from sparus_gym.sonar import QuantileTable, Sonar, SonarHead
+from sparus_gym.raycast import ObstacleBatch, ObstacleSet
+from sparus_gym.sonar import PingSchedule, QuantileTable, Sonar
 
 ALTITUDE = 4.0
 MODELS = ("thesis", "physical")
@@ -56,9 +56,9 @@ def sonar_for(m: Map, model: str, **kw) -> OneWorld:
     return OneWorld(SonarConfig(intensity_model=model, **kw), m)
 
 
-def take(head: SonarHead, until: float) -> tuple[np.ndarray, np.ndarray]:
-    """Ping times and head positions of the one sonar of ``head``."""
-    _, times, index, _ = head.take(np.array([until]))
+def take(schedule: PingSchedule, until: float) -> tuple[np.ndarray, np.ndarray]:
+    """Ping times and head positions of the one sonar of ``schedule``."""
+    _, times, index, _ = schedule.take(np.array([until]))
     return times, index
 
 
@@ -179,12 +179,12 @@ def test_ping_period_and_sweep_time_follow_the_range():
         config = SonarConfig(range=rng_m)
         period = 1.1 * 2 * rng_m / 1500 + 0.00025
         assert config.ping_period == pytest.approx(period)
-        head = SonarHead(config)
-        times, index = take(head, 10.0)
+        schedule = PingSchedule(config)
+        times, index = take(schedule, 10.0)
         assert len(times) == math.floor(10.0 / period) + 1
         assert np.allclose(np.diff(times), period)
         # Ping-pong over 67 head positions: one sweep from limit to limit takes 66 periods.
-        limits = np.flatnonzero((index == 0) | (index == len(head.angles) - 1))
+        limits = np.flatnonzero((index == 0) | (index == len(schedule.head_positions) - 1))
         assert np.all(np.diff(limits) == 66)
     assert SonarConfig().ping_period * 66 == pytest.approx(4.856, abs=1e-3)
 
@@ -194,19 +194,19 @@ def test_env_pings_on_the_sonar_clock_not_the_agent_clock():
     env.reset(seed=0)
     for _ in range(20):  # 10 s
         env.step(np.zeros(2))
-    assert env.sim.head.next_ping[0] == math.floor(10.0 / env.config.sonar.ping_period) + 1
+    assert env.sim.schedule.next_ping[0] == math.floor(10.0 / env.config.sonar.ping_period) + 1
     assert len(env.sim.last_pings) in (6, 7)
     assert np.all(np.diff(env.sim.last_pings.time) > 0)
 
 
 def test_continuous_scan_and_step_validation():
     config = SonarConfig(scan="continuous", step=0.9)
-    assert len(config.head_angles) == 400
-    head = SonarHead(config)
-    assert [head.index(k) for k in (0, 399, 400)] == [0, 399, 0]
-    _, index = take(head, 399.5 * config.ping_period)
+    assert len(config.head_positions) == 400
+    schedule = PingSchedule(config)
+    assert [schedule.index(k) for k in (0, 399, 400)] == [0, 399, 0]
+    _, index = take(schedule, 399.5 * config.ping_period)
     assert len(index) == 400 and index[0] == 0 and index[-1] == 399
-    _, index = take(head, 400.5 * config.ping_period)
+    _, index = take(schedule, 400.5 * config.ping_period)
     assert index.tolist() == [0]
     with pytest.raises(ValueError, match="does not divide"):
         SonarConfig(sector=(-60.0, 60.0), step=1.8)

@@ -68,7 +68,8 @@ class SparusMSISEnv(gym.Env, EzPickle):
 
     Per step, each term also reported in `info["rewards"]`: `progress` +1 per metre of true
     distance gained towards the goal; `success` +50 on arrival; `collision` -50 on touching a
-    collidable obstacle or leaving the map; `time` -0.1 per second; `proximity`
+    collidable obstacle; `out_of_bounds` -50 on leaving the map's bounds (a hull that does both at
+    once has collided: only `collision` is paid); `time` -0.1 per second; `proximity`
     -(1 - clearance / 3 m)² per second while the true clearance is under 3 m; `action_change`
     `reward.action_change` (default 0) times |a_t - a_(t-1)|², a smoothness term for training.
 
@@ -111,7 +112,10 @@ class SparusMSISEnv(gym.Env, EzPickle):
 
     - v0 (sparus-gym 0.4.0): the velocity controller stops each PI integrator only while its own
       request is cut (it stopped both whenever either was, so at speed the vehicle turned up to 30 %
-      faster than asked); episodes of a given seed differ from 0.3.0's.
+      faster than asked); episodes of a given seed differ from 0.3.0's. The reward term paid on leaving
+      the operating area is its own, `out_of_bounds`, with its own weight (`reward.out_of_bounds`, the
+      collision's -50 by default, so default rewards are unchanged); `collision` counted both. The
+      `currents` family's maps changed (their line rocks also block the drifted track).
     - v0 (sparus-gym 0.3.0): four new map families (`traps`, `currents`, `clutter`, `decoys`) and a
       new `columns` (1–3 rows drawn per map, closed but for staggered openings anywhere along them,
       at an angle to the route); `map="random"`, the default, draws from all six, so the default
