@@ -25,14 +25,24 @@ Where it departs from move_base, and why (each a failure seen on this benchmark'
   sampled surge along its heading plus the current's component across it, plus the sideslip through
   the water the DVL measures now (after a turn the hull keeps sliding), decaying with the sway time
   constant. move_base assumes the robot goes where it points.
+- Rollouts follow the vehicle's response: surge and yaw rate reach the sampled set-points along
+  first-order lags fitted to the Sparus II's step responses, where move_base holds the sampled
+  velocity from the first instant. A yaw rate takes some 2 s to build up; rollouts that turned at
+  once passed obstacles the vehicle then clipped (on ``currents-val``, 46 of 50 episodes succeed with
+  the lags, 39 without).
+- With no admissible command, move_base stops and waits for a replan. The vehicle stops too when the
+  hull stays clear while it waits, but a cross current carries a stopped Sparus II on (its controller
+  holds a zero surge over ground, nothing holds its sway), so where it would not, it takes the command,
+  ahead or astern, whose rollout keeps the most clearance.
 - The critics' distances to the plan and to the local goal are measured over the free cells of a
   local window (base_local_planner's MapGrid), not in straight lines: a straight-line goal distance
   pulled the vehicle towards a local goal on the far side of a wall, into the bay it had to leave.
-- Recoveries for dead ends: the vehicle first backs out along its stern (it came in that way) until
-  it can pivot, and the place where it got stuck is marked as a dead end, which the global planner then
-  crosses only at the highest non-lethal cost, so the next plan leaves the bay instead of pushing into
-  it; then move_base's own recoveries follow (conservative reset, rotate, aggressive reset, rotate).
-  As move_base's RotateRecovery, a rotation stops where it would touch something.
+- Recoveries for dead ends: the vehicle first backs out along its stern (it came in that way),
+  steering the stern away from the walls, until it can pivot, and the place where it got stuck is
+  marked as a dead end, which the global planner then crosses only at the highest non-lethal cost, so
+  the next plan leaves the bay instead of pushing into it; then move_base's own recoveries follow
+  (conservative reset, rotate, aggressive reset, rotate). As move_base's RotateRecovery, a rotation
+  stops where it would touch something.
 """
 
 from __future__ import annotations
@@ -95,6 +105,8 @@ class DWAParams:
         "backout_distance": (0.0, 100.0),
         "backout_speed": (0.01, 5.0),
         "dead_end_radius": (0.0, 100.0),
+        "surge_time_constant": (0.0, 100.0),
+        "yaw_time_constant": (0.0, 100.0),
         "drift_time_constant": (0.1, 10000.0),
         "sway_time_constant": (0.1, 1000.0),
         "sonar_range": (1.0, 500.0),
@@ -138,6 +150,8 @@ class DWAParams:
     backout_speed: float  # [m/s] (the env's full-astern set-point)
     dead_end_radius: float  # cells this close to where a recovery began cost the most to plan through [m]
     drift_time_constant: float  # the current's estimate forgets readings this old [s]
+    surge_time_constant: float  # in the rollouts the surge nears its set-point with this lag (0: at once) [s]
+    yaw_time_constant: float  # and the yaw rate its set-point with this one [s]
     sway_time_constant: float  # sideslip through the water decays this fast in the rollouts [s]
     sonar_range: float  # [m]
 
@@ -191,6 +205,7 @@ class DWAPolicy(ScriptedPolicy):
         self._drift_b = np.zeros(2)
         self.current = np.zeros(2)  # estimated world-frame current [m/s]
         self._slip = 0.0  # sway through the water now [m/s]
+        self.velocity = (0.0, 0.0)  # surge over ground [m/s] and yaw rate [rad/s] the DVL and gyro read now
         self.gave_up = False
 
     def plan_history(self) -> list[tuple[float, np.ndarray]]:
@@ -220,6 +235,7 @@ class DWAPolicy(ScriptedPolicy):
             costmap.update(obs["beams"], p.sonar_range)
             costmap.clear_footprint((x, y), p.hull_half_length)
         sway = float(obs["nav"][4]) * p.max_vel_x
+        self.velocity = float(obs["nav"][3]) * p.max_vel_x, float(obs["nav"][5]) * p.max_vel_theta
         self._estimate_current(yaw, sway, r)
         # What the current does not explain is the hull's own sideslip through the water (after a turn).
         self._slip = sway - (-math.sin(yaw) * self.current[0] + math.cos(yaw) * self.current[1])
@@ -353,21 +369,29 @@ class DWAPolicy(ScriptedPolicy):
         best = int(np.argmin(score))
         return float(vv[best]), float(ww[best])
 
-    def rollout(self, x: float, y: float, yaw: float, v: np.ndarray, w: np.ndarray, horizon: float | None = None
-                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Poses (x, y, heading), each ``(samples, steps)``, of holding surge ``v`` and yaw rate ``w``
-        for ``horizon`` (default ``sim_time``) seconds from ``(x, y, yaw)``: the surge along the heading;
-        across it the estimated current's component plus the measured sideslip, decaying with the
-        hull's sway time constant. Integrated at the middle of each ``sim_step``."""
+    def rollout(self, x: float, y: float, yaw: float, v: np.ndarray, w: np.ndarray, horizon: float | None = None,
+                velocity: tuple[float, float] | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Poses (x, y, heading), each ``(samples, steps)``, of requesting surge ``v`` and yaw rate ``w``
+        for ``horizon`` (default ``sim_time``) seconds from ``(x, y, yaw)`` at ``velocity`` (surge, yaw
+        rate; default: as measured at the last decision). The surge and the yaw rate near their
+        set-points with first-order lags, as the Sparus II's controller brings them there; the surge is
+        over ground along the heading; across it the estimated current's component plus the measured
+        sideslip, decaying with the hull's sway time constant. Integrated at the middle of each
+        ``sim_step``, the heading exactly."""
         p = self.params
+        u0, r0 = self.velocity if velocity is None else velocity
         t = np.arange(1, round((horizon or p.sim_time) / p.sim_step) + 1) * p.sim_step
-        heading = yaw + w[:, None] * t[None, :]
-        mid = heading - 0.5 * p.sim_step * w[:, None]
+        mid_t = t - 0.5 * p.sim_step
+        tau_u, tau_r = max(p.surge_time_constant, 1e-9), max(p.yaw_time_constant, 1e-9)
+        surge = v[:, None] + (u0 - v[:, None]) * np.exp(-mid_t / tau_u)
+        # The heading integrates r(t) = w + (r0 - w) exp(-t / tau) in closed form.
+        mid = yaw + w[:, None] * mid_t + (r0 - w[:, None]) * tau_r * -np.expm1(-mid_t / tau_r)
+        heading = yaw + w[:, None] * t + (r0 - w[:, None]) * tau_r * -np.expm1(-t / tau_r)
         c, s = np.cos(mid), np.sin(mid)
-        slip = self._slip * np.exp(-(t - 0.5 * p.sim_step) / p.sway_time_constant)
+        slip = self._slip * np.exp(-mid_t / p.sway_time_constant)
         across = -s * self.current[0] + c * self.current[1] + slip  # velocity over ground to port
-        px = x + np.cumsum((v[:, None] * c - across * s) * p.sim_step, axis=1)
-        py = y + np.cumsum((v[:, None] * s + across * c) * p.sim_step, axis=1)
+        px = x + np.cumsum((surge * c - across * s) * p.sim_step, axis=1)
+        py = y + np.cumsum((surge * s + across * c) * p.sim_step, axis=1)
         return px, py, heading
 
     def _clearance(self, px: np.ndarray, py: np.ndarray, heading: np.ndarray, x: float, y: float) -> np.ndarray:
@@ -462,9 +486,27 @@ class DWAPolicy(ScriptedPolicy):
     def _stuck_command(self, x: float, y: float, yaw: float, goal: np.ndarray) -> tuple[float, float]:
         p = self.params
         self._stuck += p.control_period
-        if self._stuck < p.controller_patience:
-            return 0.0, 0.0  # stop and let the next replan try again
+        if self._stuck < p.controller_patience:  # wait for the next replan to find a way
+            return self._hold_off(x, y, yaw)
         return self._start_recovery(x, y, yaw, goal)
+
+    def _hold_off(self, x: float, y: float, yaw: float) -> tuple[float, float]:
+        """Stop, as move_base does, if the hull stays clear while it waits; else the command, ahead or
+        astern, whose rollout keeps the most clearance.
+
+        A robot on the ground stays where it stopped. The Sparus II's controller holds a zero surge over
+        ground, but nothing holds its sway: a cross current carries it on, onto what made every command
+        inadmissible.
+        """
+        p = self.params
+        if self._clear(x, y, yaw, 0.0, 0.0, p.controller_patience):
+            return 0.0, 0.0
+        v = np.concatenate([[-p.backout_speed], np.linspace(0.0, p.max_vel_x, p.vx_samples)])
+        w = np.linspace(-p.max_vel_theta, p.max_vel_theta, p.vth_samples)
+        vv, ww = (a.ravel() for a in np.meshgrid(v, w))
+        px, py, heading = self.rollout(x, y, yaw, vv, ww)
+        best = int(np.argmax(self._clearance(px, py, heading, x, y).min(axis=1)))
+        return float(vv[best]), float(ww[best])
 
     def _start_recovery(self, x: float, y: float, yaw: float, goal: np.ndarray) -> tuple[float, float]:
         """The next recovery behaviour; giving up when they are exhausted."""
@@ -495,9 +537,15 @@ class DWAPolicy(ScriptedPolicy):
         p = self.params
         if self._backing > 0:
             backed = math.hypot(x - self._backout_from[0], y - self._backout_from[1])
-            if (backed < self._backing and not self._can_turn(x, y, yaw)
-                    and self._clear(x, y, yaw, -p.backout_speed, 0.0, 4 * p.control_period)):
-                return -p.backout_speed, 0.0
+            if backed < self._backing and not self._can_turn(x, y, yaw):
+                # Astern, steering the stern away from the walls: straight back from a crooked hull
+                # would run it into the side of a narrow bay.
+                w = np.linspace(-p.max_vel_theta, p.max_vel_theta, p.vth_samples)
+                px, py, heading = self.rollout(x, y, yaw, np.full(len(w), -p.backout_speed), w, 4 * p.control_period)
+                clearance = self._clearance(px, py, heading, x, y).min(axis=1)
+                best = int(np.argmax(clearance))
+                if clearance[best] > p.inscribed_radius:
+                    return -p.backout_speed, float(w[best])
             self._backing = 0.0
             self._recovered(x, y)
             return None

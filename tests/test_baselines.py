@@ -142,7 +142,7 @@ def test_dwa_rollout_predicts_the_drift_of_a_cross_current():
         obs, *_ = env.step(np.array([0.6, 0.0]))
     assert policy.current == pytest.approx([0.0, 0.4], abs=0.03)
     x, y, yaw = (float(v) for v in obs["pose"])
-    px, py, _ = policy.rollout(x, y, yaw, np.array([0.6]), np.zeros(1))
+    px, py, _ = policy.rollout(x, y, yaw, np.array([0.6]), np.zeros(1), velocity=(0.6, 0.0))
     steps = round(policy.params.sim_time / env.unwrapped.config.control_period)
     for _ in range(steps):
         obs, *_ = env.step(np.array([0.6, 0.0]))
@@ -151,7 +151,7 @@ def test_dwa_rollout_predicts_the_drift_of_a_cross_current():
     assert actual[1] - y == pytest.approx(drift, abs=0.25)  # the simulated vehicle does drift
     assert math.hypot(px[0, -1] - actual[0], py[0, -1] - actual[1]) < 0.3  # and the rollout predicts it
     policy.current[:] = 0.0  # the constant-velocity rollout of move_base misses it by the drift
-    px, py, _ = policy.rollout(x, y, yaw, np.array([0.6]), np.zeros(1))
+    px, py, _ = policy.rollout(x, y, yaw, np.array([0.6]), np.zeros(1), velocity=(0.6, 0.0))
     assert math.hypot(px[0, -1] - actual[0], py[0, -1] - actual[1]) > drift - 0.3
 
 
@@ -191,4 +191,4 @@ def test_dwa_backs_out_of_a_dead_end_too_narrow_to_turn_in_and_goes_round():
     assert len(policy.dead_ends) == 1 and policy.dead_ends[0][0] > 27.0  # stuck once, facing the wall
     poses = result.trace["pose"]
     turn = next(k for k, (_, _, yaw) in enumerate(poses) if abs(math.remainder(yaw, math.tau)) > 0.3)
-    assert poses[turn][0] < 20.5  # it backed out, straight, to the mouth before it turned
+    assert poses[turn][0] < 20.5  # it backed out to the mouth before it turned

@@ -39,5 +39,7 @@ backout_distance: 12.0  # a back-out reverses along the stern until the hull can
 backout_speed: 0.2  # [m/s] (the env's full-astern set-point)
 dead_end_radius: 6.0  # cells this close to where a recovery began cost the most to plan through [m]
 drift_time_constant: 30.0  # the current's estimate forgets readings this old [s]
+surge_time_constant: 1.0  # the env's surge steps 0.5 -> 1.0 m/s reach 64 % in 1 s (first-order fit) [s]
+yaw_time_constant: 0.75  # the env's yaw-rate steps, fitted likewise over 6 s rollouts [s]
 sway_time_constant: 3.0  # sideslip decays in m_v / (Y_v + Y_vv |v|) = 122.4 / (15 + 96 * 0.3) ≈ 3 s [s]
 sonar_range: 50.0  # [m]
