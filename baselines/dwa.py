@@ -540,12 +540,13 @@ class DWAPolicy(ScriptedPolicy):
             if backed < self._backing and not self._can_turn(x, y, yaw):
                 # Astern, steering the stern away from the walls: straight back from a crooked hull
                 # would run it into the side of a narrow bay.
-                w = np.linspace(-p.max_vel_theta, p.max_vel_theta, p.vth_samples)
-                px, py, heading = self.rollout(x, y, yaw, np.full(len(w), -p.backout_speed), w, 4 * p.control_period)
+                rates = np.linspace(-p.max_vel_theta, p.max_vel_theta, p.vth_samples)
+                px, py, heading = self.rollout(x, y, yaw, np.full(len(rates), -p.backout_speed), rates,
+                                               4 * p.control_period)
                 clearance = self._clearance(px, py, heading, x, y).min(axis=1)
                 best = int(np.argmax(clearance))
                 if clearance[best] > p.inscribed_radius:
-                    return -p.backout_speed, float(w[best])
+                    return -p.backout_speed, float(rates[best])
             self._backing = 0.0
             self._recovered(x, y)
             return None
