@@ -3,14 +3,18 @@
 A model ``X.zip`` keeps its ``VecNormalize`` statistics beside it in ``X_vecnormalize.pkl``; SB3's
 checkpoints ``rl_model_N_steps.zip`` in ``rl_model_vecnormalize_N_steps.pkl``. Model zips and the
 statistics are pickles: loading one runs code from whoever wrote it, so only load files you trust
-(shipped agents are checked against their SHA-256 first, see ``sparus_gym.agents``).
+(shipped agents are checked against their SHA-256 first, see ``sparus_gym.agents``). A file that is
+missing, truncated or corrupt, or statistics made for other observations than the model's, is a
+:class:`ModelError` naming the file and what is wrong with it.
 """
 
 from __future__ import annotations
 
 import json
+import pickle
 import re
 import zipfile
+import zlib
 from importlib import import_module
 from pathlib import Path
 from typing import Any
@@ -18,8 +22,8 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-__all__ = ["ALGOS", "LearnedPolicy", "ModelError", "algo_class", "is_batched", "load_policy", "obs_mode_of",
-           "vecnormalize_candidates", "vecnormalize_path"]
+__all__ = ["ALGOS", "LearnedPolicy", "ModelError", "algo_class", "check_model_zip", "is_batched", "load_model",
+           "load_policy", "obs_mode_of", "read_vecnormalize", "vecnormalize_candidates", "vecnormalize_path"]
 
 #: Algorithm name (as in the training configs) → "module:class".
 ALGOS = {
@@ -36,6 +40,8 @@ _POLICY_MODULES = {
 }
 
 _CHECKPOINT = re.compile(r"^(?P<prefix>.+)_(?P<steps>\d+)_steps$")
+# What every SB3 model zip holds: the algorithm's data (JSON) and the policy's weights.
+_MEMBERS = ("data", "policy.pth")
 
 
 class ModelError(ValueError):
@@ -62,16 +68,90 @@ def vecnormalize_path(model: Path) -> Path:
     return model.with_name(f"{model.stem}_vecnormalize.pkl")
 
 
-def _algo_of_zip(path: Path) -> str:
+def check_model_zip(path: Path) -> str:
+    """The algorithm (a key of :data:`ALGOS`) of model zip ``path``, checked whole first: a file that is
+    missing, truncated, corrupt or not an SB3 model is a :class:`ModelError` naming it."""
+    if not path.is_file():
+        raise _no_model(path)
+    not_model = f"{path}: not a stable-baselines3 model zip"
     try:
         with zipfile.ZipFile(path) as z:
-            data = json.loads(z.read("data"))
-    except (zipfile.BadZipFile, KeyError, json.JSONDecodeError) as exc:
-        raise ModelError(f"{path}: not a stable-baselines3 model zip ({exc})") from exc
-    module = data.get("policy_class", {}).get("__module__")
+            bad = z.testzip()  # reads every member against its checksum
+            missing = [m for m in _MEMBERS if m not in z.namelist()]
+            if bad is None and not missing:
+                data = json.loads(z.read("data"))
+    except (zipfile.BadZipFile, zlib.error, EOFError, OSError) as exc:
+        raise ModelError(f"{not_model}: the file is truncated or corrupt ({exc})") from exc
+    except ValueError as exc:  # the JSON, or its text
+        raise ModelError(f"{not_model}: its data entry is corrupt ({exc})") from exc
+    if bad is not None:
+        raise ModelError(f"{not_model}: the file is corrupt ({bad} in it fails its checksum)")
+    if missing:
+        # A truncated file can end inside a zip it stores (torch saves the weights as one): its members show.
+        raise ModelError(f"{not_model}: it holds no {' or '.join(missing)}; the file is truncated or corrupt, or "
+                         "another kind of zip")
+    policy = data.get("policy_class") if isinstance(data, dict) else None
+    module = policy.get("__module__") if isinstance(policy, dict) else None
     if module not in _POLICY_MODULES:
         raise ModelError(f"{path}: policy class from {module!r}; sparus-gym loads {', '.join(ALGOS)} models")
     return _POLICY_MODULES[module]
+
+
+def load_model(path: str | Path, algo: str | None = None, **kwargs: Any) -> Any:
+    """The SB3 model in zip ``path`` (which must be ``algo``'s, if given), loaded with SB3's ``load``
+    keywords (``env``, ``device``…); a file that cannot be loaded is a :class:`ModelError` naming it."""
+    path = Path(path)
+    found = check_model_zip(path)
+    if algo is not None and found != algo:
+        raise ModelError(f"{path}: a {found} model, not {algo}")
+    try:
+        return algo_class(found).load(path, **kwargs)
+    except Exception as exc:  # loading unpickles parts of the zip: whatever fails there is the file's
+        raise ModelError(f"{path}: cannot be loaded: {type(exc).__name__}: {exc}") from exc
+
+
+def read_vecnormalize(path: Path, space: gym.Space, user: str) -> Any:
+    """The ``VecNormalize`` statistics in ``path``, not yet on an env (``set_venv``), checked against the
+    observation ``space`` of ``user`` (who reads them, for the message): a file that is missing, corrupt,
+    or for observations of another shape is a :class:`ModelError` naming it."""
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    if not path.is_file():
+        raise ModelError(f"{path}: no such VecNormalize statistics file")
+    try:
+        with open(path, "rb") as f:
+            normalizer = pickle.load(f)
+    except Exception as exc:  # a damaged pickle can fail in any of its reconstruction steps
+        raise ModelError(f"{path}: not VecNormalize statistics: the file is truncated or corrupt "
+                         f"({type(exc).__name__}: {exc})") from exc
+    if not isinstance(normalizer, VecNormalize):
+        raise ModelError(f"{path}: holds a {type(normalizer).__name__}, not VecNormalize statistics")
+    theirs, ours = _shapes(normalizer.observation_space), _shapes(space)
+    if theirs != ours:
+        raise ModelError(f"{path}: VecNormalize statistics of observations shaped {theirs}, but {user} takes "
+                         f"{ours}: they belong to another model or env config")
+    return normalizer
+
+
+def _shapes(space: gym.Space) -> Any:
+    """The observation shape, or a Dict space's shapes by key: what the statistics are made for."""
+    if isinstance(space, gym.spaces.Dict):
+        return {k: s.shape for k, s in space.spaces.items()}
+    return space.shape
+
+
+def _no_model(path: Path) -> ModelError:
+    """The error for a model that is not a file; in a training run folder, it says what the run holds."""
+    what = "a folder, not a model zip" if path.is_dir() else "no such model file"
+    run = path if path.is_dir() else path.parent
+    if not (run / "config.yaml").is_file():
+        return ModelError(f"{path}: {what}")
+    held = sorted(p.name for p in run.glob("*.zip"))
+    checkpoints = len(list(run.glob("checkpoints/*.zip")))
+    held += [f"{checkpoints} checkpoint{'s' * (checkpoints != 1)} in checkpoints/"] if checkpoints else []
+    unfinished = "" if (run / "final_model.zip").is_file() else (
+        f"; the run did not finish: sparus-gym train --resume {run} continues it")
+    return ModelError(f"{path}: {what}; the run folder {run} holds {', '.join(held) or 'no model'}{unfinished}")
 
 
 def obs_mode_of(space: gym.Space) -> str:
@@ -180,9 +260,7 @@ def load_policy(path: str | Path, device: str = "cpu", vecnormalize: str | Path 
     error; a path gives them; False states the model was trained without normalisation.
     """
     path = Path(path)
-    if not path.is_file():
-        raise ModelError(f"{path}: no such model file")
-    model = algo_class(_algo_of_zip(path)).load(path, device=device)
+    model = load_model(path, device=device)
     normalizer = None
     if vecnormalize is None:
         found = [c for c in vecnormalize_candidates(path) if c.is_file()]
@@ -196,13 +274,9 @@ def load_policy(path: str | Path, device: str = "cpu", vecnormalize: str | Path 
         stats = None
     else:
         stats = Path(vecnormalize)  # type: ignore[arg-type]
-        if not stats.is_file():
-            raise ModelError(f"{stats}: no such VecNormalize statistics file")
     if stats is not None:
-        from stable_baselines3.common.vec_env import VecNormalize
-
-        stand_in: Any = _StatsOnly(model.observation_space, model.action_space)
-        normalizer = VecNormalize.load(str(stats), stand_in)
+        normalizer = read_vecnormalize(stats, model.observation_space, f"the model {path}")
+        normalizer.set_venv(_StatsOnly(model.observation_space, model.action_space))
         normalizer.training = False  # evaluation never updates the running statistics
     return LearnedPolicy(model, normalizer)
 

@@ -6,25 +6,119 @@ batch, so the simulation uses several cores. Both follow SB3's conventions: an e
 within the step and its next episode's first observation returned, with ``terminal_observation``
 and ``TimeLimit.truncated`` in its info. Env ``i`` behaves exactly like ``gym.make("SparusMSIS-v0")``
 seeded with ``seed + i`` (``VecEnv.seed``), however the batch is split.
+
+A worker that raises or dies is an :class:`EnvWorkerError` naming it and the cause, never a hang or a
+bare ``EOFError``: in :class:`BatchedSubprocVecEnv`, in :class:`ReportingSubprocVecEnv` (SB3's
+``SubprocVecEnv``, one process per env) and, for envs stepped in this process, through
+:class:`InProcessFaults`.
 """
 
 from __future__ import annotations
 
 import multiprocessing as mp
 import signal
+import traceback
 from collections.abc import Callable, Sequence
+from contextlib import suppress
+from dataclasses import dataclass
+from multiprocessing.connection import Connection
+from multiprocessing.process import BaseProcess
 from typing import Any, ClassVar
 
+import gymnasium as gym
 import numpy as np
 from gymnasium.vector import AutoresetMode
-from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvObs, VecEnvStepReturn
+from stable_baselines3.common.vec_env import SubprocVecEnv
+from stable_baselines3.common.vec_env.base_vec_env import (
+    CloudpickleWrapper,
+    VecEnv,
+    VecEnvIndices,
+    VecEnvObs,
+    VecEnvStepReturn,
+    VecEnvWrapper,
+)
 
 from . import MAX_EPISODE_STEPS
 from .envs.sparus_msis import check_actions, row_of, step_infos
 from .envs.vector import SparusMSISVectorEnv
 from .jit import warm_up
 
-__all__ = ["BatchedSubprocVecEnv", "BatchedVecEnv"]
+__all__ = ["BatchedSubprocVecEnv", "BatchedVecEnv", "EnvWorkerError", "InProcessFaults", "ReportingSubprocVecEnv"]
+
+# How often a worker that has not answered is checked for being alive, in seconds.
+_LIVENESS_S = 1.0
+# How long a worker whose pipe closed is given to finish exiting, so that its exit code can be told.
+_EXIT_WAIT_S = 5.0
+
+
+class EnvWorkerError(RuntimeError):
+    """An env worker raised or died; the message names the worker and the cause.
+
+    Args:
+        message: Which worker and what happened.
+        details: The worker's traceback, when it raised.
+    """
+
+    def __init__(self, message: str, details: str = "") -> None:
+        super().__init__(message)
+        self.details = details
+
+
+@dataclass(frozen=True)
+class _Fault:
+    """What a worker sends in place of its reply when its env raised."""
+
+    error: str  # "ValueError: message"
+    details: str  # the traceback
+
+    @classmethod
+    def of(cls, exc: BaseException) -> _Fault:
+        return cls(f"{type(exc).__name__}: {exc}", "".join(traceback.format_exception(exc)))
+
+
+class _Pipe:
+    """The parent's end of a worker's pipe: a fault in place of a reply, or a worker gone, is an
+    :class:`EnvWorkerError` naming the worker (a bare pipe raises ``EOFError`` or waits forever)."""
+
+    def __init__(self, conn: Connection, process: BaseProcess, name: str) -> None:
+        self.conn, self.process, self.name = conn, process, name
+
+    def send(self, message: Any) -> None:
+        try:
+            self.conn.send(message)
+        except OSError:  # BrokenPipeError, ConnectionResetError: the worker is gone
+            raise EnvWorkerError(self._died()) from None
+
+    def recv(self) -> Any:
+        # A process the env started holds the worker's end of the pipe too, so the end of the pipe
+        # may never be seen: the worker's liveness is what tells it is gone.
+        while not self.conn.poll(_LIVENESS_S):
+            if not self.process.is_alive() and not self.conn.poll():
+                raise EnvWorkerError(self._died())
+        try:
+            reply = self.conn.recv()
+        except (EOFError, OSError):
+            raise EnvWorkerError(self._died()) from None
+        if isinstance(reply, _Fault):
+            raise EnvWorkerError(f"{self.name} raised {reply.error}", reply.details)
+        return reply
+
+    def close(self) -> None:
+        self.conn.close()
+
+    def _died(self) -> str:
+        self.process.join(_EXIT_WAIT_S)
+        code = self.process.exitcode
+        if code is None:
+            return f"{self.name} closed its pipe and stopped answering"
+        if code < 0:
+            return f"{self.name} died from signal {signal.Signals(-code).name}"
+        return f"{self.name} died with exit code {code}"
+
+
+def _envs(lo: int, hi: int) -> str:
+    """``"env 3"`` or ``"envs 0-3"``: the envs ``lo`` to ``hi - 1`` of the batch."""
+    return f"env {lo}" if hi - lo == 1 else f"envs {lo}-{hi - 1}"
 
 
 class BatchedVecEnv(VecEnv):
@@ -122,8 +216,8 @@ def _worker(remote: Any, num_envs: int, kwargs: dict[str, Any]) -> None:
     """Serve one share of the batch: a :class:`BatchedVecEnv` in this process."""
     # Ctrl-C is the main process's to handle (it saves a checkpoint, then stops the workers).
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    env = BatchedVecEnv(num_envs, **kwargs)
     try:
+        env = BatchedVecEnv(num_envs, **kwargs)
         while True:
             cmd, data = remote.recv()
             if cmd == "step":
@@ -149,6 +243,9 @@ def _worker(remote: Any, num_envs: int, kwargs: dict[str, Any]) -> None:
                 return
     except (EOFError, KeyboardInterrupt):
         return
+    except Exception as exc:  # whatever the env raised, the parent is told what, then the worker ends
+        with suppress(OSError):  # a parent already gone has nobody to tell
+            remote.send(_Fault.of(exc))
 
 
 class BatchedSubprocVecEnv(VecEnv):
@@ -169,17 +266,25 @@ class BatchedSubprocVecEnv(VecEnv):
         self.bounds = np.cumsum([0, *sizes])
         ctx = mp.get_context(start_method)
         self.remotes, self.processes = [], []
-        for size in sizes:
+        for k, size in enumerate(sizes):
             parent, child = ctx.Pipe()
             process = ctx.Process(target=_worker, args=(child, size, kwargs), daemon=True)  # type: ignore[attr-defined]
             process.start()
             child.close()
-            self.remotes.append(parent)
+            name = f"env worker {k + 1} of {workers} ({_envs(int(self.bounds[k]), int(self.bounds[k + 1]))})"
+            self.remotes.append(_Pipe(parent, process, name))
             self.processes.append(process)
-        self.remotes[0].send(("get_attr", "single_observation_space"))
-        obs_space = self.remotes[0].recv()[0]
-        self.remotes[0].send(("get_attr", "single_action_space"))
-        act_space = self.remotes[0].recv()[0]
+        try:
+            # Every worker answers once here, so that one that cannot start fails now, not mid-rollout.
+            for remote in self.remotes:
+                remote.send(("get_attr", "single_observation_space"))
+            replies = [remote.recv() for remote in self.remotes]
+            obs_space = replies[0][0]
+            self.remotes[0].send(("get_attr", "single_action_space"))
+            act_space = self.remotes[0].recv()[0]
+        except EnvWorkerError:
+            self.terminate()
+            raise
         self.closed = False
         super().__init__(num_envs, obs_space, act_space)
 
@@ -218,7 +323,7 @@ class BatchedSubprocVecEnv(VecEnv):
         self.closed = True
 
     def terminate(self) -> None:
-        """Stop the workers without waiting for them (after an interrupt a reply may be pending)."""
+        """Stop the workers without waiting for them (after an interrupt or a fault a reply may be pending)."""
         for process in self.processes:
             process.terminate()
             process.join()
@@ -258,6 +363,81 @@ class BatchedSubprocVecEnv(VecEnv):
         for remote in self.remotes:
             remote.send(("get_images", None))
         return [image for remote in self.remotes for image in remote.recv()]
+
+
+def _subproc_worker(remote: Connection, parent_remote: Connection, env_fn_wrapper: CloudpickleWrapper) -> None:
+    """SB3's worker loop, telling the parent what its env raised before the worker ends of it."""
+    from stable_baselines3.common.vec_env.subproc_vec_env import _worker as serve
+
+    try:
+        serve(remote, parent_remote, env_fn_wrapper)
+    except Exception as exc:  # whatever the env raised, the parent is told what, then the worker ends
+        with suppress(OSError):  # a parent already gone has nobody to tell
+            remote.send(_Fault.of(exc))
+
+
+class ReportingSubprocVecEnv(SubprocVecEnv):
+    """SB3's ``SubprocVecEnv`` (one process per env) whose worker that raises or dies is an
+    :class:`EnvWorkerError` naming it (SB3's own dies of an env's exception without a word and leaves
+    the parent an ``EOFError``).
+
+    Args:
+        env_fns: Functions making the envs, one per worker.
+        start_method: multiprocessing start method (``spawn`` by default: safe with threads).
+    """
+
+    def __init__(self, env_fns: list[Callable[[], gym.Env]], start_method: str = "spawn") -> None:
+        # SubprocVecEnv.__init__ would start SB3's worker, which cannot report; the rest is as there.
+        ctx = mp.get_context(start_method)
+        self.remotes, self.processes = [], []
+        for k, env_fn in enumerate(env_fns):
+            parent, child = ctx.Pipe()
+            args = (child, parent, CloudpickleWrapper(env_fn))
+            process = ctx.Process(target=_subproc_worker, args=args, daemon=True)  # type: ignore[attr-defined]
+            process.start()
+            child.close()
+            self.remotes.append(_Pipe(parent, process, f"env worker {k + 1} of {len(env_fns)} (env {k})"))
+            self.processes.append(process)
+        self.waiting = False
+        self.closed = False
+        try:
+            # Every worker answers once here, so that one that cannot start fails now, not mid-rollout.
+            for remote in self.remotes:
+                remote.send(("get_spaces", None))
+            replies = [remote.recv() for remote in self.remotes]
+            observation_space, action_space = replies[0]
+        except EnvWorkerError:
+            self.terminate()
+            raise
+        VecEnv.__init__(self, len(env_fns), observation_space, action_space)
+
+    def terminate(self) -> None:
+        """Stop the workers without waiting for them (after an interrupt or a fault a reply may be pending)."""
+        for process in self.processes:
+            process.terminate()
+            process.join()
+        self.closed = True
+
+
+class InProcessFaults(VecEnvWrapper):
+    """Envs stepped in this process, an exception of theirs raised as :class:`EnvWorkerError`: a trainer
+    then stops on it as on a worker's (saving a checkpoint), while its own errors stay what they are."""
+
+    def reset(self) -> VecEnvObs:
+        try:
+            return self.venv.reset()
+        except Exception as exc:
+            raise self._fault(exc) from exc
+
+    def step_wait(self) -> VecEnvStepReturn:
+        try:
+            return self.venv.step_wait()
+        except Exception as exc:
+            raise self._fault(exc) from exc
+
+    def _fault(self, exc: Exception) -> EnvWorkerError:
+        fault = _Fault.of(exc)
+        return EnvWorkerError(f"the envs in the training process raised {fault.error}", fault.details)
 
 
 def _concat(parts: list[Any]) -> Any:

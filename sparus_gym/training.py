@@ -10,6 +10,11 @@ Overrides apply in one fixed order: the file, then ``--env-kwargs`` and ``--hype
 A run folder holds ``config.yaml`` (resolved), ``command.txt``, ``checkpoints/``, ``evaluations.csv``,
 ``best_model.zip`` and ``final_model.zip`` (each with ``*_vecnormalize.pkl`` when normalising),
 TensorBoard logs in ``tb/`` and ``summary.json``.
+
+A run stops early, saving a checkpoint that ``--resume`` continues from, on Ctrl-C or SIGTERM and when
+an env worker raises or dies (the message names the worker and the cause). Damaged or missing files of a
+run folder, a model or its statistics are a :class:`TrainingError` or a
+:class:`~sparus_gym.models.ModelError` naming the file and what is wrong, before any env worker starts.
 """
 
 from __future__ import annotations
@@ -28,7 +33,7 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import gymnasium as gym
 import numpy as np
@@ -37,9 +42,21 @@ import yaml
 from .evaluation import Target, run_batched
 from .maps import FAMILIES
 from .metrics import OUTCOMES
-from .models import ALGOS, LearnedPolicy, algo_class, vecnormalize_path
+from .models import (
+    ALGOS,
+    LearnedPolicy,
+    ModelError,
+    algo_class,
+    check_model_zip,
+    load_model,
+    read_vecnormalize,
+    vecnormalize_path,
+)
 from .resources import shipped_file, shipped_names
 from .validation import check_keys
+
+if TYPE_CHECKING:
+    from .sb3 import EnvWorkerError
 
 __all__ = [
     "TrainConfig",
@@ -308,55 +325,84 @@ def _check_env(cfg: TrainConfig) -> gym.Space:
 
 
 def _make_vec_env(cfg: TrainConfig, seed: int) -> Any:
+    """The training envs, seeded from ``seed``; whichever the kind, an env that raises or a worker that
+    dies is an :class:`~sparus_gym.sb3.EnvWorkerError` naming it."""
     from stable_baselines3.common.env_util import make_vec_env
-    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecMonitor
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecMonitor
+
+    from .sb3 import BatchedSubprocVecEnv, BatchedVecEnv, InProcessFaults, ReportingSubprocVecEnv
 
     if cfg.vec_env == "batched":
-        from .sb3 import BatchedSubprocVecEnv, BatchedVecEnv
-
         venv = (BatchedSubprocVecEnv(cfg.n_envs, cfg.workers, **cfg.env_kwargs) if cfg.workers > 1
-                else BatchedVecEnv(cfg.n_envs, **cfg.env_kwargs))
+                else InProcessFaults(BatchedVecEnv(cfg.n_envs, **cfg.env_kwargs)))
         venv.seed(seed)
         return VecMonitor(venv)
     if cfg.vec_env == "subproc":
-        return make_vec_env(cfg.env_id, cfg.n_envs, seed, env_kwargs=cfg.env_kwargs, vec_env_cls=SubprocVecEnv,
-                            vec_env_kwargs={"start_method": "spawn"}, wrapper_class=_ignore_sigint)
-    return make_vec_env(cfg.env_id, cfg.n_envs, seed, env_kwargs=cfg.env_kwargs, vec_env_cls=DummyVecEnv)
+        return make_vec_env(cfg.env_id, cfg.n_envs, seed, env_kwargs=cfg.env_kwargs,
+                            vec_env_cls=ReportingSubprocVecEnv, vec_env_kwargs={"start_method": "spawn"},
+                            wrapper_class=_ignore_sigint)
+    return InProcessFaults(make_vec_env(cfg.env_id, cfg.n_envs, seed, env_kwargs=cfg.env_kwargs,
+                                        vec_env_cls=DummyVecEnv))
 
 
-def _start_model(cfg: TrainConfig, run: Path, resume_from: Path | None) -> Any:
+def _start_model(cfg: TrainConfig, run: Path, resume_from: Path | None, space: gym.Space) -> Any:
     """A new model, one loaded from ``cfg.init_from`` (fine-tuning) or from checkpoint ``resume_from``,
-    on fresh envs wrapped in ``VecNormalize`` (with the loaded model's statistics where it has them)."""
+    on fresh envs wrapped in ``VecNormalize`` (with the loaded model's statistics where it has them).
+
+    The files are checked against the env's observation ``space`` before any env worker starts.
+    """
     from stable_baselines3.common.vec_env import VecNormalize
 
-    algo = algo_class(cfg.algo)
     start, steps = resume_from, 0
     if resume_from is not None:
         # Fresh env seeds after the checkpoint, so the continued run does not replay the first maps.
         steps = int(re.fullmatch(r"rl_model_(\d+)_steps\.zip", resume_from.name).group(1))  # type: ignore[union-attr]
+        _check_checkpoint(run, resume_from)
     elif cfg.init_from is not None:
         from .agents import agent_files, agent_names
 
         start = agent_files(cfg.init_from)["model"] if cfg.init_from in agent_names() else Path(cfg.init_from)
         if not start.is_file():
             raise TrainingError(f"init_from: no model file {start}")
+        check_model_zip(start)
+    stats = None
+    if cfg.normalize is not None and start is not None:
+        path = vecnormalize_path(start)
+        if resume_from is not None and not path.is_file():
+            raise TrainingError(f"{path}: missing; the run normalises observations (normalize in its config), so "
+                                f"checkpoint {start.name} cannot go on without its statistics")
+        if path.is_file():
+            stats = read_vecnormalize(path, space, "the env the training config makes")
     venv = _make_vec_env(cfg, cfg.seed + steps)
-    if cfg.normalize is not None:
-        stats = vecnormalize_path(start) if start is not None else None
-        if stats is not None and (resume_from is not None or stats.is_file()):  # a checkpoint must have them
-            venv = VecNormalize.load(str(stats), venv)
-            venv.training = True
-        else:
+    try:
+        if stats is not None:
+            stats.set_venv(venv)
+            stats.training = True
+            venv = stats
+        elif cfg.normalize is not None:
             venv = VecNormalize(venv, **cfg.normalize)
-    if start is None:
-        return algo(cfg.policy, venv, seed=cfg.seed, tensorboard_log=str(run / "tb"), verbose=0, device="cpu",
-                    **_hyperparams(cfg))
-    if resume_from is not None:
-        return algo.load(resume_from, env=venv, tensorboard_log=str(run / "tb"), device="cpu")
-    # Fine-tuning: the config's hyperparameters replace the stored ones; the step count starts again from 0.
-    model = algo.load(start, env=venv, tensorboard_log=str(run / "tb"), device="cpu", **_hyperparams(cfg))
-    model.set_random_seed(cfg.seed)
-    return model
+        made = {"env": venv, "tensorboard_log": str(run / "tb"), "device": "cpu"}
+        if start is None:
+            return algo_class(cfg.algo)(cfg.policy, seed=cfg.seed, verbose=0, **made, **_hyperparams(cfg))
+        if resume_from is not None:
+            return load_model(resume_from, cfg.algo, **made)
+        # Fine-tuning: the config's hyperparameters replace the stored ones; the step count starts again from 0.
+        model = load_model(start, cfg.algo, **made, **_hyperparams(cfg))
+        model.set_random_seed(cfg.seed)
+        return model
+    except Exception:
+        venv.close()  # the workers started for a model that could not be made
+        raise
+
+
+def _check_checkpoint(run: Path, checkpoint: Path) -> None:
+    """Raise :class:`TrainingError` if ``checkpoint`` is damaged, saying how to go back to an earlier one."""
+    try:
+        check_model_zip(checkpoint)
+    except ModelError as exc:
+        earlier = len(list((run / "checkpoints").glob("rl_model_*_steps.zip"))) > 1
+        hint = "; delete it and its statistics to resume from the checkpoint before it" if earlier else ""
+        raise TrainingError(f"{exc}{hint}") from exc
 
 
 def _terminate(signum: int, frame: Any) -> None:
@@ -435,7 +481,11 @@ def _best_so_far(file: Path) -> tuple[float, float, float] | None:
         return None
     with open(file) as f:
         rows = list(csv.DictReader(f))
-    scores = [(float(r["success_rate"]), -float(r["collision_rate"]), float(r["mean_reward"])) for r in rows]
+    try:
+        scores = [(float(r["success_rate"]), -float(r["collision_rate"]), float(r["mean_reward"])) for r in rows]
+    except (KeyError, TypeError, ValueError) as exc:
+        raise TrainingError(f"{file}: damaged: a row lacks the rates or a rate is not a number "
+                            f"({type(exc).__name__}: {exc})") from exc
     return max(scores) if scores else None
 
 
@@ -465,32 +515,39 @@ def _latest_checkpoint(run: Path) -> Path | None:
 def train(cfg: TrainConfig, run: Path, extra_callbacks: Sequence[Any] = (), resume_from: Path | None = None) -> int:
     """Train ``cfg`` into run folder ``run`` (or continue from checkpoint ``resume_from``).
 
-    Returns 0 when training completes, 130 when interrupted by Ctrl-C or SIGTERM (a checkpoint is
-    saved first).
+    Returns 0 when training completes, 130 when interrupted by Ctrl-C or SIGTERM and 1 when an env
+    worker raised or died (a checkpoint is saved first in both).
     """
     import torch
     from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
 
-    _check_env(cfg)
+    from .sb3 import EnvWorkerError
+
+    space = _check_env(cfg)
     # With the batched env in this process, simulation and learning take turns: the learner may use
     # every core (measured: 2,943 against 2,621 steps/s on 2 cores). Env worker processes would
     # compete with it for the cores instead.
     in_process = cfg.vec_env == "batched" and cfg.workers == 1
     torch.set_num_threads((os.cpu_count() or 1) if in_process else 1)
+    # The run folder's files are read before any env worker starts (t0 is set as learning starts).
+    earlier = _training_wall(run)  # of the sessions before a resume
+    evaluations = _eval_callback(cfg, run, lambda: earlier + time.time() - t0)
+    try:
+        model = _start_model(cfg, run, resume_from, space)
+    except EnvWorkerError as exc:
+        raise TrainingError(f"the envs did not start: {exc}") from exc
+    # Written once the envs run, so that a run that cannot start leaves no folder to be resumed.
     run.mkdir(parents=True, exist_ok=True)
     (run / "config.yaml").write_text(yaml.safe_dump(cfg.to_dict(), sort_keys=False))
     with open(run / "command.txt", "a") as f:
         f.write(" ".join(sys.argv) + "\n")
-    model = _start_model(cfg, run, resume_from)
     checkpoints = CheckpointCallback(max(cfg.checkpoint_freq // cfg.n_envs, 1), str(run / "checkpoints"),
                                      save_vecnormalize=True)
-    earlier = _training_wall(run)  # of the sessions before a resume
-    t0 = time.time()
-    callbacks = CallbackList([checkpoints, _eval_callback(cfg, run, lambda: earlier + time.time() - t0),
-                              *extra_callbacks])
+    callbacks = CallbackList([checkpoints, evaluations, *extra_callbacks])
     # A new run (fine-tuned or not) counts its steps from 0; a resumed one goes on from its checkpoint.
     start_steps = model.num_timesteps if resume_from is not None else 0
-    interrupted = False
+    interrupted, fault = False, None
+    t0 = time.time()
     # SIGTERM (a batch scheduler's notice, `kill`) stops the run like Ctrl-C: checkpoint, summary, exit.
     previous = signal.signal(signal.SIGTERM, _terminate)
     try:
@@ -498,62 +555,78 @@ def train(cfg: TrainConfig, run: Path, extra_callbacks: Sequence[Any] = (), resu
                     reset_num_timesteps=resume_from is None, progress_bar=_has_progress_bar())
     except KeyboardInterrupt:
         interrupted = True
+    except EnvWorkerError as exc:
+        fault = exc
     finally:
         signal.signal(signal.SIGTERM, previous)
     wall = time.time() - t0
-    if interrupted:
-        path = run / "checkpoints" / f"rl_model_{model.num_timesteps}_steps.zip"
-        _save(model, path)
-        print(f"interrupted at {model.num_timesteps} steps; saved {path}; continue: sparus-gym train --resume {run}")
+    stopped = interrupted or fault is not None
+    if stopped:
+        _stop(model, run, fault)
     else:
         _save(model, run / "final_model.zip")
         if not (run / "best_model.zip").exists():
             _save(model, run / "best_model.zip")
-    summary = _summary(run, model.num_timesteps, model.num_timesteps - start_steps, wall, interrupted)
+    summary = _summary(run, model.num_timesteps, model.num_timesteps - start_steps, wall, interrupted, fault)
     print(summary["line"])
-    _close(model.get_env(), interrupted)
-    return 130 if interrupted else 0
+    _close(model.get_env(), stopped)
+    return 130 if interrupted else 1 if fault is not None else 0
 
 
-def _close(venv: Any, interrupted: bool) -> None:
-    """Close the envs; after an interrupt, stop the workers instead: the interrupt may have come between
-    two workers' replies, and a polite close would wait for a reply that was already read."""
-    from stable_baselines3.common.vec_env import SubprocVecEnv
+def _stop(model: Any, run: Path, fault: EnvWorkerError | None) -> None:
+    """Save a checkpoint of a run stopped before its end (by an interrupt, or an env worker's ``fault``)
+    and say how to go on; a fault goes to stderr after the worker's traceback, if it raised."""
+    path = run / "checkpoints" / f"rl_model_{model.num_timesteps}_steps.zip"
+    _save(model, path)
+    went = f"interrupted at {model.num_timesteps} steps" if fault is None else (
+        f"stopped at {model.num_timesteps} steps: {fault}")
+    if fault is not None:
+        print(fault.details, end="", file=sys.stderr)
+    print(f"{went}; saved {path}; continue: sparus-gym train --resume {run}",
+          file=sys.stdout if fault is None else sys.stderr)
 
-    from .sb3 import BatchedSubprocVecEnv
+
+def _close(venv: Any, stopped: bool) -> None:
+    """Close the envs; after an interrupt or a fault, stop the workers instead: the interrupt may have
+    come between two workers' replies, and a polite close would wait for a reply that was already read
+    (or from a worker that is gone)."""
+    from .sb3 import BatchedSubprocVecEnv, ReportingSubprocVecEnv
 
     inner = venv
-    while not isinstance(inner, SubprocVecEnv | BatchedSubprocVecEnv) and hasattr(inner, "venv"):
+    while not isinstance(inner, ReportingSubprocVecEnv | BatchedSubprocVecEnv) and hasattr(inner, "venv"):
         inner = inner.venv
-    if interrupted and isinstance(inner, BatchedSubprocVecEnv):
+    if stopped and isinstance(inner, ReportingSubprocVecEnv | BatchedSubprocVecEnv):
         inner.terminate()
-        return
-    if interrupted and isinstance(inner, SubprocVecEnv):
-        for process in inner.processes:
-            process.terminate()
-            process.join()
-        inner.closed = True
         return
     venv.close()
 
 
 def _training_wall(run: Path) -> float:
+    """The wall time of the run's sessions so far; a damaged ``summary.json`` is a :class:`TrainingError`."""
     file = run / "summary.json"
-    return float(sum(s["wall_s"] for s in json.loads(file.read_text())["sessions"])) if file.is_file() else 0.0
+    if not file.is_file():
+        return 0.0
+    try:
+        return float(sum(s["wall_s"] for s in json.loads(file.read_text())["sessions"]))
+    except (KeyError, TypeError, ValueError) as exc:
+        raise TrainingError(f"{file}: damaged: not a run summary with the wall time of each session "
+                            f"({type(exc).__name__}: {exc}); repair or delete it") from exc
 
 
-def _summary(run: Path, steps: int, new_steps: int, wall: float, interrupted: bool) -> dict[str, Any]:
+def _summary(run: Path, steps: int, new_steps: int, wall: float, interrupted: bool, fault: EnvWorkerError | None
+             ) -> dict[str, Any]:
     file = run / "summary.json"
     previous = json.loads(file.read_text()) if file.is_file() else {"sessions": []}
     previous["sessions"].append({"steps": steps, "new_steps": new_steps, "wall_s": round(wall, 1),
                                  "steps_per_s": round(new_steps / wall, 1) if wall > 0 else None,
-                                 "interrupted": interrupted})
+                                 "interrupted": interrupted, "fault": None if fault is None else str(fault)})
     best = _best_so_far(run / "evaluations.csv")
     total_wall = sum(s["wall_s"] for s in previous["sessions"])
     previous.update(steps=steps, wall_s=round(total_wall, 1), best_success_rate=best[0] if best else None)
     rate = sum(s["new_steps"] for s in previous["sessions"]) / total_wall if total_wall > 0 else math.nan
+    tag = " [interrupted]" if interrupted else " [stopped by an env fault]" if fault is not None else ""
     previous["line"] = (f"{run.name}: {steps} steps in {total_wall / 60:.1f} min ({rate:.0f} steps/s), best validation "
-                        f"success rate {best[0] if best else 'n/a'}" + (" [interrupted]" if interrupted else ""))
+                        f"success rate {best[0] if best else 'n/a'}{tag}")
     file.write_text(json.dumps(previous, indent=2))
     return previous
 
@@ -569,8 +642,10 @@ def _has_progress_bar() -> bool:
 
 def resume(run: Path, extra_callbacks: Sequence[Any] = ()) -> int:
     """Continue the run in folder ``run`` from its latest checkpoint, with the same step count."""
+    if not run.is_dir():
+        raise TrainingError(f"{run}: no such run folder")
     if not (run / "config.yaml").is_file():
-        raise TrainingError(f"{run}: not a run folder (no config.yaml)")
+        raise TrainingError(f"{run}: not a run folder: config.yaml, the config it trains with, is missing")
     cfg = load_train_config(run / "config.yaml")
     if (run / "final_model.zip").is_file():
         raise TrainingError(f"{run}: the run is complete (final_model.zip exists); raise total_timesteps in a new run")

@@ -1,0 +1,324 @@
+"""Training under faults: an env worker that raises or dies stops the run with a checkpoint that resumes;
+damaged or missing model, statistics and run-folder files are errors naming the file."""
+
+from __future__ import annotations
+
+import json
+import multiprocessing as mp
+import pickle
+import re
+import shutil
+import sys
+import threading
+import zipfile
+from functools import partial
+from pathlib import Path
+
+import faults
+import gymnasium as gym
+import pytest
+import yaml
+from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+from sparus_gym import sb3
+from sparus_gym.cli import main
+from sparus_gym.models import ModelError, load_policy, vecnormalize_path
+from sparus_gym.training import load_train_config, resume, train
+
+# Two rollouts of 16 steps per env: a fault on step 24 comes mid-rollout, after one update.
+FAULT_STEP = 24
+TINY = {
+    "algo": "ppo",
+    "n_envs": 2,
+    "vec_env": "dummy",
+    "total_timesteps": 64,
+    "policy": "MlpPolicy",
+    "normalize": True,
+    "hyperparams": {"n_steps": 16, "batch_size": 16, "n_epochs": 1, "policy_kwargs": {"net_arch": [16]}},
+    "eval": {"suites": ["columns-val"], "episodes": 1, "freq": 10**9},
+    "checkpoint_freq": 10**9,  # the only checkpoint is the one a stop saves
+    "env_kwargs": {"map": "columns"},
+}
+STOPPED = re.compile(r"stopped at (\d+) steps: (.+); saved (\S+); continue: sparus-gym train --resume (\S+)")
+
+
+def write(tmp_path: Path, data: dict, name: str = "tiny.yaml") -> Path:
+    path = tmp_path / name
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+def train_until_the_fault(tmp_path: Path, data: dict, capsys: pytest.CaptureFixture[str]) -> tuple[str, Path]:
+    """Train ``data`` through the CLI into the fault on step ``FAULT_STEP``: the cause printed and the run
+    folder, after checking the checkpoint holds the steps done before it."""
+    config = write(tmp_path, data)
+    assert main(["train", "--config", str(config), "--out", str(tmp_path / "runs"), "--name", "run"]) == 1
+    err = capsys.readouterr().err
+    found = STOPPED.fullmatch(err.strip().splitlines()[-1])
+    assert found, err[-2000:]
+    steps, cause, checkpoint, run = int(found[1]), found[2], Path(found[3]), Path(found[4])
+    # The worker's traceback comes first when it raised; the trainer shows none of its own.
+    assert err.count("Traceback") == (" raised " in cause), err[-2000:]
+    assert run == tmp_path / "runs" / "run"
+    assert steps == (FAULT_STEP - 1) * data["n_envs"]
+    assert checkpoint == run / "checkpoints" / f"rl_model_{steps}_steps.zip"
+    assert checkpoint.is_file() and vecnormalize_path(checkpoint).is_file()
+    assert not (run / "final_model.zip").exists()
+    return cause, run
+
+
+def resume_to_the_end(run: Path, cause: str, total: int) -> None:
+    """``--resume`` continues from the fault's checkpoint to the end."""
+    assert main(["train", "--resume", str(run)]) == 0
+    first, second = json.loads((run / "summary.json").read_text())["sessions"]
+    assert first["fault"] == cause and not first["interrupted"]
+    assert second["fault"] is None and second["steps"] - second["new_steps"] == first["steps"]
+    assert load_policy(run / "final_model.zip").model.num_timesteps >= total
+
+
+@pytest.mark.parametrize(
+    ("how", "cause"),
+    [
+        ("raise", f"env worker 2 of 2 (env 1) raised ValueError: {faults.MESSAGE}"),
+        ("kill", "env worker 2 of 2 (env 1) died from signal SIGKILL"),
+    ],
+)
+def test_a_subproc_worker_that_raises_or_dies_stops_training_with_a_checkpoint(tmp_path, monkeypatch, capsys, how,
+                                                                                cause):
+    monkeypatch.setattr(sb3, "_subproc_worker", partial(faults.subproc_worker, seed=1, after=FAULT_STEP, how=how))
+    data = {**TINY, "vec_env": "subproc"}
+    printed, run = train_until_the_fault(tmp_path, data, capsys)
+    assert printed == cause
+    monkeypatch.undo()
+    resume_to_the_end(run, cause, data["total_timesteps"])
+
+
+@pytest.mark.parametrize(
+    ("how", "cause"),
+    [
+        ("raise", f"env worker 2 of 2 (env 2) raised ValueError: {faults.MESSAGE}"),
+        ("exit", "env worker 2 of 2 (env 2) died with exit code 3"),
+    ],
+)
+def test_a_batched_worker_that_raises_or_dies_stops_training_with_a_checkpoint(tmp_path, monkeypatch, capsys, how,
+                                                                                cause):
+    # Three envs over two workers: the second serves env 2 alone.
+    monkeypatch.setattr(sb3, "_worker", partial(faults.batched_worker, share=1, after=FAULT_STEP, how=how))
+    data = {**TINY, "vec_env": "batched", "n_envs": 3, "workers": 2, "total_timesteps": 96}
+    printed, run = train_until_the_fault(tmp_path, data, capsys)
+    assert printed == cause
+    monkeypatch.undo()
+    resume_to_the_end(run, cause, data["total_timesteps"])
+
+
+def test_the_in_process_batched_env_that_raises_stops_training_with_a_checkpoint(tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr(sb3.BatchedVecEnv, "step_wait", faults.failing_step_wait(FAULT_STEP, "raise"))
+    data = {**TINY, "vec_env": "batched"}
+    printed, run = train_until_the_fault(tmp_path, data, capsys)
+    assert printed == f"the envs in the training process raised ValueError: {faults.MESSAGE}"
+    monkeypatch.undo()
+    resume_to_the_end(run, printed, data["total_timesteps"])
+
+
+def test_a_dead_worker_is_found_even_while_its_pipe_stays_open():
+    # The worker's end of the pipe stays open here, as it does in any process the env started: no end
+    # of file ever comes, and only the worker's liveness tells that it is gone.
+    ctx = mp.get_context("spawn")
+    parent, child = ctx.Pipe()
+    process = ctx.Process(target=sys.exit, args=(4,))
+    process.start()
+    raised: list[sb3.EnvWorkerError] = []
+
+    def receive() -> None:
+        try:
+            sb3._Pipe(parent, process, "env worker 1 of 1 (env 0)").recv()
+        except sb3.EnvWorkerError as exc:
+            raised.append(exc)
+
+    thread = threading.Thread(target=receive, daemon=True)
+    thread.start()
+    thread.join(30)
+    child.close()
+    assert not thread.is_alive(), "recv waited on a dead worker"
+    assert [str(e) for e in raised] == ["env worker 1 of 1 (env 0) died with exit code 4"]
+
+
+def test_a_worker_that_cannot_start_is_an_error_and_leaves_no_run_folder(tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr(sb3, "_worker", partial(faults.batched_worker, share=1, after=0, how="exit"))
+    config = write(tmp_path, {**TINY, "vec_env": "batched", "n_envs": 3, "workers": 2})
+    message = cli_error(["train", "--config", str(config), "--out", str(tmp_path / "runs"), "--name", "run"], capsys)
+    assert message == "the envs did not start: env worker 2 of 2 (env 2) died with exit code 3"
+    assert not (tmp_path / "runs" / "run").exists()
+
+
+# -- damaged and missing files ---------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def finished(tmp_path_factory) -> Path:
+    """A finished run: checkpoints at 32 and 64 steps, best and final models, each with statistics."""
+    tmp = tmp_path_factory.mktemp("finished")
+    data = {**TINY, "checkpoint_freq": 32}
+    run = tmp / "run"
+    assert train(load_train_config(write(tmp, data)), run) == 0
+    return run
+
+
+@pytest.fixture
+def run(finished, tmp_path) -> Path:
+    """A copy of the finished run to damage."""
+    return Path(shutil.copytree(finished, tmp_path / "run"))
+
+
+@pytest.fixture
+def unfinished(run) -> Path:
+    """The run as if stopped at its checkpoint of 64 steps."""
+    (run / "final_model.zip").unlink()
+    (run / "final_model_vecnormalize.pkl").unlink()
+    return run
+
+
+def cli_error(args: list[str], capsys: pytest.CaptureFixture[str]) -> str:
+    """The error the CLI prints for ``args``, after checking it exits 2 without a traceback."""
+    code = main(args)
+    err = capsys.readouterr().err
+    assert code == 2 and "Traceback" not in err and "sparus-gym: error: " in err, err[-2000:]
+    return err.split("sparus-gym: error: ", 1)[1].strip()
+
+
+def evaluate_args(policy: Path, out: Path) -> list[str]:
+    return ["evaluate", "--policy", str(policy), "--map", "breakwater", "--episodes", "1", "--out", str(out)]
+
+
+def flip_a_byte_of(path: Path, member: str) -> None:
+    """Flip a byte in the middle of ``member``'s stored data."""
+    with zipfile.ZipFile(path) as z:
+        info = z.getinfo(member)
+    data = bytearray(path.read_bytes())
+    start = info.header_offset + 30 + len(info.filename) + len(info.extra)  # past the local header
+    data[start + info.compress_size // 2] ^= 0xFF
+    path.write_bytes(bytes(data))
+
+
+@pytest.mark.parametrize(
+    ("damage", "message"),
+    [
+        (lambda p: p.write_bytes(p.read_bytes()[: p.stat().st_size // 2]), "the file is truncated or corrupt"),
+        (lambda p: p.write_bytes(p.read_bytes()[:-1]), "the file is truncated or corrupt"),
+        (lambda p: flip_a_byte_of(p, "policy.pth"), r"(policy.pth|truncated or corrupt)"),
+        (lambda p: p.write_bytes(b""), "the file is truncated or corrupt"),
+    ],
+    ids=["half", "last-byte-cut", "flipped-byte", "empty"],
+)
+def test_a_damaged_model_zip_is_an_error_naming_it(run, tmp_path, capsys, damage, message):
+    model = run / "best_model.zip"
+    damage(model)
+    with pytest.raises(ModelError, match=rf"^{re.escape(str(model))}: not a stable-baselines3 model zip: .*{message}"):
+        load_policy(model)
+    assert cli_error(evaluate_args(model, tmp_path / "out"), capsys).startswith(f"{model}: not a stable-baselines3")
+
+
+def test_a_zip_without_the_policy_weights_is_an_error_naming_what_is_missing(run):
+    model = run / "best_model.zip"
+    with zipfile.ZipFile(run / "final_model.zip") as src, zipfile.ZipFile(model, "w") as dst:
+        for name in src.namelist():
+            if name != "policy.pth":
+                dst.writestr(name, src.read(name))
+    with pytest.raises(ModelError, match=rf"{re.escape(str(model))}: .* it holds no policy.pth"):
+        load_policy(model)
+
+
+def test_a_damaged_checkpoint_is_an_error_and_the_one_before_it_resumes(unfinished, capsys):
+    latest = unfinished / "checkpoints" / "rl_model_64_steps.zip"
+    latest.write_bytes(latest.read_bytes()[:1000])
+    message = cli_error(["train", "--resume", str(unfinished)], capsys)
+    assert message.startswith(f"{latest}: not a stable-baselines3 model zip: the file is truncated or corrupt")
+    assert message.endswith("; delete it and its statistics to resume from the checkpoint before it")
+    latest.unlink()
+    vecnormalize_path(latest).unlink()
+    assert resume(unfinished) == 0
+    sessions = json.loads((unfinished / "summary.json").read_text())["sessions"]
+    assert sessions[-1]["steps"] - sessions[-1]["new_steps"] == 32
+
+
+def other_statistics(path: Path) -> None:
+    """Write ``VecNormalize`` statistics of a 12-sector observation to ``path``."""
+    env = DummyVecEnv([lambda: gym.make("SparusMSIS-v0", observation={"sectors": 12})])
+    VecNormalize(env).save(str(path))
+
+
+def test_statistics_of_another_observation_are_an_error_naming_both_files(run, tmp_path, capsys):
+    model, stats = run / "final_model.zip", run / "final_model_vecnormalize.pkl"
+    other_statistics(stats)
+    with pytest.raises(ModelError) as info:
+        load_policy(model)
+    shape = load_policy(model, vecnormalize=False).model.observation_space.shape
+    assert str(info.value) == (f"{stats}: VecNormalize statistics of observations shaped (22,), but the model "
+                               f"{model} takes {shape}: they belong to another model or env config")
+    assert cli_error(evaluate_args(model, tmp_path / "out"), capsys) == str(info.value)
+    with pytest.raises(ModelError, match=r"shaped \(22,\), but the model"):
+        load_policy(model, vecnormalize=stats)
+
+
+def test_statistics_of_another_observation_stop_a_resume(unfinished, capsys):
+    stats = unfinished / "checkpoints" / "rl_model_vecnormalize_64_steps.pkl"
+    other_statistics(stats)
+    assert cli_error(["train", "--resume", str(unfinished)], capsys).startswith(
+        f"{stats}: VecNormalize statistics of observations shaped (22,), but the env the training config makes takes")
+
+
+DAMAGED = "not VecNormalize statistics: the file is truncated or corrupt"
+
+
+@pytest.mark.parametrize(
+    ("damage", "message"),
+    [
+        (lambda p: p.write_bytes(p.read_bytes()[:100]), DAMAGED),
+        (lambda p: p.write_bytes(b"junk"), DAMAGED),
+        (lambda p: p.write_bytes(pickle.dumps({"obs_rms": None})), "holds a dict, not VecNormalize statistics"),
+    ],
+    ids=["truncated", "junk", "another-object"],
+)
+def test_damaged_statistics_are_an_error_naming_them(run, tmp_path, capsys, damage, message):
+    stats = run / "final_model_vecnormalize.pkl"
+    damage(stats)
+    with pytest.raises(ModelError, match=rf"^{re.escape(str(stats))}: {message}"):
+        load_policy(run / "final_model.zip")
+    assert cli_error(evaluate_args(run / "final_model.zip", tmp_path / "out"), capsys).startswith(f"{stats}: {message}")
+
+
+def test_a_run_folder_missing_files_is_an_error_naming_what_is_missing(unfinished, tmp_path, capsys):
+    final = unfinished / "final_model.zip"
+    message = cli_error(evaluate_args(final, tmp_path / "out"), capsys)
+    assert message == (f"{final}: no such model file; the run folder {unfinished} holds best_model.zip, 2 checkpoints "
+                       f"in checkpoints/; the run did not finish: sparus-gym train --resume {unfinished} continues it")
+    with pytest.raises(ModelError, match=rf"^{re.escape(str(unfinished))}: a folder, not a model zip; the run folder"):
+        load_policy(unfinished)
+    # Resuming: a checkpoint's statistics, the config, the checkpoints, the folder itself.
+    (unfinished / "checkpoints" / "rl_model_vecnormalize_64_steps.pkl").unlink()
+    assert cli_error(["train", "--resume", str(unfinished)], capsys) == (
+        f"{unfinished}/checkpoints/rl_model_vecnormalize_64_steps.pkl: missing; the run normalises observations "
+        "(normalize in its config), so checkpoint rl_model_64_steps.zip cannot go on without its statistics")
+    for checkpoint in (unfinished / "checkpoints").iterdir():
+        checkpoint.unlink()
+    assert cli_error(["train", "--resume", str(unfinished)], capsys) == (
+        f"{unfinished}: no checkpoint to resume from in {unfinished / 'checkpoints'}")
+    (unfinished / "config.yaml").unlink()
+    assert cli_error(["train", "--resume", str(unfinished)], capsys) == (
+        f"{unfinished}: not a run folder: config.yaml, the config it trains with, is missing")
+    nowhere = tmp_path / "nope"
+    assert cli_error(["train", "--resume", str(nowhere)], capsys) == f"{nowhere}: no such run folder"
+
+
+@pytest.mark.parametrize(
+    ("file", "text", "message"),
+    [
+        ("summary.json", "{not json", "damaged: not a run summary"),
+        ("summary.json", '{"sessions": [{"steps": 3}]}', "damaged: not a run summary"),
+        ("evaluations.csv", "timesteps,success_rate\n1,x\n", "damaged: a row lacks the rates"),
+        ("config.yaml", "algo: [ppo", "not valid YAML"),
+    ],
+)
+def test_damaged_run_files_stop_a_resume_naming_them(unfinished, capsys, file, text, message):
+    (unfinished / file).write_text(text)
+    assert cli_error(["train", "--resume", str(unfinished)], capsys).startswith(f"{unfinished / file}: {message}")
