@@ -30,6 +30,7 @@ import re
 import signal
 import sys
 import time
+import typing
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -53,7 +54,7 @@ from .models import (
     vecnormalize_path,
 )
 from .resources import shipped_file, shipped_names
-from .validation import check_keys
+from .validation import check_keys, check_type
 
 if TYPE_CHECKING:
     from .sb3 import EnvWorkerError
@@ -109,6 +110,9 @@ class TrainConfig:
     init_from: str | None = None  # model zip or shipped agent whose weights (and statistics) start the run
 
     def __post_init__(self) -> None:
+        for f, hint in typing.get_type_hints(TrainConfig).items():
+            if f != "eval":
+                check_type(getattr(self, f), hint, f, TrainingError)
         if self.algo not in ALGOS:
             raise TrainingError(f"algo must be one of {', '.join(ALGOS)}, got {self.algo!r}")
         if self.vec_env not in _VEC_ENVS:
@@ -116,7 +120,8 @@ class TrainConfig:
         if not isinstance(self.workers, int) or isinstance(self.workers, bool) or not 1 <= self.workers <= self.n_envs:
             raise TrainingError(f"workers must be an integer from 1 to n_envs ({self.n_envs}), got {self.workers!r}")
         if self.vec_env == "batched" and self.env_id not in ("SparusMSIS-v0", "sparus_gym:SparusMSIS-v0"):
-            raise TrainingError(f"vec_env: batched runs SparusMSIS-v0 only; use subproc or dummy for {self.env_id!r}")
+            raise TrainingError(f"env_id {self.env_id!r}: vec_env batched runs SparusMSIS-v0 only; use subproc or "
+                                "dummy for other envs")
         if self.workers > 1 and self.vec_env != "batched":
             raise TrainingError("workers applies to vec_env: batched; subproc runs one process per env already")
         if self.policy not in _POLICIES:
@@ -132,13 +137,59 @@ class TrainConfig:
         signature = inspect.signature(algo_class(self.algo).__init__).parameters
         reserved = {"policy", "env", "seed", "tensorboard_log", "verbose", "device", "_init_setup_model"}
         valid = sorted(set(signature) - reserved - {"self"})
-        check_keys(self.hyperparams, valid, what=f"{self.algo} hyperparameter", error=TrainingError)
+        check_keys(self.hyperparams, valid, where="hyperparams", what=f"{self.algo} hyperparameter",
+                   error=TrainingError)
+        for key, value in self.hyperparams.items():
+            _check_hyperparam(key, value, signature[key].default)
 
     def to_dict(self) -> dict[str, Any]:
         """The config as plain data (what ``config.yaml`` holds)."""
         d = dataclasses.asdict(self)
         d["eval"]["suites"] = list(self.eval.suites)
         return d
+
+
+#: Ranges of the algorithms' numeric hyperparameters: (low, high, low included); None for no bound.
+_RANGES: dict[str, tuple[float | None, float | None, bool]] = {
+    "learning_rate": (0.0, None, False), "n_steps": (1, None, True), "batch_size": (1, None, True),
+    "n_epochs": (1, None, True), "gamma": (0.0, 1.0, False), "gae_lambda": (0.0, 1.0, True),
+    "clip_range": (0.0, None, False), "clip_range_vf": (0.0, None, False), "vf_coef": (0.0, None, True),
+    "max_grad_norm": (0.0, None, False), "target_kl": (0.0, None, False), "buffer_size": (1, None, True),
+    "learning_starts": (0, None, True), "tau": (0.0, 1.0, False), "gradient_steps": (-1, None, True),
+    "sde_sample_freq": (-1, None, True), "stats_window_size": (1, None, True),
+}
+_SCHEDULED = ("learning_rate", "clip_range")  # may be the zoo's "lin_<start>"
+
+
+def _check_hyperparam(key: str, value: Any, default: Any) -> None:
+    """A hyperparameter of the type its algorithm's default has, inside its range: SB3 would take a
+    junk value and fail, or train on nonsense, only once the run has started."""
+    where = f"hyperparams.{key}"
+    if key in _SCHEDULED and isinstance(value, str):
+        if not (value.startswith("lin_") and isinstance(parse_value(value[4:]), int | float)):
+            raise TrainingError(f"{where} must be a number or 'lin_<number>', got {value!r}")
+        return
+    if key == "policy_kwargs":
+        if not isinstance(value, dict):
+            raise TrainingError(f"{where} must be a mapping, got {value!r}")
+        return
+    if value is None and (default is None or key in ("clip_range_vf", "target_kl")):
+        return
+    if key == "ent_coef" and isinstance(value, str) and value.startswith("auto"):  # SAC's learned temperature
+        return
+    if isinstance(default, bool):
+        if not isinstance(value, bool):
+            raise TrainingError(f"{where} must be true or false, got {value!r}")
+        return
+    integral = isinstance(default, int) or (key in _RANGES and isinstance(_RANGES[key][0], int))
+    number = isinstance(value, int | float) and not isinstance(value, bool)
+    if isinstance(default, int | float) or key in _RANGES:
+        if not number or not math.isfinite(value) or (integral and value != int(value)):
+            raise TrainingError(f"{where} must be {'an integer' if integral else 'a finite number'}, got {value!r}")
+        low, high, closed = _RANGES.get(key, (None, None, True))
+        if (low is not None and (value < low if closed else value <= low)) or (high is not None and value > high):
+            bounds = f"{'[' if closed else '('}{'' if low is None else low}, {'' if high is None else high}]"
+            raise TrainingError(f"{where} must be in {bounds}, got {value!r}")
 
 
 def parse_value(text: str) -> Any:
@@ -221,8 +272,12 @@ def _eval_settings(ev: Any, source: str) -> EvalSettings:
     valid = [f.name for f in dataclasses.fields(EvalSettings)]
     check_keys(ev, valid, where=source, what="eval key", error=TrainingError)
     ev = {k: _integral(v) for k, v in ev.items()}
-    if "suites" in ev:
-        ev["suites"] = tuple(ev["suites"])
+    try:
+        for f, hint in typing.get_type_hints(EvalSettings).items():
+            if f in ev:
+                ev[f] = check_type(ev[f], hint, f"eval.{f}", TrainingError)
+    except TrainingError as exc:
+        raise TrainingError(f"{source}: {exc}") from exc
     return EvalSettings(**ev)
 
 

@@ -165,3 +165,28 @@ def test_any_action_steps_clipped_or_raises_value_error_saying_why(action) -> No
     assert ENV.observation_space.contains(obs) and math.isfinite(reward)
     if terminated or truncated:
         ENV.reset()
+
+
+# -- training configs -------------------------------------------------------------------------------
+
+from sparus_gym.training import TrainingError, load_train_config  # noqa: E402
+
+BASE_TRAIN = load_train_config("mixed").to_dict()
+
+
+@given(case=mutated(BASE_TRAIN))
+def test_a_mutated_training_config_loads_or_raises_training_error_naming_the_key(case, tmp_path_factory) -> None:
+    data, kind, where = case
+    path = Path(tmp_path_factory.mktemp("train")) / "mutant.yaml"
+    path.write_text(yaml.safe_dump(data, allow_unicode=True))
+    try:
+        cfg = load_train_config(path)
+
+    except TrainingError as exc:
+        message = str(exc)
+        assert str(path) in message
+        named = [str(k) for k in where if isinstance(k, str)]
+        assert any(k in message for k in named) or kind == "remove", message
+        return
+    # What loads is what was written: it survives a round trip.
+    assert load_train_config(path).to_dict() == cfg.to_dict()
