@@ -2,6 +2,8 @@
 
 ``sparus-gym evaluate`` runs policies on suites and maps, prints the summary table and writes
 results.json, episodes.csv, the resolved env config, figures and, with ``--record``, GIFs.
+``sparus-gym train`` trains from a YAML config or resumes a run. Exit status: 0 done, 1 a training run
+stopped by an env fault, 2 an error (one line naming it), 130 interrupted (Ctrl-C; SIGTERM in train).
 """
 
 from __future__ import annotations
@@ -205,6 +207,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (ConfigError, ValueError, FileNotFoundError, ImportError) as exc:
         print(f"sparus-gym: error: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:  # the shell's status for a command stopped by Ctrl-C
+        print("sparus-gym: interrupted", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

@@ -11,16 +11,23 @@ A worker that raises or dies is an :class:`EnvWorkerError` naming it and the cau
 bare ``EOFError``: in :class:`BatchedSubprocVecEnv`, in :class:`ReportingSubprocVecEnv` (SB3's
 ``SubprocVecEnv``, one process per env) and, for envs stepped in this process, through
 :class:`InProcessFaults`.
+
+The workers of both leave Ctrl-C to the main process (it saves a checkpoint, then stops them), from the
+moment they start: a terminal sends SIGINT to the whole process group, and a worker still importing
+numpy or torch would otherwise print a traceback of its own. A Ctrl-C while the workers start or
+before they first answer stops the ones started and raises ``KeyboardInterrupt`` in the main process.
 """
 
 from __future__ import annotations
 
 import multiprocessing as mp
 import signal
+import threading
 import traceback
-from collections.abc import Callable, Sequence
-from contextlib import suppress
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager, suppress
 from dataclasses import dataclass
+from multiprocessing import resource_tracker
 from multiprocessing.connection import Connection
 from multiprocessing.process import BaseProcess
 from typing import Any, ClassVar
@@ -114,6 +121,42 @@ class _Pipe:
         if code < 0:
             return f"{self.name} died from signal {signal.Signals(-code).name}"
         return f"{self.name} died with exit code {code}"
+
+
+@contextmanager
+def _starting_workers(start_method: str) -> Iterator[None]:
+    """Start worker processes inside: they start with SIGINT blocked (a child inherits the mask of the
+    thread that starts it, across exec), so that a Ctrl-C does nothing to them before
+    :func:`_ignore_ctrl_c`. A SIGINT or SIGTERM reaching this process meanwhile is held until every
+    worker has started, then delivered: raised in the middle, it could leave a worker started but not
+    yet known, which nobody would stop."""
+    if start_method != "fork":
+        # Started with the first worker otherwise, the resource tracker would unblock SIGINT here
+        # before that worker starts.
+        resource_tracker.ensure_running()
+    held: list[int] = []
+    # Handlers can only be set in the main thread; elsewhere the main thread takes the signal anyway.
+    here = threading.current_thread() is threading.main_thread()
+    previous = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)} if here else {}
+    for s, handler in previous.items():
+        if handler is not None:  # None: a handler set outside Python, which could not be put back
+            signal.signal(s, lambda signum, frame: held.append(signum))
+    mask = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, mask)  # a SIGINT pending meanwhile is held now
+        for s, handler in previous.items():
+            if handler is not None:
+                signal.signal(s, handler)
+        for signum in dict.fromkeys(held):
+            signal.raise_signal(signum)
+
+
+def _ignore_ctrl_c() -> None:
+    """In a worker: ignore SIGINT from now on, and discard one that came while it was blocked."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
 
 
 def _envs(lo: int, hi: int) -> str:
@@ -214,8 +257,7 @@ class BatchedVecEnv(VecEnv):
 
 def _worker(remote: Any, num_envs: int, kwargs: dict[str, Any]) -> None:
     """Serve one share of the batch: a :class:`BatchedVecEnv` in this process."""
-    # Ctrl-C is the main process's to handle (it saves a checkpoint, then stops the workers).
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _ignore_ctrl_c()
     try:
         env = BatchedVecEnv(num_envs, **kwargs)
         while True:
@@ -266,15 +308,17 @@ class BatchedSubprocVecEnv(VecEnv):
         self.bounds = np.cumsum([0, *sizes])
         ctx = mp.get_context(start_method)
         self.remotes, self.processes = [], []
-        for k, size in enumerate(sizes):
-            parent, child = ctx.Pipe()
-            process = ctx.Process(target=_worker, args=(child, size, kwargs), daemon=True)  # type: ignore[attr-defined]
-            process.start()
-            child.close()
-            name = f"env worker {k + 1} of {workers} ({_envs(int(self.bounds[k]), int(self.bounds[k + 1]))})"
-            self.remotes.append(_Pipe(parent, process, name))
-            self.processes.append(process)
         try:
+            with _starting_workers(start_method):
+                for k, size in enumerate(sizes):
+                    parent, child = ctx.Pipe()
+                    process = ctx.Process(target=_worker, args=(child, size, kwargs),  # type: ignore[attr-defined]
+                                          daemon=True)
+                    process.start()
+                    child.close()
+                    name = f"env worker {k + 1} of {workers} ({_envs(int(self.bounds[k]), int(self.bounds[k + 1]))})"
+                    self.remotes.append(_Pipe(parent, process, name))
+                    self.processes.append(process)
             # Every worker answers once here, so that one that cannot start fails now, not mid-rollout.
             for remote in self.remotes:
                 remote.send(("get_attr", "single_observation_space"))
@@ -282,7 +326,7 @@ class BatchedSubprocVecEnv(VecEnv):
             obs_space = replies[0][0]
             self.remotes[0].send(("get_attr", "single_action_space"))
             act_space = self.remotes[0].recv()[0]
-        except EnvWorkerError:
+        except BaseException:  # a worker that cannot start, or a Ctrl-C: none is left running
             self.terminate()
             raise
         self.closed = False
@@ -369,6 +413,7 @@ def _subproc_worker(remote: Connection, parent_remote: Connection, env_fn_wrappe
     """SB3's worker loop, telling the parent what its env raised before the worker ends of it."""
     from stable_baselines3.common.vec_env.subproc_vec_env import _worker as serve
 
+    _ignore_ctrl_c()
     try:
         serve(remote, parent_remote, env_fn_wrapper)
     except Exception as exc:  # whatever the env raised, the parent is told what, then the worker ends
@@ -390,23 +435,24 @@ class ReportingSubprocVecEnv(SubprocVecEnv):
         # SubprocVecEnv.__init__ would start SB3's worker, which cannot report; the rest is as there.
         ctx = mp.get_context(start_method)
         self.remotes, self.processes = [], []
-        for k, env_fn in enumerate(env_fns):
-            parent, child = ctx.Pipe()
-            args = (child, parent, CloudpickleWrapper(env_fn))
-            process = ctx.Process(target=_subproc_worker, args=args, daemon=True)  # type: ignore[attr-defined]
-            process.start()
-            child.close()
-            self.remotes.append(_Pipe(parent, process, f"env worker {k + 1} of {len(env_fns)} (env {k})"))
-            self.processes.append(process)
         self.waiting = False
         self.closed = False
         try:
+            with _starting_workers(start_method):
+                for k, env_fn in enumerate(env_fns):
+                    parent, child = ctx.Pipe()
+                    args = (child, parent, CloudpickleWrapper(env_fn))
+                    process = ctx.Process(target=_subproc_worker, args=args, daemon=True)  # type: ignore[attr-defined]
+                    process.start()
+                    child.close()
+                    self.remotes.append(_Pipe(parent, process, f"env worker {k + 1} of {len(env_fns)} (env {k})"))
+                    self.processes.append(process)
             # Every worker answers once here, so that one that cannot start fails now, not mid-rollout.
             for remote in self.remotes:
                 remote.send(("get_spaces", None))
             replies = [remote.recv() for remote in self.remotes]
             observation_space, action_space = replies[0]
-        except EnvWorkerError:
+        except BaseException:  # a worker that cannot start, or a Ctrl-C: none is left running
             self.terminate()
             raise
         VecEnv.__init__(self, len(env_fns), observation_space, action_space)

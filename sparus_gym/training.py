@@ -12,7 +12,10 @@ A run folder holds ``config.yaml`` (resolved), ``command.txt``, ``checkpoints/``
 TensorBoard logs in ``tb/`` and ``summary.json``.
 
 A run stops early, saving a checkpoint that ``--resume`` continues from, on Ctrl-C or SIGTERM and when
-an env worker raises or dies (the message names the worker and the cause). Damaged or missing files of a
+an env worker raises or dies (the message names the worker and the cause). Interrupted while it starts
+(the env workers start, the model is built), before its first step, a run saves nothing: a new run's
+folder is removed, or was never made, so the same command starts it again; a resumed run's folder keeps
+its checkpoints for the next ``--resume``. Damaged or missing files of a
 run folder, a model or its statistics are a :class:`TrainingError` or a
 :class:`~sparus_gym.models.ModelError` naming the file and what is wrong, before any env worker starts.
 """
@@ -27,11 +30,13 @@ import json
 import math
 import os
 import re
+import shutil
 import signal
 import sys
 import time
 import typing
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -394,8 +399,7 @@ def _make_vec_env(cfg: TrainConfig, seed: int) -> Any:
         return VecMonitor(venv)
     if cfg.vec_env == "subproc":
         return make_vec_env(cfg.env_id, cfg.n_envs, seed, env_kwargs=cfg.env_kwargs,
-                            vec_env_cls=ReportingSubprocVecEnv, vec_env_kwargs={"start_method": "spawn"},
-                            wrapper_class=_ignore_sigint)
+                            vec_env_cls=ReportingSubprocVecEnv, vec_env_kwargs={"start_method": "spawn"})
     return InProcessFaults(make_vec_env(cfg.env_id, cfg.n_envs, seed, env_kwargs=cfg.env_kwargs,
                                         vec_env_cls=DummyVecEnv))
 
@@ -444,9 +448,10 @@ def _start_model(cfg: TrainConfig, run: Path, resume_from: Path | None, space: g
         # Fine-tuning: the config's hyperparameters replace the stored ones; the step count starts again from 0.
         model = load_model(start, cfg.algo, **made, **_hyperparams(cfg))
         model.set_random_seed(cfg.seed)
+        model.num_timesteps = 0
         return model
-    except Exception:
-        venv.close()  # the workers started for a model that could not be made
+    except BaseException:  # a model that could not be made, or a Ctrl-C: stop the workers started for it
+        _close(venv, stopped=True)
         raise
 
 
@@ -464,11 +469,16 @@ def _terminate(signum: int, frame: Any) -> None:
     raise KeyboardInterrupt
 
 
-def _ignore_sigint(env: gym.Env) -> gym.Env:
-    """Run in each worker process as it makes its env: Ctrl-C is the main process's to handle, so that
-    it can save a checkpoint and close the workers instead of finding them dead."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    return env
+@contextmanager
+def _deaf_to_interrupts() -> Iterator[None]:
+    """SIGINT and SIGTERM ignored inside: a second Ctrl-C while a run saves and closes would leave
+    half-written files, such as a checkpoint that is the only way to go on."""
+    previous = {s: signal.signal(s, signal.SIG_IGN) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
 
 
 def _eval_callback(cfg: TrainConfig, run: Path, clock: Callable[[], float]) -> Any:
@@ -571,61 +581,91 @@ def train(cfg: TrainConfig, run: Path, extra_callbacks: Sequence[Any] = (), resu
     """Train ``cfg`` into run folder ``run`` (or continue from checkpoint ``resume_from``).
 
     Returns 0 when training completes, 130 when interrupted by Ctrl-C or SIGTERM and 1 when an env
-    worker raised or died (a checkpoint is saved first in both).
+    worker raised or died (a checkpoint is saved first in both, unless the interrupt came before the
+    first step: then nothing is saved, and the folder of a new run is removed).
     """
+    # SIGTERM (a batch scheduler's notice, `kill`) stops the run like Ctrl-C: checkpoint, summary, exit;
+    # from the start, so that while the run starts it leaves no half-made folder either.
+    previous = signal.signal(signal.SIGTERM, _terminate)
+    try:
+        return _train(cfg, run, extra_callbacks, resume_from)
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def _train(cfg: TrainConfig, run: Path, extra_callbacks: Sequence[Any], resume_from: Path | None) -> int:
     import torch
     from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
 
     from .sb3 import EnvWorkerError
 
-    space = _check_env(cfg)
-    # With the batched env in this process, simulation and learning take turns: the learner may use
-    # every core (measured: 2,943 against 2,621 steps/s on 2 cores). Env worker processes would
-    # compete with it for the cores instead.
-    in_process = cfg.vec_env == "batched" and cfg.workers == 1
-    torch.set_num_threads((os.cpu_count() or 1) if in_process else 1)
-    # The run folder's files are read before any env worker starts (t0 is set as learning starts).
-    earlier = _training_wall(run)  # of the sessions before a resume
-    evaluations = _eval_callback(cfg, run, lambda: earlier + time.time() - t0)
+    created = not run.exists()
+    model: Any = None
+    start_steps, interrupted, fault = 0, False, None
     try:
-        model = _start_model(cfg, run, resume_from, space)
-    except EnvWorkerError as exc:
-        raise TrainingError(f"the envs did not start: {exc}") from exc
-    # Written once the envs run, so that a run that cannot start leaves no folder to be resumed.
-    run.mkdir(parents=True, exist_ok=True)
-    (run / "config.yaml").write_text(yaml.safe_dump(cfg.to_dict(), sort_keys=False))
-    with open(run / "command.txt", "a") as f:
-        f.write(" ".join(sys.argv) + "\n")
-    checkpoints = CheckpointCallback(max(cfg.checkpoint_freq // cfg.n_envs, 1), str(run / "checkpoints"),
-                                     save_vecnormalize=True)
-    callbacks = CallbackList([checkpoints, evaluations, *extra_callbacks])
-    # A new run (fine-tuned or not) counts its steps from 0; a resumed one goes on from its checkpoint.
-    start_steps = model.num_timesteps if resume_from is not None else 0
-    interrupted, fault = False, None
-    t0 = time.time()
-    # SIGTERM (a batch scheduler's notice, `kill`) stops the run like Ctrl-C: checkpoint, summary, exit.
-    previous = signal.signal(signal.SIGTERM, _terminate)
-    try:
+        space = _check_env(cfg)
+        # With the batched env in this process, simulation and learning take turns: the learner may use
+        # every core (measured: 2,943 against 2,621 steps/s on 2 cores). Env worker processes would
+        # compete with it for the cores instead.
+        in_process = cfg.vec_env == "batched" and cfg.workers == 1
+        torch.set_num_threads((os.cpu_count() or 1) if in_process else 1)
+        # The run folder's files are read before any env worker starts (t0 is set as learning starts).
+        earlier = _training_wall(run)  # of the sessions before a resume
+        evaluations = _eval_callback(cfg, run, lambda: earlier + time.time() - t0)
+        try:
+            model = _start_model(cfg, run, resume_from, space)
+        except EnvWorkerError as exc:
+            raise TrainingError(f"the envs did not start: {exc}") from exc
+        # A new run (fine-tuned or not) counts its steps from 0; a resumed one goes on from its checkpoint.
+        start_steps = model.num_timesteps
+        # Written once the envs run, so that a run that cannot start leaves no folder to be resumed.
+        run.mkdir(parents=True, exist_ok=True)
+        (run / "config.yaml").write_text(yaml.safe_dump(cfg.to_dict(), sort_keys=False))
+        with open(run / "command.txt", "a") as f:
+            f.write(" ".join(sys.argv) + "\n")
+        checkpoints = CheckpointCallback(max(cfg.checkpoint_freq // cfg.n_envs, 1), str(run / "checkpoints"),
+                                         save_vecnormalize=True)
+        callbacks = CallbackList([checkpoints, evaluations, *extra_callbacks])
+        t0 = time.time()
         model.learn(cfg.total_timesteps - start_steps, callback=callbacks, tb_log_name="ppo",
                     reset_num_timesteps=resume_from is None, progress_bar=_has_progress_bar())
     except KeyboardInterrupt:
         interrupted = True
     except EnvWorkerError as exc:
         fault = exc
-    finally:
-        signal.signal(signal.SIGTERM, previous)
-    wall = time.time() - t0
-    stopped = interrupted or fault is not None
-    if stopped:
-        _stop(model, run, fault)
-    else:
-        _save(model, run / "final_model.zip")
-        if not (run / "best_model.zip").exists():
-            _save(model, run / "best_model.zip")
-    summary = _summary(run, model.num_timesteps, model.num_timesteps - start_steps, wall, interrupted, fault)
-    print(summary["line"])
-    _close(model.get_env(), stopped)
+    with _deaf_to_interrupts():
+        if interrupted and (model is None or model.num_timesteps == start_steps):
+            return _interrupted_start(model, run, created, resume_from is not None)
+        wall = time.time() - t0
+        stopped = interrupted or fault is not None
+        if stopped:
+            _stop(model, run, fault)
+        else:
+            _save(model, run / "final_model.zip")
+            if not (run / "best_model.zip").exists():
+                _save(model, run / "best_model.zip")
+        summary = _summary(run, model.num_timesteps, model.num_timesteps - start_steps, wall, interrupted, fault)
+        print(summary["line"])
+        _close(model.get_env(), stopped)
     return 130 if interrupted else 1 if fault is not None else 0
+
+
+def _interrupted_start(model: Any, run: Path, created: bool, resumed: bool) -> int:
+    """Stop a run interrupted before its first step (``model`` is None before it is built); a folder
+    holding nothing trained is removed, so that the same command can start the run again."""
+    if model is not None:
+        _close(model.get_env(), stopped=True)
+    if resumed:
+        folder = f"run folder {run} keeps its checkpoints; continue: sparus-gym train --resume {run}"
+    elif not created:
+        folder = f"run folder {run} left as it was"
+    elif run.exists():
+        shutil.rmtree(run)
+        folder = f"run folder {run} removed"
+    else:
+        folder = f"run folder {run} not created"
+    print(f"interrupted while starting: nothing was trained; {folder}")
+    return 130
 
 
 def _stop(model: Any, run: Path, fault: EnvWorkerError | None) -> None:

@@ -1,5 +1,6 @@
 """Training under faults: an env worker that raises or dies stops the run with a checkpoint that resumes;
-damaged or missing model, statistics and run-folder files are errors naming the file."""
+damaged or missing model, statistics and run-folder files are errors naming the file; a Ctrl-C while a
+run starts exits with one line and leaves no run folder that cannot go on."""
 
 from __future__ import annotations
 
@@ -8,6 +9,7 @@ import multiprocessing as mp
 import pickle
 import re
 import shutil
+import signal
 import sys
 import threading
 import zipfile
@@ -18,9 +20,11 @@ import faults
 import gymnasium as gym
 import pytest
 import yaml
+from stable_baselines3 import PPO
+from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
-from sparus_gym import sb3
+from sparus_gym import sb3, training
 from sparus_gym.cli import main
 from sparus_gym.models import ModelError, load_policy, vecnormalize_path
 from sparus_gym.training import load_train_config, resume, train
@@ -322,3 +326,101 @@ def test_a_run_folder_missing_files_is_an_error_naming_what_is_missing(unfinishe
 def test_damaged_run_files_stop_a_resume_naming_them(unfinished, capsys, file, text, message):
     (unfinished / file).write_text(text)
     assert cli_error(["train", "--resume", str(unfinished)], capsys).startswith(f"{unfinished / file}: {message}")
+
+
+# -- Ctrl-C while a run starts ---------------------------------------------------------------------
+
+WORKERS = {"subproc": {"vec_env": "subproc"}, "batched": {"vec_env": "batched", "workers": 2}}
+# The moment to interrupt is told from the process table, read in /proc.
+needs_proc = pytest.mark.skipif(not Path("/proc/self/stat").is_file(), reason="no /proc to find the workers in")
+
+
+def train_args(config: Path, tmp_path: Path) -> list[str]:
+    return ["train", "--config", str(config), "--out", str(tmp_path / "runs"), "--name", "run"]
+
+
+def not_trained(run: Path, folder: str) -> str:
+    return f"interrupted while starting: nothing was trained; run folder {run} {folder}"
+
+
+def ctrl_c(*args: object, **kwargs: object) -> None:
+    raise KeyboardInterrupt
+
+
+def test_a_ctrl_c_while_workers_are_started_is_held_until_they_all_are():
+    went_on = False
+    with pytest.raises(KeyboardInterrupt), sb3._starting_workers("spawn"):
+        signal.raise_signal(signal.SIGINT)
+        went_on = True
+    assert went_on
+
+
+@needs_proc
+@pytest.mark.parametrize("vec_env", ["subproc", "batched"])
+def test_ctrl_c_while_the_workers_start_exits_with_one_line_and_no_run_folder(tmp_path, vec_env):
+    config = write(tmp_path, {**TINY, **WORKERS[vec_env], "total_timesteps": 256})
+    run = tmp_path / "runs" / "run"
+    # The two workers exist, and for seconds yet import numpy, torch and numba: the Ctrl-C reaches
+    # them there, and the main process waiting for their first answer.
+    code, out = faults.interrupt(train_args(config, tmp_path), lambda pid: len(faults.workers_of(pid)) == 2)
+    assert code == 130, out
+    assert out.splitlines() == [f"training ppo into {run}", not_trained(run, "not created")]
+    assert not run.exists()
+
+
+@needs_proc
+@pytest.mark.parametrize("vec_env", ["subproc", "batched"])
+def test_ctrl_c_as_learning_starts_leaves_no_folder_that_cannot_go_on(tmp_path, vec_env):
+    config = write(tmp_path, {**TINY, **WORKERS[vec_env], "total_timesteps": 512})
+    run = tmp_path / "runs" / "run"
+    # config.yaml is written once the workers have answered and the model is built: learning is next.
+    code, out = faults.interrupt(train_args(config, tmp_path), lambda pid: (run / "config.yaml").is_file())
+    assert code == 130 and "Traceback" not in out and len(out.splitlines()) <= 3, out
+    if run.exists():  # the Ctrl-C came after the first steps (a loaded machine): they are saved
+        resume = re.escape(f"continue: sparus-gym train --resume {run}")
+        assert re.search(rf"^interrupted at \d+ steps; saved \S+; {resume}$", out, re.MULTILINE), out
+        assert main(["train", "--resume", str(run)]) == 0
+    else:
+        assert out.splitlines()[-1] == not_trained(run, "removed")
+        assert main(train_args(config, tmp_path)) == 0  # the same command starts the run again
+    assert load_policy(run / "final_model.zip").model.num_timesteps >= 512
+
+
+def test_ctrl_c_while_the_model_is_built_stops_the_workers_and_makes_no_folder(tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr(PPO, "_setup_model", ctrl_c)
+    run = tmp_path / "run"
+    assert train(load_train_config(write(tmp_path, {**TINY, "vec_env": "subproc"})), run) == 130
+    assert capsys.readouterr().out.splitlines() == [not_trained(run, "not created")]
+    assert not run.exists()
+    assert mp.active_children() == []
+
+
+class CtrlCAsLearningStarts(BaseCallback):
+    """Acts as a Ctrl-C once the run folder is written, before the first step."""
+
+    def _on_training_start(self) -> None:
+        raise KeyboardInterrupt
+
+    def _on_step(self) -> bool:
+        return True
+
+
+def test_a_folder_written_before_the_ctrl_c_is_removed_and_the_same_name_starts_again(tmp_path, capsys):
+    config = write(tmp_path, TINY)
+    run = tmp_path / "runs" / "run"
+    assert train(load_train_config(config), run, extra_callbacks=[CtrlCAsLearningStarts()]) == 130
+    assert capsys.readouterr().out.splitlines() == [not_trained(run, "removed")]
+    assert not run.exists()
+    assert main(train_args(config, tmp_path)) == 0
+    assert (run / "final_model.zip").is_file()
+
+
+def test_a_resume_interrupted_while_it_starts_leaves_the_run_to_resume(unfinished, monkeypatch, capsys):
+    files = {p: p.read_bytes() for p in unfinished.rglob("*") if p.is_file() and p.name != "command.txt"}
+    monkeypatch.setattr(training, "load_model", ctrl_c)
+    assert main(["train", "--resume", str(unfinished)]) == 130
+    assert capsys.readouterr().out.splitlines() == [
+        not_trained(unfinished, f"keeps its checkpoints; continue: sparus-gym train --resume {unfinished}")]
+    assert {p: p.read_bytes() for p in files} == files
+    monkeypatch.undo()
+    assert main(["train", "--resume", str(unfinished)]) == 0
