@@ -28,7 +28,7 @@ Where it departs from move_base, and why (each a failure seen on this benchmark'
 - Rollouts follow the vehicle's response: surge and yaw rate reach the sampled set-points along
   first-order lags fitted to the Sparus II's step responses, where move_base holds the sampled
   velocity from the first instant. A yaw rate takes some 2 s to build up; rollouts that turned at
-  once passed obstacles the vehicle then clipped (on ``currents-val``, 46 of 50 episodes succeed with
+  once passed obstacles the vehicle then clipped (on ``currents-val``, 45 of 50 episodes succeed with
   the lags, 39 without).
 - With no admissible command, move_base stops and waits for a replan. The vehicle stops too when the
   hull stays clear while it waits, but a cross current carries a stopped Sparus II on (its controller

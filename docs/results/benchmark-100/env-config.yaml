@@ -86,6 +86,7 @@ reward:
   progress: 1.0
   success: 50.0
   collision: -50.0
+  out_of_bounds: -50.0
   time: -0.1
   proximity: -1.0
   proximity_distance: 3.0
