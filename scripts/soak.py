@@ -85,7 +85,8 @@ class _Check:
         if len(self.memory) >= 2:
             (s0, r0, h0), (s1, r1, h1) = self.memory[0], self.memory[-1]
             per = _SAMPLE / (s1 - s0)
-            growth = f"{(r1 - r0) * per:+7.2f} {(h1 - h0) * per:+7.3f}"
+            heap = f"{(h1 - h0) * per:+7.3f}" if math.isfinite(h1) else f"{'n/a':>7s}"
+            growth = f"{(r1 - r0) * per:+7.2f} {heap}"
         else:
             growth = f"{'n/a':>7s} {'n/a':>7s}"
         rss = self.memory[-1][1] if self.memory else _rss_mb()

@@ -348,11 +348,16 @@ def ctrl_c(*args: object, **kwargs: object) -> None:
 
 
 def test_a_ctrl_c_while_workers_are_started_is_held_until_they_all_are():
-    went_on = False
-    with pytest.raises(KeyboardInterrupt), sb3._starting_workers("spawn"):
-        signal.raise_signal(signal.SIGINT)
-        went_on = True
-    assert went_on
+    # A background shell may have started the tests with SIGINT ignored; a terminal's Ctrl-C would not be.
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        went_on = False
+        with pytest.raises(KeyboardInterrupt), sb3._starting_workers("spawn"):
+            signal.raise_signal(signal.SIGINT)
+            went_on = True
+        assert went_on
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 @needs_proc
