@@ -58,7 +58,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     from .baselines import BASELINES
 
     for spec in args.policy:
-        if spec not in BASELINES and spec not in agent_names():
+        if spec not in BASELINES and spec not in agent_names() and Path(spec).is_file():
             print(f"sparus-gym: warning: {spec} is a pickle: loading it runs code from whoever wrote it; "
                   "load only model files you trust (shipped agents are checked against their SHA-256)",
                   file=sys.stderr)

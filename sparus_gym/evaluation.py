@@ -106,7 +106,8 @@ def make_policy(spec: str, vecnormalize: str | bool | None = None) -> tuple[Any,
     if spec in BASELINES:
         policy = make_baseline(spec)
         return policy, policy.obs_mode
-    if spec in agent_names() or spec.endswith(".zip") or Path(spec).is_file():
+    # A folder is meant as a model too (a training run's): loading it says which models the run holds.
+    if spec in agent_names() or spec.endswith(".zip") or Path(spec).exists():
         learned = _learned(spec, vecnormalize)
         return learned, learned.obs_mode
     raise ValueError(
@@ -387,7 +388,7 @@ def _is_learned(spec: str) -> bool:
     from .agents import agent_names
     from .baselines import BASELINES
 
-    return spec not in BASELINES and (spec in agent_names() or spec.endswith(".zip") or Path(spec).is_file())
+    return spec not in BASELINES and (spec in agent_names() or spec.endswith(".zip") or Path(spec).exists())
 
 
 def _call(job: tuple[Callable[[Any], Any], Any]) -> Any:

@@ -104,7 +104,18 @@ def test_a_map_no_route_crosses_is_refused_not_scored(tmp_path, capsys):
 def test_evaluate_cli_rejects_bad_input(tmp_path, capsys):
     assert main(["evaluate", "--policy", "teleport", "--map", "breakwater", "--episodes", "1",
                  "--out", str(tmp_path)]) == 2
-    assert "unknown policy 'teleport'" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "unknown policy 'teleport'" in err and "pickle" not in err  # no warning about a file that is not there
+    # A training run folder given as the policy: the error says what the run holds, and how to finish it.
+    run = tmp_path / "runs" / "ppo-1"
+    (run / "checkpoints").mkdir(parents=True)
+    (run / "config.yaml").write_text("algo: ppo\n")
+    (run / "checkpoints" / "rl_model_64_steps.zip").write_bytes(b"")
+    assert main(["evaluate", "--policy", str(run), "--map", "breakwater", "--episodes", "1",
+                 "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert f"{run}: a folder, not a model zip" in err and "1 checkpoint in checkpoints/" in err
+    assert f"sparus-gym train --resume {run}" in err and "pickle" not in err
     assert main(["evaluate", "--policy", "straight", "--suite", "rocks-eval", "--episodes", "101",
                  "--out", str(tmp_path)]) == 2
     assert "has 100 maps" in capsys.readouterr().err
