@@ -22,12 +22,10 @@ from __future__ import annotations
 
 import multiprocessing as mp
 import signal
-import threading
 import traceback
-from collections.abc import Callable, Iterator, Sequence
-from contextlib import contextmanager, suppress
+from collections.abc import Callable, Sequence
+from contextlib import suppress
 from dataclasses import dataclass
-from multiprocessing import resource_tracker
 from multiprocessing.connection import Connection
 from multiprocessing.process import BaseProcess
 from typing import Any, ClassVar
@@ -49,6 +47,7 @@ from . import MAX_EPISODE_STEPS
 from .envs.sparus_msis import check_actions, row_of, step_infos
 from .envs.vector import SparusMSISVectorEnv
 from .jit import warm_up
+from .workers import ignore_ctrl_c, starting_workers
 
 __all__ = ["BatchedSubprocVecEnv", "BatchedVecEnv", "EnvWorkerError", "InProcessFaults", "ReportingSubprocVecEnv"]
 
@@ -121,42 +120,6 @@ class _Pipe:
         if code < 0:
             return f"{self.name} died from signal {signal.Signals(-code).name}"
         return f"{self.name} died with exit code {code}"
-
-
-@contextmanager
-def _starting_workers(start_method: str) -> Iterator[None]:
-    """Start worker processes inside: they start with SIGINT blocked (a child inherits the mask of the
-    thread that starts it, across exec), so that a Ctrl-C does nothing to them before
-    :func:`_ignore_ctrl_c`. A SIGINT or SIGTERM reaching this process meanwhile is held until every
-    worker has started, then delivered: raised in the middle, it could leave a worker started but not
-    yet known, which nobody would stop."""
-    if start_method != "fork":
-        # Started with the first worker otherwise, the resource tracker would unblock SIGINT here
-        # before that worker starts.
-        resource_tracker.ensure_running()
-    held: list[int] = []
-    # Handlers can only be set in the main thread; elsewhere the main thread takes the signal anyway.
-    here = threading.current_thread() is threading.main_thread()
-    previous = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)} if here else {}
-    for s, handler in previous.items():
-        if handler is not None:  # None: a handler set outside Python, which could not be put back
-            signal.signal(s, lambda signum, frame: held.append(signum))
-    mask = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
-    try:
-        yield
-    finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, mask)  # a SIGINT pending meanwhile is held now
-        for s, handler in previous.items():
-            if handler is not None:
-                signal.signal(s, handler)
-        for signum in dict.fromkeys(held):
-            signal.raise_signal(signum)
-
-
-def _ignore_ctrl_c() -> None:
-    """In a worker: ignore SIGINT from now on, and discard one that came while it was blocked."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
 
 
 def _envs(lo: int, hi: int) -> str:
@@ -257,7 +220,7 @@ class BatchedVecEnv(VecEnv):
 
 def _worker(remote: Any, num_envs: int, kwargs: dict[str, Any]) -> None:
     """Serve one share of the batch: a :class:`BatchedVecEnv` in this process."""
-    _ignore_ctrl_c()
+    ignore_ctrl_c()
     try:
         env = BatchedVecEnv(num_envs, **kwargs)
         while True:
@@ -309,7 +272,7 @@ class BatchedSubprocVecEnv(VecEnv):
         ctx = mp.get_context(start_method)
         self.remotes, self.processes = [], []
         try:
-            with _starting_workers(start_method):
+            with starting_workers(start_method):
                 for k, size in enumerate(sizes):
                     parent, child = ctx.Pipe()
                     process = ctx.Process(target=_worker, args=(child, size, kwargs),  # type: ignore[attr-defined]
@@ -413,7 +376,7 @@ def _subproc_worker(remote: Connection, parent_remote: Connection, env_fn_wrappe
     """SB3's worker loop, telling the parent what its env raised before the worker ends of it."""
     from stable_baselines3.common.vec_env.subproc_vec_env import _worker as serve
 
-    _ignore_ctrl_c()
+    ignore_ctrl_c()
     try:
         serve(remote, parent_remote, env_fn_wrapper)
     except Exception as exc:  # whatever the env raised, the parent is told what, then the worker ends
@@ -438,7 +401,7 @@ class ReportingSubprocVecEnv(SubprocVecEnv):
         self.waiting = False
         self.closed = False
         try:
-            with _starting_workers(start_method):
+            with starting_workers(start_method):
                 for k, env_fn in enumerate(env_fns):
                     parent, child = ctx.Pipe()
                     args = (child, parent, CloudpickleWrapper(env_fn))

@@ -24,7 +24,7 @@ from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
-from sparus_gym import sb3, training
+from sparus_gym import sb3, training, workers
 from sparus_gym.cli import main
 from sparus_gym.models import ModelError, load_policy, vecnormalize_path
 from sparus_gym.training import load_train_config, resume, train
@@ -352,7 +352,7 @@ def test_a_ctrl_c_while_workers_are_started_is_held_until_they_all_are():
     previous = signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
         went_on = False
-        with pytest.raises(KeyboardInterrupt), sb3._starting_workers("spawn"):
+        with pytest.raises(KeyboardInterrupt), workers.starting_workers("spawn"):
             signal.raise_signal(signal.SIGINT)
             went_on = True
         assert went_on
@@ -429,3 +429,14 @@ def test_a_resume_interrupted_while_it_starts_leaves_the_run_to_resume(unfinishe
     assert {p: p.read_bytes() for p in files} == files
     monkeypatch.undo()
     assert main(["train", "--resume", str(unfinished)]) == 0
+
+
+@needs_proc
+def test_ctrl_c_while_evaluate_starts_its_workers_exits_with_one_line(tmp_path):
+    # The pool's workers, still importing when the Ctrl-C reaches the whole group, print nothing of their own.
+    args = ["evaluate", "--policy", "dwa", "--suite", "rocks-eval", "--episodes", "4", "--workers", "2",
+            "--out", str(tmp_path / "out")]
+    code, out = faults.interrupt(args, lambda pid: len(faults.workers_of(pid)) == 2)
+    lines = [line for line in out.replace("\r", "\n").splitlines() if line.strip() and "episode" not in line]
+    assert code == 130 and lines == ["sparus-gym: interrupted"], out
+    assert not (tmp_path / "out" / "results.json").exists()
