@@ -504,9 +504,15 @@ class DWAPolicy(ScriptedPolicy):
         v = np.concatenate([[-p.backout_speed], np.linspace(0.0, p.max_vel_x, p.vx_samples)])
         w = np.linspace(-p.max_vel_theta, p.max_vel_theta, p.vth_samples)
         vv, ww = (a.ravel() for a in np.meshgrid(v, w))
-        px, py, heading = self.rollout(x, y, yaw, vv, ww)
-        best = int(np.argmax(self._clearance(px, py, heading, x, y).min(axis=1)))
-        return float(vv[best]), float(ww[best])
+        return self._clearest(x, y, yaw, vv, ww)[0]
+
+    def _clearest(self, x: float, y: float, yaw: float, v: np.ndarray, w: np.ndarray, horizon: float | None = None
+                  ) -> tuple[tuple[float, float], float]:
+        """Of the commands (v, w), the one whose rollout keeps the most clearance, and that clearance."""
+        px, py, heading = self.rollout(x, y, yaw, v, w, horizon)
+        clearance = self._clearance(px, py, heading, x, y).min(axis=1)
+        best = int(np.argmax(clearance))
+        return (float(v[best]), float(w[best])), float(clearance[best])
 
     def _start_recovery(self, x: float, y: float, yaw: float, goal: np.ndarray) -> tuple[float, float]:
         """The next recovery behaviour; giving up when they are exhausted."""
@@ -541,12 +547,10 @@ class DWAPolicy(ScriptedPolicy):
                 # Astern, steering the stern away from the walls: straight back from a crooked hull
                 # would run it into the side of a narrow bay.
                 rates = np.linspace(-p.max_vel_theta, p.max_vel_theta, p.vth_samples)
-                px, py, heading = self.rollout(x, y, yaw, np.full(len(rates), -p.backout_speed), rates,
-                                               4 * p.control_period)
-                clearance = self._clearance(px, py, heading, x, y).min(axis=1)
-                best = int(np.argmax(clearance))
-                if clearance[best] > p.inscribed_radius:
-                    return -p.backout_speed, float(rates[best])
+                command, clearance = self._clearest(x, y, yaw, np.full(len(rates), -p.backout_speed), rates,
+                                                    4 * p.control_period)
+                if clearance > p.inscribed_radius:
+                    return command
             self._backing = 0.0
             self._recovered(x, y)
             return None

@@ -66,6 +66,22 @@ def mutated(draw: st.DrawFn, base: dict[str, Any]) -> tuple[dict[str, Any], str,
     return data, kind, where
 
 
+def load_mutant(case: tuple[dict[str, Any], str, tuple[Any, ...]], folder: Path, load: Any, error: type[Exception],
+                keys: list[str]) -> Any:
+    """Write the mutant to a file in ``folder`` and ``load`` it: the loaded object, or None when it raised
+    ``error`` naming the file and one of ``keys`` (any message will do for a removed key)."""
+    data, kind, _ = case
+    path = folder / "mutant.yaml"
+    path.write_text(yaml.safe_dump(data, allow_unicode=True))
+    try:
+        return load(path)
+    except error as exc:
+        message = str(exc)
+        assert str(path) in message
+        assert any(k in message for k in keys) or kind == "remove", message
+        return None
+
+
 BASE_MAP = map_to_dict(shipped_map("breakwater"))
 # A map with every kind of field: a polygon obstacle and a current, as well as circles.
 BASE_MAP["obstacles"].append({"shape": "polygon", "points": [[40, 20], [43, 21], [42, 24], [39, 23]], "height": 6.0})
@@ -74,19 +90,11 @@ BASE_MAP.setdefault("current", {"speed": 0.2, "direction": 90.0})
 
 @given(case=mutated(BASE_MAP))
 def test_a_mutated_map_loads_or_raises_map_error_naming_the_file(case, tmp_path_factory) -> None:
-    data, kind, where = case
-    path = Path(tmp_path_factory.mktemp("maps")) / "mutant.yaml"
-    path.write_text(yaml.safe_dump(data, allow_unicode=True))
-    try:
-        m = load_map(path)
-    except MapError as exc:
-        message = str(exc)
-        # The file, and the field (or the section or list holding it) the mutation hit.
-        assert str(path) in message
-        assert any(str(k) in message for k in (*where, "surplus_key")) or kind == "remove", message
-        return
-    # What loads is a valid map: it survives a round trip.
-    assert map_from_dict(map_to_dict(m)) == m
+    # The field the mutation hit, or the section or list holding it.
+    keys = [str(k) for k in (*case[2], "surplus_key")]
+    m = load_mutant(case, tmp_path_factory.mktemp("maps"), load_map, MapError, keys)
+    if m is not None:  # what loads is a valid map: it survives a round trip
+        assert map_from_dict(map_to_dict(m)) == m
 
 
 # -- env config -------------------------------------------------------------------------------------
@@ -98,19 +106,10 @@ BASE_CONFIG = config_to_dict(make_config())
 
 @given(case=mutated(BASE_CONFIG))
 def test_a_mutated_env_config_builds_or_raises_config_error_naming_the_key(case, tmp_path_factory) -> None:
-    data, kind, where = case
-    path = Path(tmp_path_factory.mktemp("configs")) / "mutant.yaml"
-    path.write_text(yaml.safe_dump(data, allow_unicode=True))
-    try:
-        config = load_config(path)
-    except ConfigError as exc:
-        message = str(exc)
-        assert str(path) in message
-        # The message names the offending field (or, for a removed one, the section that lacks it).
-        named = [str(k) for k in where if isinstance(k, str)]
-        assert any(k in message for k in named) or kind == "remove", message
-        return
-    assert make_config(config_to_dict(config)) == config
+    keys = [k for k in case[2] if isinstance(k, str)]
+    config = load_mutant(case, tmp_path_factory.mktemp("configs"), load_config, ConfigError, keys)
+    if config is not None:
+        assert make_config(config_to_dict(config)) == config
 
 
 # -- baselines' parameter files ---------------------------------------------------------------------
@@ -176,17 +175,8 @@ BASE_TRAIN = load_train_config("mixed").to_dict()
 
 @given(case=mutated(BASE_TRAIN))
 def test_a_mutated_training_config_loads_or_raises_training_error_naming_the_key(case, tmp_path_factory) -> None:
-    data, kind, where = case
-    path = Path(tmp_path_factory.mktemp("train")) / "mutant.yaml"
-    path.write_text(yaml.safe_dump(data, allow_unicode=True))
-    try:
-        cfg = load_train_config(path)
-
-    except TrainingError as exc:
-        message = str(exc)
-        assert str(path) in message
-        named = [str(k) for k in where if isinstance(k, str)]
-        assert any(k in message for k in named) or kind == "remove", message
-        return
-    # What loads is what was written: it survives a round trip.
-    assert load_train_config(path).to_dict() == cfg.to_dict()
+    keys = [k for k in case[2] if isinstance(k, str)]
+    folder = tmp_path_factory.mktemp("train")
+    cfg = load_mutant(case, folder, load_train_config, TrainingError, keys)
+    if cfg is not None:  # what loads is what was written: it survives a round trip
+        assert load_train_config(folder / "mutant.yaml").to_dict() == cfg.to_dict()

@@ -45,11 +45,13 @@ def _mm(x: float) -> float:
 
 
 class _Route(NamedTuple):
-    """What the obstacles are drawn around: the start, the goal and the map's current (None: the env's)."""
+    """What the obstacles are drawn around: the start, the goal, the map's current (None: the env's) and,
+    under it, the track a vehicle heading for the goal drifts along (see :func:`drift_track`)."""
 
     start: Start
     goal: Goal
     current: Current | None
+    track: np.ndarray | None
 
 
 def _draw_route(rng: np.random.Generator, cfg: RouteParams) -> _Route:
@@ -58,7 +60,9 @@ def _draw_route(rng: np.random.Generator, cfg: RouteParams) -> _Route:
     heading = math.radians(round(rng.uniform(-cfg.heading_jitter_deg, cfg.heading_jitter_deg), 1))
     start = Start(cfg.start[0], _r(cfg.start[1] + rng.uniform(-j, j)), heading)
     goal = Goal(cfg.goal[0], _r(cfg.goal[1] + rng.uniform(-j, j)), cfg.goal_radius)
-    return _Route(start, goal, _draw_current(rng, cfg))
+    current = _draw_current(rng, cfg)
+    track = drift_track(start, goal, current, cfg.track_speed) if isinstance(cfg, CurrentsParams) and current else None
+    return _Route(start, goal, current, track)
 
 
 def _line_y(start: Start, goal: Goal, x: Any) -> Any:
@@ -300,9 +304,8 @@ def drift_track(start: Start, goal: Goal, current: Current, speed: float, step: 
 
 
 def _draw_currents(rng: np.random.Generator, cfg: CurrentsParams, route: _Route) -> tuple[Obstacle, ...]:
-    start, goal = route.start, route.goal
-    assert route.current is not None
-    track = drift_track(start, goal, route.current, cfg.track_speed)
+    start, goal, track = route.start, route.goal, route.track
+    assert track is not None
     # Half of the line rocks block the straight line, half the track a vehicle heading for the goal drifts along.
     lines = [functools.partial(_line_y, start, goal), functools.partial(np.interp, xp=track[:, 0], fp=track[:, 1])]
     h = cfg.size[1]
@@ -358,8 +361,7 @@ def _generate(family: str, seed: int, cfg: RouteParams, draw: Callable[..., tupl
         blocked = blocked_cells(m, cfg.clearance, _GEN_RESOLUTION, cfg.hull_radius)
         # A map whose straight route is open would test nothing; under a current, nor one where heading for
         # the goal drifts the vehicle round the obstacles.
-        open_track = isinstance(cfg, CurrentsParams) and not line_blocked(
-            m, blocked, _GEN_RESOLUTION, drift_track(m.start, m.goal, m.current, cfg.track_speed))  # type: ignore[arg-type]
+        open_track = route.track is not None and not line_blocked(m, blocked, _GEN_RESOLUTION, route.track)
         if connected(m, ~blocked, _GEN_RESOLUTION) and line_blocked(m, blocked, _GEN_RESOLUTION) and not open_track:
             return m
     raise RuntimeError(
