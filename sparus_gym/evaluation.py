@@ -9,7 +9,6 @@ from __future__ import annotations
 import functools
 import math
 import multiprocessing
-import os
 import statistics
 import time
 from collections.abc import Callable, Iterator
@@ -25,7 +24,7 @@ from .jit import warm_up
 from .maps import Map, load_suite, resolve_map, shortest_path_length
 from .metrics import OUTCOMES, classify, spl, wilson_interval
 from .video import Recorder
-from .workers import ignore_ctrl_c, starting_workers
+from .workers import starting_workers, worker_init
 
 __all__ = ["BATCH", "EpisodeResult", "Target", "evaluate", "make_policy", "run_batched", "run_episode", "summarize"]
 
@@ -318,13 +317,6 @@ def _batch_job(args: tuple[str, Target, list[int], int, dict[str, Any], set[int]
     return run_batched(policy, policy_name, target, episodes, seed, env_config, BATCH, traced)
 
 
-def _one_thread() -> None:
-    """One process per core: torch, if a learned policy imports it, must not start a thread pool each;
-    and Ctrl-C is the main process's to handle."""
-    os.environ["OMP_NUM_THREADS"] = "1"
-    ignore_ctrl_c()
-
-
 def evaluate(
     policy_name: str,
     target: Target,
@@ -377,7 +369,7 @@ def evaluate(
     if workers > 1:
         warm_up(config=env_config, obs_mode=make_policy(policy_name, vecnormalize)[1], **target.env_kwargs())
         with starting_workers("spawn"):  # on Ctrl-C this process alone stops, and ends them
-            pool = multiprocessing.get_context("spawn").Pool(workers, initializer=_one_thread)
+            pool = multiprocessing.get_context("spawn").Pool(workers, initializer=worker_init)
         with pool:
             done: Iterator[Any] = pool.imap(_call, jobs)
             return _in_order(progress(_flat(done), episodes) if progress else _flat(done))

@@ -23,7 +23,8 @@ import gymnasium as gym
 import numpy as np
 
 __all__ = ["ALGOS", "LearnedPolicy", "ModelError", "algo_class", "check_model_zip", "is_batched", "load_model",
-           "load_policy", "obs_mode_of", "read_vecnormalize", "vecnormalize_candidates", "vecnormalize_path"]
+           "load_policy", "map_obs", "obs_mode_of", "read_vecnormalize", "save_model", "vecnormalize_candidates",
+           "vecnormalize_path"]
 
 #: Algorithm name (as in the training configs) → "module:class".
 ALGOS = {
@@ -66,6 +67,14 @@ def vecnormalize_path(model: Path) -> Path:
     if m:
         return model.with_name(f"{m['prefix']}_vecnormalize_{m['steps']}_steps.pkl")
     return model.with_name(f"{model.stem}_vecnormalize.pkl")
+
+
+def save_model(model: Any, path: Path) -> None:
+    """Save ``model`` and, if it trains under ``VecNormalize``, its statistics beside it."""
+    model.save(path)
+    normalizer = model.get_vec_normalize_env()
+    if normalizer is not None:
+        normalizer.save(str(vecnormalize_path(path)))
 
 
 def check_model_zip(path: Path) -> str:
@@ -196,13 +205,13 @@ class LearnedPolicy:
             observation = self.normalizer.normalize_obs(observation)
         space = self.model.observation_space
         single = not is_batched(observation, space)
-        obs = _map(observation, lambda a: a[None]) if single else observation
+        obs = map_obs(observation, lambda a: a[None]) if single else observation
         n = len(next(iter(obs.values())) if isinstance(obs, dict) else obs)
         starts = np.ones(n, dtype=bool) if episode_start is None else np.asarray(episode_start, dtype=bool).reshape(n)
         actions, states = [], []
         for lo in range(0, n, self.ROWS):
             rows = min(self.ROWS, n - lo)
-            chunk_obs = _map(obs, lambda a, lo=lo, rows=rows: _pad(a[lo : lo + rows], self.ROWS))
+            chunk_obs = map_obs(obs, lambda a, lo=lo, rows=rows: _pad(a[lo : lo + rows], self.ROWS))
             chunk_start = _pad(starts[lo : lo + rows], self.ROWS, fill=True)
             # Recurrent states are (layers, envs, hidden): their env axis is the second.
             chunk_state = None if state is None else tuple(
@@ -232,7 +241,8 @@ def is_batched(observation: Any, space: gym.Space) -> bool:
     return np.ndim(first) == len(inner.shape or ()) + 1
 
 
-def _map(obs: Any, fn: Any) -> Any:
+def map_obs(obs: Any, fn: Any) -> Any:
+    """``fn`` applied to an observation array, or to each array of a dict observation."""
     return {k: fn(v) for k, v in obs.items()} if isinstance(obs, dict) else fn(obs)
 
 

@@ -56,6 +56,7 @@ from .models import (
     check_model_zip,
     load_model,
     read_vecnormalize,
+    save_model,
     vecnormalize_path,
 )
 from .resources import shipped_file, shipped_names
@@ -65,6 +66,7 @@ if TYPE_CHECKING:
     from .sb3 import EnvWorkerError
 
 __all__ = [
+    "PretrainSettings",
     "TrainConfig",
     "TrainingError",
     "apply_overrides",
@@ -73,6 +75,7 @@ __all__ = [
     "parse_value",
     "resume",
     "train",
+    "validate",
 ]
 
 _NUMBER = re.compile(r"^[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?$")
@@ -95,6 +98,48 @@ class EvalSettings:
 
 
 @dataclass(frozen=True)
+class PretrainSettings:
+    """Behaviour cloning, then DAgger rounds, from a scripted expert before PPO (see ``sparus_gym.imitation``)."""
+
+    expert: str = "dwa"  # a baseline of sparus_gym.baselines
+    steps: int = 20_000  # labels with the expert driving (behaviour cloning), all envs together
+    round_steps: int = 20_000  # labels of each DAgger round
+    beta: tuple[float, ...] = (0.5, 0.25, 0.0)  # one per DAgger round: probability the expert drives a step
+    families: tuple[str, ...] = ()  # map families to collect on, env by env in turn (empty: the env's maps)
+    n_envs: int = 32  # envs collecting at once
+    workers: int = 1  # processes they are split over
+    epochs: int = 10  # passes over all labels so far after each round
+    batch_size: int = 256
+    learning_rate: float = 1e-3
+    value_epochs: int = 5  # passes fitting the value head to the collected returns (0: none)
+    holdout: float = 0.1  # share of each round's envs whose labels measure the action error, not fitted
+
+    def __post_init__(self) -> None:
+        from .baselines import BASELINES
+
+        for f, hint in typing.get_type_hints(PretrainSettings).items():
+            check_type(getattr(self, f), hint, f"pretrain.{f}", TrainingError)
+        if self.expert not in BASELINES:
+            raise TrainingError(f"pretrain.expert must be a baseline ({', '.join(BASELINES)}), got {self.expert!r}")
+        for name in ("steps", "round_steps", "n_envs", "workers", "epochs", "batch_size"):
+            if getattr(self, name) < 1:
+                raise TrainingError(f"pretrain.{name} must be a positive integer, got {getattr(self, name)!r}")
+        if self.value_epochs < 0:
+            raise TrainingError(f"pretrain.value_epochs must be 0 or more, got {self.value_epochs!r}")
+        if self.workers > self.n_envs:
+            raise TrainingError(f"pretrain.workers ({self.workers}) must not exceed pretrain.n_envs ({self.n_envs})")
+        if not all(math.isfinite(b) and 0.0 <= b <= 1.0 for b in self.beta):
+            raise TrainingError(f"pretrain.beta: each round's share must be in [0, 1], got {list(self.beta)}")
+        unknown = [f for f in self.families if f not in FAMILIES]
+        if unknown:
+            raise TrainingError(f"pretrain.families: unknown {unknown}; families are {', '.join(FAMILIES)}")
+        if not (math.isfinite(self.learning_rate) and self.learning_rate > 0):
+            raise TrainingError(f"pretrain.learning_rate must be a positive number, got {self.learning_rate!r}")
+        if not 0.0 < self.holdout < 1.0:
+            raise TrainingError(f"pretrain.holdout must be in (0, 1), got {self.holdout!r}")
+
+
+@dataclass(frozen=True)
 class TrainConfig:
     """One training run; see ``configs/ppo/*.yaml``."""
 
@@ -113,10 +158,11 @@ class TrainConfig:
     checkpoint_freq: int = 100_000  # env steps between checkpoints (all envs together)
     seed: int = 0
     init_from: str | None = None  # model zip or shipped agent whose weights (and statistics) start the run
+    pretrain: PretrainSettings | None = None  # behaviour cloning and DAgger before PPO
 
     def __post_init__(self) -> None:
         for f, hint in typing.get_type_hints(TrainConfig).items():
-            if f != "eval":
+            if f not in ("eval", "pretrain"):
                 check_type(getattr(self, f), hint, f, TrainingError)
         if self.algo not in ALGOS:
             raise TrainingError(f"algo must be one of {', '.join(ALGOS)}, got {self.algo!r}")
@@ -139,6 +185,8 @@ class TrainConfig:
             raise TrainingError(f"seed must be a non-negative integer, got {self.seed!r}")
         if self.eval.episodes < 1 or self.eval.freq < 1:
             raise TrainingError("eval.episodes and eval.freq must be positive")
+        if self.pretrain is not None and self.algo != "ppo":
+            raise TrainingError(f"pretrain fits a feed-forward PPO policy: algo must be ppo, got {self.algo!r}")
         signature = inspect.signature(algo_class(self.algo).__init__).parameters
         reserved = {"policy", "env", "seed", "tensorboard_log", "verbose", "device", "_init_setup_model"}
         valid = sorted(set(signature) - reserved - {"self"})
@@ -151,6 +199,8 @@ class TrainConfig:
         """The config as plain data (what ``config.yaml`` holds)."""
         d = dataclasses.asdict(self)
         d["eval"]["suites"] = list(self.eval.suites)
+        if self.pretrain is not None:
+            d["pretrain"].update(beta=list(self.pretrain.beta), families=list(self.pretrain.families))
         return d
 
 
@@ -257,6 +307,8 @@ def _from_dict(data: dict[str, Any], source: str) -> TrainConfig:
             data[name] = _integral(data[name])
     if "eval" in data:
         data["eval"] = _eval_settings(data["eval"], source)
+    if data.get("pretrain") is not None:
+        data["pretrain"] = _pretrain_settings(data["pretrain"], source)
     for name in ("env_kwargs", "hyperparams"):
         if name in data and not isinstance(data[name], dict):
             raise TrainingError(f"{source}: {name} must be a mapping")
@@ -284,6 +336,21 @@ def _eval_settings(ev: Any, source: str) -> EvalSettings:
     except TrainingError as exc:
         raise TrainingError(f"{source}: {exc}") from exc
     return EvalSettings(**ev)
+
+
+def _pretrain_settings(pre: Any, source: str) -> PretrainSettings:
+    if not isinstance(pre, dict):
+        raise TrainingError(f"{source}: pretrain must be a mapping")
+    valid = [f.name for f in dataclasses.fields(PretrainSettings)]
+    check_keys(pre, valid, where=f"{source}: pretrain", what="pretrain key", error=TrainingError)
+    pre = {k: _integral(v) if k not in ("learning_rate", "holdout") else v for k, v in pre.items()}
+    for key in ("beta", "families"):
+        if isinstance(pre.get(key), list):
+            pre[key] = tuple(pre[key])
+    try:
+        return PretrainSettings(**pre)
+    except TrainingError as exc:
+        raise TrainingError(f"{source}: {exc}") from exc
 
 
 def _read_yaml(spec: str | Path) -> tuple[dict[str, Any], str]:
@@ -491,15 +558,17 @@ def _eval_callback(cfg: TrainConfig, run: Path, clock: Callable[[], float]) -> A
 
         def __init__(self) -> None:
             super().__init__()
-            self.targets = [Target("suite", s) for s in cfg.eval.suites]
-            self.env_config: dict[str, Any] = {}
             self.file = run / "evaluations.csv"
             self.best = _best_so_far(self.file)
             self.last = 0
 
         def _init_callback(self) -> None:
-            self.env_config = {k: v for k, v in cfg.env_kwargs.items() if k not in ("map", "map_params")}
             self.last = self.model.num_timesteps  # a resumed run does not evaluate on its first step
+
+        def _on_training_start(self) -> None:
+            # A pretrained policy is a candidate for the best model before PPO changes it.
+            if cfg.pretrain is not None and self.model.num_timesteps == 0:
+                self.evaluate()
 
         def _on_step(self) -> bool:
             if self.num_timesteps - self.last >= cfg.eval.freq:
@@ -508,20 +577,8 @@ def _eval_callback(cfg: TrainConfig, run: Path, clock: Callable[[], float]) -> A
             return True
 
         def evaluate(self) -> dict[str, Any]:
-            normalizer = self.model.get_vec_normalize_env()
-            policy = LearnedPolicy(self.model, normalizer)
-            row: dict[str, Any] = {"timesteps": self.num_timesteps, "time_s": round(clock(), 1)}
-            results = []
-            for target in self.targets:
-                # Episode i of a suite uses its i-th map and seed i, as `sparus-gym evaluate --seed 0`.
-                rs = run_batched(policy, "training", target, list(range(cfg.eval.episodes)), 0, self.env_config)
-                name = Path(target.name).stem
-                row[f"{name}_success_rate"] = _rate(rs, "success")
-                row[f"{name}_collision_rate"] = _rate(rs, "collision")
-                results += rs
-            row["success_rate"] = _rate(results, "success")
-            row["collision_rate"] = _rate(results, "collision")
-            row["mean_reward"] = round(float(np.mean([r.total_reward for r in results])), 3)
+            row: dict[str, Any] = {"timesteps": self.num_timesteps, "time_s": round(clock(), 1),
+                                   **validate(self.model, cfg)}
             for k, v in row.items():
                 if k != "timesteps":
                     self.logger.record(f"eval/{k}", v)
@@ -529,11 +586,32 @@ def _eval_callback(cfg: TrainConfig, run: Path, clock: Callable[[], float]) -> A
             row["best"] = self.best is None or score > self.best
             if row["best"]:
                 self.best = score
-                _save(self.model, run / "best_model.zip")
-            _append_csv(self.file, row)
+                save_model(self.model, run / "best_model.zip")
+            append_csv(self.file, row)
             return row
 
     return SuiteEvalCallback()
+
+
+def validate(model: Any, cfg: TrainConfig) -> dict[str, Any]:
+    """Rates of ``model``'s deterministic policy on the validation suites of ``cfg``: success and
+    collisions per suite and over all, and the mean episode reward."""
+    policy = LearnedPolicy(model, model.get_vec_normalize_env())
+    # The suites fix the maps; the rest of the training env's config applies.
+    env_config = {k: v for k, v in cfg.env_kwargs.items() if k not in ("map", "map_params")}
+    row: dict[str, Any] = {}
+    results = []
+    for suite in cfg.eval.suites:
+        # Episode i of a suite uses its i-th map and seed i, as `sparus-gym evaluate --seed 0`.
+        rs = run_batched(policy, "training", Target("suite", suite), list(range(cfg.eval.episodes)), 0, env_config)
+        name = Path(suite).stem
+        row[f"{name}_success_rate"] = _rate(rs, "success")
+        row[f"{name}_collision_rate"] = _rate(rs, "collision")
+        results += rs
+    row["success_rate"] = _rate(results, "success")
+    row["collision_rate"] = _rate(results, "collision")
+    row["mean_reward"] = round(float(np.mean([r.total_reward for r in results])), 3)
+    return row
 
 
 def _rate(results: list[Any], outcome: str) -> float:
@@ -554,21 +632,14 @@ def _best_so_far(file: Path) -> tuple[float, float, float] | None:
     return max(scores) if scores else None
 
 
-def _append_csv(file: Path, row: dict[str, Any]) -> None:
+def append_csv(file: Path, row: dict[str, Any]) -> None:
+    """Append ``row`` to CSV ``file``, with a header if the file is new."""
     new = not file.is_file()
     with open(file, "a", newline="") as f:
         writer = csv.DictWriter(f, fieldnames=list(row))
         if new:
             writer.writeheader()
         writer.writerow(row)
-
-
-def _save(model: Any, path: Path) -> None:
-    """Save ``model`` and, if it trains under ``VecNormalize``, its statistics beside it."""
-    model.save(path)
-    normalizer = model.get_vec_normalize_env()
-    if normalizer is not None:
-        normalizer.save(str(vecnormalize_path(path)))
 
 
 def _latest_checkpoint(run: Path) -> Path | None:
@@ -627,6 +698,10 @@ def _train(cfg: TrainConfig, run: Path, extra_callbacks: Sequence[Any], resume_f
                                          save_vecnormalize=True)
         callbacks = CallbackList([checkpoints, evaluations, *extra_callbacks])
         t0 = time.time()
+        if cfg.pretrain is not None and resume_from is None:
+            from .imitation import pretrain
+
+            pretrain(model, cfg.pretrain, cfg.env_kwargs, cfg.seed, run / "pretrain", lambda m: validate(m, cfg))
         model.learn(cfg.total_timesteps - start_steps, callback=callbacks, tb_log_name="ppo",
                     reset_num_timesteps=resume_from is None, progress_bar=_has_progress_bar())
     except KeyboardInterrupt:
@@ -641,20 +716,30 @@ def _train(cfg: TrainConfig, run: Path, extra_callbacks: Sequence[Any], resume_f
         if stopped:
             _stop(model, run, fault)
         else:
-            _save(model, run / "final_model.zip")
+            save_model(model, run / "final_model.zip")
             if not (run / "best_model.zip").exists():
-                _save(model, run / "best_model.zip")
+                save_model(model, run / "best_model.zip")
         summary = _summary(run, model.num_timesteps, model.num_timesteps - start_steps, wall, interrupted, fault)
         print(summary["line"])
         _close(model.get_env(), stopped)
     return 130 if interrupted else 1 if fault is not None else 0
 
 
+def _pretrained(run: Path) -> int:
+    """How many rounds of pretraining the run folder holds complete (``--resume`` goes on after them)."""
+    return len(list((run / "pretrain").glob("round_*.zip")))
+
+
 def _interrupted_start(model: Any, run: Path, created: bool, resumed: bool) -> int:
-    """Stop a run interrupted before its first step (``model`` is None before it is built); a folder
-    holding nothing trained is removed, so that the same command can start the run again."""
+    """Stop a run interrupted before its first PPO step (``model`` is None before it is built); a
+    folder holding nothing trained is removed, so that the same command can start the run again."""
     if model is not None:
         _close(model.get_env(), stopped=True)
+    rounds = _pretrained(run)
+    if rounds:
+        print(f"interrupted while pretraining: {rounds} round(s) of it saved in {run / 'pretrain'}; continue: "
+              f"sparus-gym train --resume {run}")
+        return 130
     if resumed:
         folder = f"run folder {run} keeps its checkpoints; continue: sparus-gym train --resume {run}"
     elif not created:
@@ -672,7 +757,7 @@ def _stop(model: Any, run: Path, fault: EnvWorkerError | None) -> None:
     """Save a checkpoint of a run stopped before its end (by an interrupt, or an env worker's ``fault``)
     and say how to go on; a fault goes to stderr after the worker's traceback, if it raised."""
     path = run / "checkpoints" / f"rl_model_{model.num_timesteps}_steps.zip"
-    _save(model, path)
+    save_model(model, path)
     went = f"interrupted at {model.num_timesteps} steps" if fault is None else (
         f"stopped at {model.num_timesteps} steps: {fault}")
     if fault is not None:
@@ -745,6 +830,8 @@ def resume(run: Path, extra_callbacks: Sequence[Any] = ()) -> int:
     if (run / "final_model.zip").is_file():
         raise TrainingError(f"{run}: the run is complete (final_model.zip exists); raise total_timesteps in a new run")
     checkpoint = _latest_checkpoint(run)
+    if checkpoint is None and cfg.pretrain is not None and _pretrained(run):
+        return train(cfg, run, extra_callbacks)  # pretraining goes on after its last complete round
     if checkpoint is None:
         raise TrainingError(f"{run}: no checkpoint to resume from in {run / 'checkpoints'}")
     return train(cfg, run, extra_callbacks, resume_from=checkpoint)

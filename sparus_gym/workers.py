@@ -3,13 +3,14 @@ handles it, stops them and exits with one line (SB3's env workers, the evaluatio
 
 from __future__ import annotations
 
+import os
 import signal
 import threading
 from collections.abc import Iterator
 from contextlib import contextmanager
 from multiprocessing import resource_tracker
 
-__all__ = ["ignore_ctrl_c", "starting_workers"]
+__all__ = ["ignore_ctrl_c", "starting_workers", "worker_init"]
 
 
 @contextmanager
@@ -46,3 +47,10 @@ def ignore_ctrl_c() -> None:
     """In a worker: ignore SIGINT from now on, and discard one that came while it was blocked."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+
+
+def worker_init() -> None:
+    """Initialiser of a pool's worker, one per core: torch, if the work imports it, must not start a
+    thread pool in each; and Ctrl-C is the main process's to handle."""
+    os.environ["OMP_NUM_THREADS"] = "1"
+    ignore_ctrl_c()
