@@ -10,6 +10,7 @@ from collections.abc import Callable, Sequence
 from typing import Any, NamedTuple
 
 import numpy as np
+from numba import njit
 
 from ..validation import check_keys
 from .grid import blocked_cells
@@ -25,7 +26,7 @@ from .params import (
     TrapsParams,
 )
 from .paths import connected, line_blocked
-from .polygon import bounds, convex_hull
+from .polygon import _EPS, bounds
 
 __all__ = ["FAMILIES", "drift_track", "generate_columns", "generate_map", "generate_rocks", "map_params"]
 
@@ -36,12 +37,6 @@ _MAX_ATTEMPTS = 50
 
 def _r(x: float) -> float:
     return round(float(x), _DECIMALS)
-
-
-def _mm(x: float) -> float:
-    """``x`` rounded to millimetres as numpy's ``round`` does it: ``rint(x * 1000) / 1000``, which differs
-    from ``round(x, 3)`` at some halves and keeps the sign of a zero."""
-    return math.copysign(round(x * 1e3), x) / 1e3
 
 
 class _Route(NamedTuple):
@@ -69,23 +64,48 @@ def _line_y(start: Start, goal: Goal, x: Any) -> Any:
     return start.y + (goal.y - start.y) * (x - start.x) / (goal.x - start.x)
 
 
-def _blob(rng: np.random.Generator, centre: Point, radius: float) -> list[Point]:
+def _blob(rng: np.random.Generator, centre: Point, radius: float) -> tuple[Point, ...]:
     """Convex hull of 5–9 points at jittered, evenly spread angles around ``centre``.
 
     Angular gaps stay below 180°, so the hull contains ``centre``.
     """
     n = int(rng.integers(5, 10))
     # One call draws the angles' jitter, the turn and the radii: uniform(lo, hi) is lo + (hi - lo) * random().
-    # Python floats from here on: the same arithmetic as numpy's on these few points, at a third of the cost.
-    u = rng.random(2 * n + 1).tolist()
+    u = rng.random(2 * n + 1)
+    return tuple(map(tuple, _blob_outline(centre[0], centre[1], radius, u, _EPS).tolist()))
+
+
+@njit(cache=True)
+def _blob_outline(cx, cy, radius, u, eps):  # pragma: no cover - compiled
+    """The blob's points from its ``2n + 1`` uniforms ``u``, then their strictly convex hull, CCW from the
+    lowest-x vertex: the blobs were half of a map's generation in Python.
+
+    Points are rounded to millimetres as numpy's ``round`` does it, ``rint(x * 1000) / 1000``, which
+    differs from ``round(x, 3)`` at some halves, keeping the sign of a zero. Given by angle around a point
+    inside their hull, they need no sort for Graham's scan. The kernel calls no other module's, so numba's
+    own check of this file keeps its cache right (see :mod:`sparus_gym.jit`).
+    """
+    n = (u.shape[0] - 1) // 2
     step, turn = 2 * math.pi / n, (2 * math.pi - 0.0) * u[n]
-    cx, cy = centre
-    points = []
+    points = np.empty((n, 2))
+    first = 0  # the lexicographic minimum: a hull vertex
     for k in range(n):
         angle = (k + (-0.3 + (0.3 - -0.3) * u[k])) * step + turn
         r = radius * (0.6 + (1.0 - 0.6) * u[n + 1 + k])
-        points.append((_mm(cx + r * math.cos(angle)), _mm(cy + r * math.sin(angle))))
-    return convex_hull(points)
+        x, y = (cx + r * math.cos(angle)) * 1e3, (cy + r * math.sin(angle)) * 1e3
+        points[k, 0], points[k, 1] = math.copysign(np.rint(x), x) / 1e3, math.copysign(np.rint(y), y) / 1e3
+        if points[k, 0] < points[first, 0] or (points[k, 0] == points[first, 0] and points[k, 1] < points[first, 1]):
+            first = k
+    hull = np.empty((n + 1, 2))
+    m = 0
+    for q in range(n + 1):  # round to the first again, to close
+        x, y = points[(first + q) % n, 0], points[(first + q) % n, 1]
+        while m >= 2 and ((hull[m - 1, 0] - hull[m - 2, 0]) * (y - hull[m - 2, 1])
+                          - (hull[m - 1, 1] - hull[m - 2, 1]) * (x - hull[m - 2, 0])) <= eps:
+            m -= 1
+        hull[m, 0], hull[m, 1] = x, y
+        m += 1
+    return hull[: m - 1]
 
 
 _BLOB_OFFSET = (0.4, 0.9)  # extra blobs' centres, as a fraction of the way to a vertex of the first
@@ -108,7 +128,7 @@ def _rock(rng: np.random.Generator, centre: Point, size: float, height: float) -
         blobs.append(_blob(rng, inner, radius * rng.uniform(*_BLOB_SCALE)))
     # A strictly convex CCW hull is already what make_polygon would return; skipping its validation
     # makes a rocks map several times cheaper to generate, which every training reset pays.
-    return [Polygon(tuple(b), float(height), (tuple(b),)) for b in blobs]
+    return [Polygon(b, float(height), (b,)) for b in blobs]
 
 
 def _rock_heights(rng: np.random.Generator, cfg: RocksParams, n: int) -> np.ndarray:
@@ -227,7 +247,7 @@ def _wall(rng: np.random.Generator, a: Point, b: Point, cfg: TrapsParams, column
     while s <= length:
         size = rng.uniform(*cfg.wall_size)
         hull = _blob(rng, (a[0] + s * direction[0], a[1] + s * direction[1]), size / 2)
-        blobs.append(Polygon(tuple(hull), height, (tuple(hull),)))
+        blobs.append(Polygon(hull, height, (hull,)))
         s += 0.35 * size  # a blob's radius is at least 0.6 of size / 2: neighbours overlap
     return blobs
 

@@ -1,4 +1,4 @@
-"""Polygon geometry: orientation tests, convex parts, validated polygons, convex hulls, bounds and distances."""
+"""Polygon geometry: orientation tests, convex parts, validated polygons, bounds and distances."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import numpy as np
 
 from .model import Circle, MapError, Obstacle, Point, Polygon
 
-__all__ = ["bounds", "convex_hull", "distance", "make_polygon"]
+__all__ = ["bounds", "distance", "make_polygon"]
 
 _EPS = 1e-9  # tolerance of orientation tests [m²]; maps are metre-scale
 
@@ -144,21 +144,6 @@ def make_polygon(points: Iterable[Sequence[float]], height: float) -> Polygon:
     if _signed_area(pts) < 0:
         pts = [pts[0], *pts[:0:-1]]  # reverse, keeping the first vertex first
     return Polygon(tuple(pts), float(height), _convex_parts(pts))
-
-
-def convex_hull(points: Sequence[Point]) -> list[Point]:
-    """Strictly convex hull, counter-clockwise from the lowest-x vertex, of ``points`` given
-    counter-clockwise by angle around a point inside their hull (Graham's scan: no sort needed)."""
-    first = min(range(len(points)), key=points.__getitem__)  # the lexicographic minimum is a hull vertex
-    out: list[Point] = []
-    for p in [*points[first:], *points[:first], points[first]]:  # round to the first again, to close
-        while len(out) >= 2:
-            (ox, oy), (ax, ay) = out[-2], out[-1]
-            if (ax - ox) * (p[1] - oy) - (ay - oy) * (p[0] - ox) > _EPS:  # _cross, inlined: hot in generation
-                break
-            out.pop()
-        out.append(p)
-    return out[:-1]
 
 
 def bounds(obstacle: Obstacle) -> tuple[float, float, float, float]:
