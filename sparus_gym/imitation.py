@@ -31,7 +31,7 @@ import numpy as np
 
 from .models import map_obs
 
-__all__ = ["CollectJob", "collect", "fit_policy", "fit_values", "pretrain"]
+__all__ = ["CollectJob", "action_error", "collect", "expert_anchor", "fit_policy", "fit_values", "pretrain"]
 
 
 @dataclass(frozen=True)
@@ -142,23 +142,67 @@ def fit_policy(policy: Any, obs: Any, actions: np.ndarray, epochs: int, batch_si
     torch.manual_seed(seed)
     rng = np.random.default_rng(seed)
     optimizer = torch.optim.Adam(policy.parameters(), lr=learning_rate)
-    target = torch.as_tensor(actions, dtype=torch.float32)
     policy.set_training_mode(True)
     loss_sum = 0.0
     for _ in range(epochs):
         order, loss_sum = rng.permutation(len(actions)), 0.0
         for lo in range(0, len(order), batch_size):
             index = order[lo : lo + batch_size]
-            obs_t, _ = policy.obs_to_tensor(_rows(obs, index))
-            _, log_prob, _ = policy.evaluate_actions(obs_t, target[index])
-            loss = -log_prob.mean()
-            optimizer.zero_grad()
-            loss.backward()
-            torch.nn.utils.clip_grad_norm_(policy.parameters(), 0.5)
-            optimizer.step()
-            loss_sum += float(loss.detach()) * len(index)
+            loss_sum += _likelihood_step(policy, optimizer, _rows(obs, index), actions[index]) * len(index)
     policy.set_training_mode(False)
     return loss_sum / len(actions)
+
+
+def _likelihood_step(policy: Any, optimizer: Any, obs: Any, actions: np.ndarray, weight: float = 1.0) -> float:
+    """One gradient step of ``weight`` times the negative log-likelihood of ``actions`` at ``obs``; the
+    (unweighted) loss."""
+    import torch
+
+    obs_t, _ = policy.obs_to_tensor(obs)
+    _, log_prob, _ = policy.evaluate_actions(obs_t, torch.as_tensor(actions, dtype=torch.float32))
+    loss = -log_prob.mean()
+    optimizer.zero_grad()
+    (weight * loss).backward()
+    torch.nn.utils.clip_grad_norm_(policy.parameters(), 0.5)
+    optimizer.step()
+    return float(loss.detach())
+
+
+def expert_anchor(folder: Path, weight: float, steps: int, batch_size: int, seed: int) -> Any:
+    """A callback that keeps PPO near the expert early on: after each rollout, before PPO's update, as
+    many maximum-likelihood steps on the pretraining labels in ``folder`` as PPO takes minibatches
+    in one epoch, with the loss weighted by ``weight`` decaying linearly to 0 at ``steps`` env steps
+    (PPO's own optimizer, so its learning rate and schedule apply)."""
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    rounds = _Rounds(folder)
+    data = [dict(np.load(rounds.data(k))) for k in range(rounds.done())]
+    obs = _joined([map_obs(_observations(d), lambda a: a.reshape(-1, *a.shape[2:])) for d in data])
+    actions = np.concatenate([d["action"].reshape(-1, 2) for d in data])
+
+    class ExpertAnchor(BaseCallback):
+        def __init__(self) -> None:
+            super().__init__()
+            self.rng = np.random.default_rng(seed)
+
+        def _on_step(self) -> bool:
+            return True
+
+        def _on_rollout_end(self) -> None:
+            model: Any = self.model  # PPO
+            w = weight * max(0.0, 1.0 - model.num_timesteps / steps)
+            self.logger.record("pretrain/anchor_weight", w)
+            if w <= 0:
+                return
+            policy, normalizer = model.policy, model.get_vec_normalize_env()
+            losses = []
+            for _ in range(max(model.n_steps * model.n_envs // batch_size, 1)):
+                index = self.rng.integers(len(actions), size=batch_size)
+                losses.append(_likelihood_step(policy, policy.optimizer, _normalized(normalizer, _rows(obs, index)),
+                                               actions[index], w))
+            self.logger.record("pretrain/anchor_nll", float(np.mean(losses)))
+
+    return ExpertAnchor()
 
 
 def fit_values(policy: Any, obs: Any, returns: np.ndarray, epochs: int, batch_size: int, learning_rate: float,

@@ -113,6 +113,8 @@ class PretrainSettings:
     learning_rate: float = 1e-3
     value_epochs: int = 5  # passes fitting the value head to the collected returns (0: none)
     holdout: float = 0.1  # share of each round's envs whose labels measure the action error, not fitted
+    anchor: float = 0.0  # weight of the expert's likelihood in PPO's first updates (0: none)
+    anchor_steps: int = 1_000_000  # env steps over which that weight decays linearly to 0
 
     def __post_init__(self) -> None:
         from .baselines import BASELINES
@@ -124,6 +126,10 @@ class PretrainSettings:
         for name in ("steps", "round_steps", "n_envs", "workers", "epochs", "batch_size"):
             if getattr(self, name) < 1:
                 raise TrainingError(f"pretrain.{name} must be a positive integer, got {getattr(self, name)!r}")
+        if not (math.isfinite(self.anchor) and self.anchor >= 0):
+            raise TrainingError(f"pretrain.anchor must be a number of 0 or more, got {self.anchor!r}")
+        if self.anchor_steps < 1:
+            raise TrainingError(f"pretrain.anchor_steps must be a positive integer, got {self.anchor_steps!r}")
         if self.value_epochs < 0:
             raise TrainingError(f"pretrain.value_epochs must be 0 or more, got {self.value_epochs!r}")
         if self.workers > self.n_envs:
@@ -343,7 +349,7 @@ def _pretrain_settings(pre: Any, source: str) -> PretrainSettings:
         raise TrainingError(f"{source}: pretrain must be a mapping")
     valid = [f.name for f in dataclasses.fields(PretrainSettings)]
     check_keys(pre, valid, where=f"{source}: pretrain", what="pretrain key", error=TrainingError)
-    pre = {k: _integral(v) if k not in ("learning_rate", "holdout") else v for k, v in pre.items()}
+    pre = {k: _integral(v) if k not in ("learning_rate", "holdout", "anchor") else v for k, v in pre.items()}
     for key in ("beta", "families"):
         if isinstance(pre.get(key), list):
             pre[key] = tuple(pre[key])
@@ -696,12 +702,17 @@ def _train(cfg: TrainConfig, run: Path, extra_callbacks: Sequence[Any], resume_f
             f.write(" ".join(sys.argv) + "\n")
         checkpoints = CheckpointCallback(max(cfg.checkpoint_freq // cfg.n_envs, 1), str(run / "checkpoints"),
                                          save_vecnormalize=True)
-        callbacks = CallbackList([checkpoints, evaluations, *extra_callbacks])
         t0 = time.time()
-        if cfg.pretrain is not None and resume_from is None:
-            from .imitation import pretrain
+        anchor: list[Any] = []
+        if cfg.pretrain is not None:
+            from .imitation import expert_anchor, pretrain
 
-            pretrain(model, cfg.pretrain, cfg.env_kwargs, cfg.seed, run / "pretrain", lambda m: validate(m, cfg))
+            if resume_from is None:
+                pretrain(model, cfg.pretrain, cfg.env_kwargs, cfg.seed, run / "pretrain", lambda m: validate(m, cfg))
+            if cfg.pretrain.anchor > 0:
+                anchor.append(expert_anchor(run / "pretrain", cfg.pretrain.anchor, cfg.pretrain.anchor_steps,
+                                            cfg.pretrain.batch_size, cfg.seed + start_steps))
+        callbacks = CallbackList([checkpoints, evaluations, *anchor, *extra_callbacks])
         model.learn(cfg.total_timesteps - start_steps, callback=callbacks, tb_log_name="ppo",
                     reset_num_timesteps=resume_from is None, progress_bar=_has_progress_bar())
     except KeyboardInterrupt:

@@ -151,6 +151,7 @@ def test_a_pretrain_config_trains_resumes_after_an_interrupted_round_and_evaluat
         ({"pretrain": {**PRETRAIN, "workers": 8}}, r"pretrain.workers \(8\) must not exceed pretrain.n_envs \(4\)"),
         ({"pretrain": {**PRETRAIN, "epochs": "ten"}}, "pretrain.epochs must be an int"),
         ({"pretrain": "dwa"}, "pretrain must be a mapping"),
+        ({"pretrain": {**PRETRAIN, "anchor": -1}}, "pretrain.anchor must be a number of 0 or more"),
         ({"algo": "sac", "hyperparams": {}}, "pretrain fits a feed-forward PPO policy"),
     ],
 )
@@ -159,3 +160,35 @@ def test_bad_pretrain_sections_fail_with_the_key_named(tmp_path, change, message
     path.write_text(yaml.safe_dump({**TINY, **change}))
     with pytest.raises(TrainingError, match=message):
         load_train_config(path)
+
+
+def _nll(policy, obs, actions) -> float:
+    import torch
+
+    with torch.no_grad():
+        _, log_prob, _ = policy.evaluate_actions(policy.obs_to_tensor(obs)[0], torch.as_tensor(actions))
+    return float(-log_prob.mean())
+
+
+def test_the_expert_anchor_pulls_ppo_toward_the_labels_with_a_decaying_weight(tmp_path):
+    from stable_baselines3.common.logger import configure
+
+    from sparus_gym.sb3 import BatchedVecEnv
+
+    folder = tmp_path / "pretrain"
+    folder.mkdir()
+    data = collect(CollectJob("dwa", {"map": "rocks"}, 0, 2, 50, 1.0, seed=3))
+    np.savez(folder / "round_0.npz", **data)
+    (folder / "round_0.zip").write_bytes(b"")  # the round counts as complete once its policy is saved
+    obs, actions = data["obs"].reshape(-1, OBS), data["action"].reshape(-1, 2)
+    model = PPO("MlpPolicy", BatchedVecEnv(2, map="rocks"), n_steps=64, batch_size=32, seed=0, device="cpu")
+    model.set_logger(configure(None, []))
+    anchor = imitation.expert_anchor(folder, weight=1.0, steps=1000, batch_size=32, seed=0)
+    anchor.init_callback(model)
+    before = _nll(model.policy, obs, actions)
+    anchor.on_rollout_end()  # 64 x 2 / 32 = 4 likelihood steps at weight 1
+    after = _nll(model.policy, obs, actions)
+    assert after < before
+    model.num_timesteps = 1000  # the weight has decayed to 0: the policy is left alone
+    anchor.on_rollout_end()
+    assert _nll(model.policy, obs, actions) == after
