@@ -312,7 +312,7 @@ class Simulation:
             return
         poses, origins, angle, bearing = _ping_poses(ping_t, env, position, self.head_positions, self._step_start,
                                                      self.ticks, c.physics_period, self._poses, self.mount)
-        pose_true, pose_est = poses[:, :3], poses[:, 3:]
+        pose_true, pose_est = poses
         # Ping k of an env this step takes the k-th block of its draws.
         intensity = self.sonar.ping(self.obstacles, env, origins, bearing, self._blocks, slot)
         self.image[env, position] = intensity
@@ -433,9 +433,12 @@ def _ping_poses(t, env, position, head_positions, start_tick, end_tick, dt, pose
     the ticks of the step; where its sonar head was (``mount`` ahead of the true pose); its head angle
     relative to the bow and its world bearing.
 
-    Headings are continuous (never wrapped) along an episode, so they interpolate like x and y.
+    Headings are continuous (never wrapped) along an episode, so they interpolate like x and y. The
+    poses come as ``(2, P, 3)``, true then estimated: each half contiguous whatever ``P``, so the
+    kernels they go to see one layout (columns of a ``(P, 6)`` array are contiguous only at ``P = 1``,
+    and a step with a single ping compiled them again mid-run).
     """
-    out, origins = np.empty((t.shape[0], 6)), np.empty((t.shape[0], 2))
+    out, origins = np.empty((2, t.shape[0], 3)), np.empty((t.shape[0], 2))
     angle, bearing = np.empty(t.shape[0]), np.empty(t.shape[0])
     for j in range(t.shape[0]):
         e = env[j]
@@ -444,11 +447,11 @@ def _ping_poses(t, env, position, head_positions, start_tick, end_tick, dt, pose
         i = min(int(s), last - 1)
         w = s - i
         for k in range(6):
-            out[j, k] = poses[e, i, k] + w * (poses[e, min(i + 1, last), k] - poses[e, i, k])
-        origins[j, 0] = out[j, 0] + mount * math.cos(out[j, 2])
-        origins[j, 1] = out[j, 1] + mount * math.sin(out[j, 2])
+            out[k // 3, j, k % 3] = poses[e, i, k] + w * (poses[e, min(i + 1, last), k] - poses[e, i, k])
+        origins[j, 0] = out[0, j, 0] + mount * math.cos(out[0, j, 2])
+        origins[j, 1] = out[0, j, 1] + mount * math.sin(out[0, j, 2])
         angle[j] = head_positions[position[j]]
-        bearing[j] = out[j, 2] + angle[j]
+        bearing[j] = out[0, j, 2] + angle[j]
     return out, origins, angle, bearing
 
 
