@@ -9,7 +9,7 @@ env_kwargs: {}                  # default env: map family drawn per episode, obs
 n_envs: 64
 vec_env: batched
 workers: 1
-total_timesteps: 3e6
+total_timesteps: 2e7
 policy: MlpPolicy
 normalize: {norm_obs: true, norm_reward: true, gamma: 0.99}
 hyperparams:
@@ -25,6 +25,6 @@ hyperparams:
 eval:
   suites: [rocks-val, columns-val, traps-val, currents-val, clutter-val, decoys-val]
   episodes: 20
-  freq: 150000
-checkpoint_freq: 100000
+  freq: 500000
+checkpoint_freq: 500000
 seed: 0
