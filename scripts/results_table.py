@@ -41,6 +41,18 @@ def load_rows(folders: list[Path]) -> tuple[list[dict[str, Any]], list[list[str]
     return [row for r in runs for row in r["results"]], [r["command"] for r in runs]
 
 
+def success_rates(folders: list[Path]) -> dict[str, dict[str, float]]:
+    """Policy → suite (by stem) → success rate in ``sparus-gym evaluate`` output folders, with ``all``
+    the rate over every episode of the policy's suites."""
+    rows, _ = load_rows(folders)
+    rates: dict[str, dict[str, float]] = {}
+    for policy in dict.fromkeys(r["policy"] for r in rows):
+        mine = [r for r in rows if r["policy"] == policy]
+        rates[policy] = {Path(r["suite"]).stem: r["success_rate"] for r in mine}
+        rates[policy]["all"] = sum(r["success_rate"] * r["episodes"] for r in mine) / sum(r["episodes"] for r in mine)
+    return rates
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("folders", nargs="+", type=Path, help="`sparus-gym evaluate` output folders")

@@ -1,28 +1,34 @@
 """Ship a trained agent: copy its model and statistics into agents/, record their SHA-256 in the
 manifest, and write its model card from the run folder and a `sparus-gym evaluate` results folder.
 
-    python scripts/ship_agent.py runs/ppo-mixed-0 ppo-mixed --results results/ppo-mixed-100
+    python scripts/ship_agent.py runs/ppo-mixed-0 ppo-mixed --results results/ppo-mixed-100 \
+        --results docs/results/benchmark-100 --reference results/dwa-val
 
 First run without ``--results`` to ship the files, evaluate the shipped agent by name, then run
 again with ``--results``: the folders (repeatable) must hold the agent (evaluated by the path of its model
-or by its name) and `dwa` on rocks-eval and columns-eval, evaluated with the same ``--seed`` and env
-config, so both met the same maps and seeds.
+or by its name) and the baselines, evaluated with the same ``--seed`` and env config, so all met the
+same maps and seeds; the card's table has every policy on every suite found. ``--reference`` (a
+baseline evaluated on the validation suites, as ``scripts/plot_validation.py`` takes) draws its rates
+beside the validation curve and dates the first validation at which the agent reached them.
 """
 
 from __future__ import annotations
 
 import argparse
+import csv
 import json
 import shutil
 from pathlib import Path
 from typing import Any
 
 import yaml
-from results_table import load_rows, markdown_table  # scripts/ is on the path when run as a script
+from results_table import load_rows, markdown_table, success_rates  # scripts/ is on the path when run as a script
 from sparus_gym.agents import sha256
+from sparus_gym.baselines import BASELINES
 
 from sparus_gym.config import config_to_dict, make_config
 from sparus_gym.models import vecnormalize_path
+from sparus_gym.plots import plot_validation
 
 AGENTS = Path(__file__).resolve().parent.parent / "agents"
 def _summary(run: Path) -> dict[str, Any]:
@@ -44,6 +50,23 @@ def _summary(run: Path) -> dict[str, Any]:
     return {"steps": sessions[-1]["steps"], "wall_s": wall, "line": line, "sessions": sessions}
 
 
+def _validation(run: Path, name: str, reference: Path | None) -> tuple[str, str]:
+    """Draw the run's validation curve into agents/ beside the reference's rates; the figure's file
+    name and a sentence on when the agent first reached the reference's overall validation rate."""
+    rates = success_rates([reference]) if reference is not None else {}
+    figure = f"{name}-validation.png"
+    plot_validation({name: run / "evaluations.csv"}, AGENTS / figure, rates)
+    parity = ""
+    with open(run / "evaluations.csv") as f:
+        evaluations = list(csv.DictReader(f))
+    for policy, by_suite in rates.items():
+        reached = [r for r in evaluations if float(r["success_rate"]) >= by_suite["all"]]
+        parity += (f"\n\n{policy}'s validation success rate ({by_suite['all']:.3f} on the same episodes) was first "
+                   + (f"reached at {int(reached[0]['timesteps']):,} steps, {float(reached[0]['time_s']) / 60:.1f} min "
+                      "into training" if reached else "not reached"))
+    return figure, parity
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("run", type=Path, help="run folder of `sparus-gym train`")
@@ -53,6 +76,8 @@ def main() -> None:
     parser.add_argument("--model", default="best_model.zip", help="model in the run folder (default: best_model.zip)")
     parser.add_argument("--hardware", default="", help="the machine that trained it, in words")
     parser.add_argument("--notes", default="", help="what was tried, in Markdown, added to the card")
+    parser.add_argument("--reference", type=Path,
+                        help="`sparus-gym evaluate` folder of one baseline on the run's validation suites")
     args = parser.parse_args()
 
     model = args.run / args.model
@@ -83,7 +108,18 @@ def main() -> None:
     keys = [p for p in evaluated if p == args.name or Path(p).resolve() == model.resolve()]
     if not keys:
         raise SystemExit(f"{args.results}: no results of {model} or {args.name} (only {sorted(set(evaluated))})")
-    suites = [r for r in rows if r["policy"] in ("dwa", keys[0]) and r["suite"] in ("rocks-eval", "columns-eval")]
+    baselines = [p for p in dict.fromkeys(r["policy"] for r in rows) if p in BASELINES]
+    suites = [r for r in rows if r["policy"] in (*baselines, keys[0])]
+    curve, parity = _validation(args.run, args.name, args.reference)
+    pretrain = args.run / "pretrain" / "pretrain.csv"
+    pretraining = "" if not pretrain.is_file() else f"""
+Pretraining (`pretrain/pretrain.csv`: round 0 behaviour cloning, then DAgger rounds; held-out action error
+on episodes not fitted; validation rates of the policy after each round):
+
+```
+{pretrain.read_text().strip()}
+```
+"""
 
     commands = (args.run / "command.txt").read_text().strip().splitlines()
     evaluations = (args.run / "evaluations.csv").read_text().strip()
@@ -108,17 +144,21 @@ Resolved config:
 {yaml.safe_dump(config, sort_keys=False).strip()}
 ```
 
-Validation during training (`evaluations.csv`; time is wall time since the start of training):
+{pretraining}
+Validation during training (`evaluations.csv`; time is wall time since the start of training, pretraining
+included):
 
 ```
 {evaluations}
 ```
 
-## Scores (test suites, beside `dwa` on the same seeds)
+![validation curve]({curve}){parity}
+
+## Scores (test suites, beside the baselines on the same seeds)
 
 Measured with {' and '.join(f"`{' '.join(c)}`" for c in eval_commands)} (same seeds):
 
-{markdown_table(suites, lambda p: 'dwa' if p == 'dwa' else args.name)}
+{markdown_table(suites, lambda p: p if p in baselines else args.name)}
 
 Rates with 95 % Wilson intervals.
 {args.notes}

@@ -13,7 +13,7 @@ from .evaluation import EpisodeResult
 from .maps import HULL_RADIUS, Circle, Map
 from .metrics import OUTCOMES
 
-__all__ = ["plot_episode", "plot_rates"]
+__all__ = ["plot_episode", "plot_rates", "plot_validation"]
 
 
 def _pyplot() -> Any:
@@ -146,5 +146,41 @@ def plot_rates(summaries: list[dict[str, Any]], path: Path) -> None:
         ax.grid(axis="y", alpha=0.3)
     axes[0][0].set_ylabel("share of episodes (success: 95 % Wilson interval)")
     axes[0][-1].legend(fontsize=8, loc="lower right", framealpha=0.9)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_validation(curves: dict[str, Path], path: Path, reference: dict[str, dict[str, float]] | None = None) -> None:
+    """Validation success rates against training steps: one panel per suite of the ``evaluations.csv``
+    files in ``curves`` (label → file) and one for all suites together; ``reference`` (label → suite →
+    rate, e.g. a baseline's rates on the same validation maps) as dashed lines."""
+    import csv
+
+    plt = _pyplot()
+    runs = {}
+    for label, file in curves.items():
+        with open(file) as f:
+            runs[label] = list(csv.DictReader(f))
+    columns = list(dict.fromkeys(k for rows in runs.values() for k in (rows[0] if rows else {})
+                                 if k.endswith("_success_rate")))
+    columns = [c for c in columns if c != "success_rate"] + ["success_rate"]
+    fig, axes = plt.subplots(1, len(columns), figsize=(3.0 * len(columns), 3.2), constrained_layout=True,
+                             squeeze=False, sharey=True)
+    for ax, column in zip(axes[0], columns, strict=True):
+        suite = column.removesuffix("_success_rate") if column != "success_rate" else "all"
+        for label, rows in runs.items():
+            points = [(int(r["timesteps"]), float(r[column])) for r in rows if r.get(column) not in (None, "")]
+            if points:
+                steps, rates = zip(*points, strict=True)
+                ax.plot(np.array(steps) / 1e6, rates, marker=".", lw=1.2, label=label)
+        for name, baseline in (reference or {}).items():
+            if suite in baseline:
+                ax.axhline(baseline[suite], ls="--", lw=1, color="black", alpha=0.6, label=name)
+        ax.set_title(suite, fontsize=10)
+        ax.set_xlabel("env steps [M]")
+        ax.set_ylim(0, 1.02)
+        ax.grid(alpha=0.3)
+    axes[0][0].set_ylabel("validation success rate")
+    axes[0][-1].legend(fontsize=7, loc="lower right", framealpha=0.9)
     fig.savefig(path, dpi=110)
     plt.close(fig)

@@ -136,3 +136,17 @@ def test_evaluate_cli_draws_the_figures_and_records_the_episode(tmp_path):
         assert gif.n_frames == int(row["steps"]) // 8 + 1 + (int(row["steps"]) % 8 != 0)
         assert gif.size == (640, 360)
     assert row["video"].endswith("episode-dwa-breakwater-0.gif")
+
+
+def test_validation_curves_get_a_panel_per_suite_and_one_for_all(tmp_path):
+    import matplotlib.image
+
+    from sparus_gym.plots import plot_validation
+
+    header = "timesteps,time_s,rocks-val_success_rate,rocks-val_collision_rate,columns-val_success_rate,success_rate\n"
+    for name, rows in (("a.csv", "0,1,0.2,0.8,0.4,0.3\n500000,60,0.6,0.4,0.8,0.7\n"), ("b.csv", "0,1,0.1,0.9,0.3,0.2\n")):
+        (tmp_path / name).write_text(header + rows)
+    out = tmp_path / "curves.png"
+    plot_validation({"a": tmp_path / "a.csv", "b": tmp_path / "b.csv"}, out, {"dwa": {"rocks-val": 0.9, "all": 0.95}})
+    height, width = matplotlib.image.imread(out).shape[:2]
+    assert (width, height) == (round(3.0 * 3 * 110), round(3.2 * 110))  # rocks-val, columns-val, all
