@@ -2,7 +2,8 @@
 
 ``sparus-gym evaluate`` runs policies on suites and maps, prints the summary table and writes
 results.json, episodes.csv, the resolved env config, figures and, with ``--record``, GIFs.
-``sparus-gym train`` trains from a YAML config or resumes a run. Exit status: 0 done, 1 a training run
+``sparus-gym train`` trains from a YAML config or resumes a run; ``sparus-gym tune`` runs a sweep of
+training runs on Ray Tune. Exit status: 0 done, 1 a training run
 stopped by an env fault, 2 an error (one line naming it), 130 interrupted (Ctrl-C; SIGTERM in train).
 """
 
@@ -74,7 +75,8 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
             results = evaluate(policy, target, args.episodes, args.seed, env_config, args.workers,
                                trace_episodes=set(range(args.plot)), record_episodes=set(range(args.record)),
                                record_dir=out, progress=_progress,
-                               vecnormalize=False if args.no_vecnormalize else args.vecnormalize)
+                               vecnormalize=False if args.no_vecnormalize else args.vecnormalize,
+                               backend=args.backend, address=args.address)
             summaries.append(summarize(results))
             episodes.extend(results)
     _print_table(
@@ -138,6 +140,16 @@ def cmd_train(args: argparse.Namespace) -> int:
     return train(cfg, run)
 
 
+def cmd_tune(args: argparse.Namespace) -> int:
+    """Run a Ray Tune sweep of training runs from a search-space file."""
+    from .tuning import run_sweep
+
+    folder = run_sweep(args.config, Path(args.out), args.address, args.name)
+    print(f"wrote {folder / 'results.csv'}, {folder / 'best-config.yaml'} and {folder / 'validation.png'}; "
+          f"trial run folders in {folder / 'runs'}")
+    return 0
+
+
 def _rounded(summary: dict[str, Any]) -> dict[str, Any]:
     return {k: round(v, 3) if isinstance(v, float) else v for k, v in summary.items()}
 
@@ -146,6 +158,7 @@ def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``sparus-gym``."""
 
     from .baselines import BASELINES
+    from .evaluation import BACKENDS
 
     parser = argparse.ArgumentParser(prog="sparus-gym", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -157,7 +170,11 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--map", action="append", help="map YAML path or shipped map name (repeatable)")
     e.add_argument("--episodes", type=int, default=100, help="episodes per (policy, suite or map) (default: 100)")
     e.add_argument("--seed", type=int, default=0, help="episode i is reset with seed + i (default: 0)")
-    e.add_argument("--workers", type=int, default=1, help="parallel processes (default: 1)")
+    e.add_argument("--workers", type=int, default=1, help="parallel processes of the local backend (default: 1)")
+    e.add_argument("--backend", choices=BACKENDS, default="local",
+                   help="local: this process or --workers processes; ray: Ray tasks, on a local Ray with this "
+                        "machine's CPUs or the cluster at --address (default: local)")
+    e.add_argument("--address", help="Ray cluster to run on with --backend ray (auto, HOST:PORT or ray://HOST:10001)")
     e.add_argument("--env-config", help="YAML file (or shipped name) of env config overrides")
     e.add_argument("--plot", type=int, default=0, help="draw figures of the first N episodes (default: 0)")
     stats = e.add_mutually_exclusive_group()
@@ -185,6 +202,15 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--out", default="runs", help="folder for run folders (default: runs)")
     t.add_argument("--name", help="run folder name (default: ALGO-CONFIG-SEED)")
     t.set_defaults(func=cmd_train)
+
+    u = sub.add_parser("tune", help="a Ray Tune sweep of training runs (pip install \"sparus-gym[ray]\")",
+                       description="Each trial is a `sparus-gym train` run in SWEEP/runs/<trial>, resumable with "
+                       "--resume; the sweep writes results.csv, best-config.yaml and validation.png.")
+    u.add_argument("--config", required=True, help="search-space file: YAML path or shipped name (configs/tune/)")
+    u.add_argument("--address", help="Ray cluster to run on (default: a local Ray with this machine's CPUs)")
+    u.add_argument("--out", default="sweeps", help="folder for sweep folders (default: sweeps)")
+    u.add_argument("--name", help="sweep folder name (default: the search-space file's name)")
+    u.set_defaults(func=cmd_tune)
     return parser
 
 

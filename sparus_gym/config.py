@@ -13,10 +13,8 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any, TypeVar, get_type_hints
 
-import yaml
-
 from .resources import shipped_file, shipped_names
-from .validation import check_keys, check_type
+from .validation import check_keys, check_type, yaml_mapping
 
 __all__ = [
     "ConfigError",
@@ -432,10 +430,7 @@ def load_config(spec: str | Path) -> EnvConfig:
     except OSError as exc:
         names = shipped_names("env")
         raise ConfigError(f"{source}: cannot read env config ({exc.strerror}); shipped: {names}") from exc
-    try:
-        data = yaml.safe_load(text) or {}
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"{source}: not valid YAML: {exc}") from exc
+    data = yaml_mapping(text, source, ConfigError, empty=True)
     try:
         return make_config(data)
     except ConfigError as exc:

@@ -26,7 +26,8 @@ from .metrics import OUTCOMES, classify, spl, wilson_interval
 from .video import Recorder
 from .workers import starting_workers, worker_init
 
-__all__ = ["BATCH", "EpisodeResult", "Target", "evaluate", "make_policy", "run_batched", "run_episode", "summarize"]
+__all__ = ["BACKENDS", "BATCH", "EpisodeResult", "Target", "evaluate", "make_policy", "run_batched", "run_episode",
+           "summarize"]
 
 
 @dataclass(frozen=True)
@@ -329,13 +330,24 @@ def evaluate(
     record_dir: Path | None = None,
     progress: Callable[[Iterator[EpisodeResult], int], Iterator[EpisodeResult]] | None = None,
     vecnormalize: str | bool | None = None,
+    backend: str = "local",
+    address: str | None = None,
 ) -> list[EpisodeResult]:
     """Evaluate ``policy_name`` on ``episodes`` episodes of ``target``; results in episode order.
 
     Episodes in ``trace_episodes`` keep their trajectories (for figures); those in ``record_episodes``
     are rendered and written as GIFs into ``record_dir``. ``vecnormalize`` says where a model zip's
-    statistics are (see :func:`~sparus_gym.models.load_policy`).
+    statistics are (see :func:`~sparus_gym.models.load_policy`). ``backend`` ``local`` runs the
+    episodes here, or on ``workers`` processes; ``ray`` as Ray tasks on a local Ray or the cluster at
+    ``address`` (:mod:`sparus_gym.distributed`). Every episode's result depends on its seed alone, so
+    the backends give the same results.
     """
+    if backend not in BACKENDS:
+        raise ValueError(f"backend must be one of {', '.join(BACKENDS)}, got {backend!r}")
+    if backend == "ray" and workers > 1:
+        raise ValueError("workers applies to the local backend; Ray runs as many episodes at once as it has CPUs")
+    if address is not None and backend != "ray":
+        raise ValueError("an address applies to the ray backend")
     if episodes < 1:
         raise ValueError(f"episodes must be at least 1, got {episodes}")
     config = make_config(env_config)  # bad configs fail here, before any worker starts
@@ -366,16 +378,25 @@ def evaluate(
         (_batch_job, (policy_name, target, together[k : k + BATCH], seed, env_config or {}, traced, vecnormalize))
         for k in range(0, len(together), BATCH)
     ]
+    if backend == "ray":
+        from .distributed import ray_imap
+
+        warm_up(config=env_config, obs_mode=make_policy(policy_name, vecnormalize)[1], **target.env_kwargs())
+        done: Iterator[Any] = ray_imap(_call, jobs, address)
+        return _in_order(progress(_flat(done), episodes) if progress else _flat(done))
     if workers > 1:
         warm_up(config=env_config, obs_mode=make_policy(policy_name, vecnormalize)[1], **target.env_kwargs())
         with starting_workers("spawn"):  # on Ctrl-C this process alone stops, and ends them
             pool = multiprocessing.get_context("spawn").Pool(workers, initializer=worker_init)
         with pool:
-            done: Iterator[Any] = pool.imap(_call, jobs)
+            done = pool.imap(_call, jobs)
             return _in_order(progress(_flat(done), episodes) if progress else _flat(done))
     done = map(_call, jobs)
     return _in_order(progress(_flat(done), episodes) if progress else _flat(done))
 
+
+#: Where evaluation episodes run: here (or on local worker processes) or as Ray tasks.
+BACKENDS = ("local", "ray")
 
 #: Episodes a learned policy runs at a time on the vector env.
 BATCH = 16

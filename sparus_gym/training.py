@@ -33,6 +33,7 @@ import re
 import shutil
 import signal
 import sys
+import threading
 import time
 import typing
 from collections.abc import Callable, Iterator, Sequence
@@ -60,7 +61,7 @@ from .models import (
     vecnormalize_path,
 )
 from .resources import shipped_file, shipped_names
-from .validation import check_keys, check_type
+from .validation import check_keys, check_type, yaml_mapping
 
 if TYPE_CHECKING:
     from .sb3 import EnvWorkerError
@@ -70,7 +71,9 @@ __all__ = [
     "TrainConfig",
     "TrainingError",
     "apply_overrides",
+    "as_numbers",
     "load_train_config",
+    "nest",
     "parse_assignments",
     "parse_value",
     "resume",
@@ -259,35 +262,43 @@ def parse_value(text: str) -> Any:
         value = yaml.safe_load(text)
     except yaml.YAMLError as exc:
         raise TrainingError(f"cannot parse value {text!r}: {exc}") from exc
-    return _numbers(value)
+    return as_numbers(value)
 
 
-def _numbers(value: Any) -> Any:
+def as_numbers(value: Any) -> Any:
     """``value`` with numeric strings made numbers (integral values as ``int``), recursively."""
     if isinstance(value, str) and _NUMBER.match(value):
         number = float(value)
         return int(number) if number.is_integer() and abs(number) < 2**53 else number
     if isinstance(value, dict):
-        return {k: _numbers(v) for k, v in value.items()}
+        return {k: as_numbers(v) for k, v in value.items()}
     if isinstance(value, list):
-        return [_numbers(v) for v in value]
+        return [as_numbers(v) for v in value]
     return value
 
 
 def parse_assignments(items: Sequence[str], what: str) -> dict[str, Any]:
     """``["a=1", "b.c=x"]`` → ``{"a": 1, "b": {"c": "x"}}``."""
-    out: dict[str, Any] = {}
+    pairs = {}
     for item in items:
         key, sep, text = item.partition("=")
         if not sep or not key:
             raise TrainingError(f"{what} takes key=value pairs, got {item!r}")
+        pairs[key] = parse_value(text)
+    return nest(pairs, what)
+
+
+def nest(assignments: dict[str, Any], what: str) -> dict[str, Any]:
+    """``{"a": 1, "b.c": "x"}`` → ``{"a": 1, "b": {"c": "x"}}``: dotted keys reach nested mappings."""
+    out: dict[str, Any] = {}
+    for key, value in assignments.items():
         node = out
         *parents, leaf = key.split(".")
         for p in parents:
             node = node.setdefault(p, {})
             if not isinstance(node, dict):
                 raise TrainingError(f"{what}: {key!r} sets inside a value that is not a mapping")
-        node[leaf] = parse_value(text)
+        node[leaf] = value
     return out
 
 
@@ -371,13 +382,7 @@ def _read_yaml(spec: str | Path) -> tuple[dict[str, Any], str]:
             text, source = path.read_text(), str(path)
         except OSError as exc:
             raise TrainingError(f"{path}: cannot read the training config ({exc.strerror})") from exc
-    try:
-        data = yaml.safe_load(text) or {}
-    except yaml.YAMLError as exc:
-        raise TrainingError(f"{source}: not valid YAML: {exc}") from exc
-    if not isinstance(data, dict):
-        raise TrainingError(f"{source}: a training config is a mapping")
-    return _numbers(data), source
+    return as_numbers(yaml_mapping(text, source, TrainingError, empty=True)), source
 
 
 def apply_overrides(
@@ -392,13 +397,16 @@ def apply_overrides(
         out["env_kwargs"] = _merge(out.get("env_kwargs") or {}, env_kwargs)
     if hyperparams:
         out["hyperparams"] = _merge(out.get("hyperparams") or {}, hyperparams)
-    out.update({k: _numbers(v) for k, v in flags.items() if v is not None})
+    out.update({k: as_numbers(v) for k, v in flags.items() if v is not None})
     return out
 
 
-def load_train_config(spec: str | Path, **overrides: Any) -> TrainConfig:
-    """The config in file (or shipped name) ``spec`` with ``overrides`` (see :func:`apply_overrides`)."""
+def load_train_config(spec: str | Path, settings: dict[str, Any] | None = None, **overrides: Any) -> TrainConfig:
+    """The config in file (or shipped name) ``spec``, with the nested mapping ``settings`` merged into
+    it (a sweep's values) and then ``overrides`` (see :func:`apply_overrides`)."""
     data, source = _read_yaml(spec)
+    if settings:
+        data = _merge(data, as_numbers(settings))
     return _from_dict(apply_overrides(data, **overrides), source)
 
 
@@ -546,6 +554,9 @@ def _terminate(signum: int, frame: Any) -> None:
 def _deaf_to_interrupts() -> Iterator[None]:
     """SIGINT and SIGTERM ignored inside: a second Ctrl-C while a run saves and closes would leave
     half-written files, such as a checkpoint that is the only way to go on."""
+    if threading.current_thread() is not threading.main_thread():  # signals reach the main thread only
+        yield
+        return
     previous = {s: signal.signal(s, signal.SIG_IGN) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
         yield
@@ -554,7 +565,8 @@ def _deaf_to_interrupts() -> Iterator[None]:
             signal.signal(s, handler)
 
 
-def _eval_callback(cfg: TrainConfig, run: Path, clock: Callable[[], float]) -> Any:
+def _eval_callback(cfg: TrainConfig, run: Path, clock: Callable[[], float],
+                   report: Callable[[dict[str, Any]], None] | None) -> Any:
     from stable_baselines3.common.callbacks import BaseCallback
 
     class SuiteEvalCallback(BaseCallback):
@@ -594,6 +606,8 @@ def _eval_callback(cfg: TrainConfig, run: Path, clock: Callable[[], float]) -> A
                 self.best = score
                 save_model(self.model, run / "best_model.zip")
             append_csv(self.file, row)
+            if report is not None:
+                report(row)
             return row
 
     return SuiteEvalCallback()
@@ -654,8 +668,10 @@ def _latest_checkpoint(run: Path) -> Path | None:
     return max(found)[1] if found else None
 
 
-def train(cfg: TrainConfig, run: Path, extra_callbacks: Sequence[Any] = (), resume_from: Path | None = None) -> int:
-    """Train ``cfg`` into run folder ``run`` (or continue from checkpoint ``resume_from``).
+def train(cfg: TrainConfig, run: Path, extra_callbacks: Sequence[Any] = (), resume_from: Path | None = None,
+          report: Callable[[dict[str, Any]], None] | None = None) -> int:
+    """Train ``cfg`` into run folder ``run`` (or continue from checkpoint ``resume_from``); ``report``
+    gets each validation's row of ``evaluations.csv`` (a sweep's progress).
 
     Returns 0 when training completes, 130 when interrupted by Ctrl-C or SIGTERM and 1 when an env
     worker raised or died (a checkpoint is saved first in both, unless the interrupt came before the
@@ -663,14 +679,17 @@ def train(cfg: TrainConfig, run: Path, extra_callbacks: Sequence[Any] = (), resu
     """
     # SIGTERM (a batch scheduler's notice, `kill`) stops the run like Ctrl-C: checkpoint, summary, exit;
     # from the start, so that while the run starts it leaves no half-made folder either.
+    if threading.current_thread() is not threading.main_thread():  # a sweep's trial: the sweep handles signals
+        return _train(cfg, run, extra_callbacks, resume_from, report)
     previous = signal.signal(signal.SIGTERM, _terminate)
     try:
-        return _train(cfg, run, extra_callbacks, resume_from)
+        return _train(cfg, run, extra_callbacks, resume_from, report)
     finally:
         signal.signal(signal.SIGTERM, previous)
 
 
-def _train(cfg: TrainConfig, run: Path, extra_callbacks: Sequence[Any], resume_from: Path | None) -> int:
+def _train(cfg: TrainConfig, run: Path, extra_callbacks: Sequence[Any], resume_from: Path | None,
+           report: Callable[[dict[str, Any]], None] | None) -> int:
     import torch
     from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
 
@@ -685,10 +704,12 @@ def _train(cfg: TrainConfig, run: Path, extra_callbacks: Sequence[Any], resume_f
         # every core (measured: 2,943 against 2,621 steps/s on 2 cores). Env worker processes would
         # compete with it for the cores instead.
         in_process = cfg.vec_env == "batched" and cfg.workers == 1
-        torch.set_num_threads((os.cpu_count() or 1) if in_process else 1)
+        # A process given a share of the cores (a sweep's trial: Ray sets OMP_NUM_THREADS) keeps to it.
+        cores = int(os.environ.get("OMP_NUM_THREADS") or 0) or os.cpu_count() or 1
+        torch.set_num_threads(cores if in_process else 1)
         # The run folder's files are read before any env worker starts (t0 is set as learning starts).
         earlier = _training_wall(run)  # of the sessions before a resume
-        evaluations = _eval_callback(cfg, run, lambda: earlier + time.time() - t0)
+        evaluations = _eval_callback(cfg, run, lambda: earlier + time.time() - t0, report)
         try:
             model = _start_model(cfg, run, resume_from, space)
         except EnvWorkerError as exc:
@@ -831,8 +852,10 @@ def _has_progress_bar() -> bool:
     return sys.stderr.isatty()
 
 
-def resume(run: Path, extra_callbacks: Sequence[Any] = ()) -> int:
-    """Continue the run in folder ``run`` from its latest checkpoint, with the same step count."""
+def resume(run: Path, extra_callbacks: Sequence[Any] = (), report: Callable[[dict[str, Any]], None] | None = None
+           ) -> int:
+    """Continue the run in folder ``run`` from its latest checkpoint, with the same step count
+    (``report`` as for :func:`train`)."""
     if not run.is_dir():
         raise TrainingError(f"{run}: no such run folder")
     if not (run / "config.yaml").is_file():
@@ -842,7 +865,7 @@ def resume(run: Path, extra_callbacks: Sequence[Any] = ()) -> int:
         raise TrainingError(f"{run}: the run is complete (final_model.zip exists); raise total_timesteps in a new run")
     checkpoint = _latest_checkpoint(run)
     if checkpoint is None and cfg.pretrain is not None and _pretrained(run):
-        return train(cfg, run, extra_callbacks)  # pretraining goes on after its last complete round
+        return train(cfg, run, extra_callbacks, report=report)  # pretraining goes on after its last complete round
     if checkpoint is None:
         raise TrainingError(f"{run}: no checkpoint to resume from in {run / 'checkpoints'}")
-    return train(cfg, run, extra_callbacks, resume_from=checkpoint)
+    return train(cfg, run, extra_callbacks, resume_from=checkpoint, report=report)

@@ -7,7 +7,23 @@ import types
 from collections.abc import Iterable
 from typing import Any, get_args, get_origin
 
-__all__ = ["check_keys", "check_type", "finite", "located", "show"]
+import yaml
+
+__all__ = ["check_keys", "check_type", "finite", "located", "show", "yaml_mapping"]
+
+
+def yaml_mapping(text: str, source: str, error: type[Exception] = ValueError, empty: bool = False) -> dict[str, Any]:
+    """The YAML mapping in ``text`` (an empty text is an empty mapping where ``empty`` allows it);
+    anything else raises ``error`` naming ``source``."""
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise error(f"{source}: not valid YAML ({' '.join(str(exc).split())})") from None
+    if data is None and empty:
+        return {}
+    if not isinstance(data, dict):
+        raise error(f"{source}: expected a YAML mapping at the top level, got {type(data).__name__}")
+    return data
 
 
 def located(where: str, message: str) -> str:

@@ -170,7 +170,7 @@ def test_any_action_steps_clipped_or_raises_value_error_saying_why(action) -> No
 
 from sparus_gym.training import TrainingError, load_train_config  # noqa: E402
 
-BASE_TRAIN = load_train_config("mixed").to_dict()
+BASE_TRAIN = load_train_config("mixed-bc").to_dict()  # with a pretrain section
 
 
 @given(case=mutated(BASE_TRAIN))
@@ -180,3 +180,20 @@ def test_a_mutated_training_config_loads_or_raises_training_error_naming_the_key
     cfg = load_mutant(case, folder, load_train_config, TrainingError, keys)
     if cfg is not None:  # what loads is what was written: it survives a round trip
         assert load_train_config(folder / "mutant.yaml").to_dict() == cfg.to_dict()
+
+
+# -- search spaces of sweeps ------------------------------------------------------------------------
+
+from sparus_gym.resources import shipped_file  # noqa: E402
+from sparus_gym.tuning import TuneError, load_sweep  # noqa: E402
+
+BASE_SWEEP = yaml.safe_load(shipped_file("tune", "mixed").read_text())  # type: ignore[union-attr]
+
+
+@given(case=mutated(BASE_SWEEP))
+def test_a_mutated_search_space_loads_or_raises_tune_error_naming_the_key(case, tmp_path_factory) -> None:
+    keys = [k for k in case[2] if isinstance(k, str)]
+    folder = tmp_path_factory.mktemp("tune")
+    loaded = load_mutant(case, folder, load_sweep, TuneError, keys)
+    if loaded is not None:  # what loads is what was written
+        assert load_sweep(folder / "mutant.yaml")[0] == loaded[0]

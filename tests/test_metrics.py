@@ -144,7 +144,8 @@ def test_validation_curves_get_a_panel_per_suite_and_one_for_all(tmp_path):
     from sparus_gym.plots import plot_validation
 
     header = "timesteps,time_s,rocks-val_success_rate,rocks-val_collision_rate,columns-val_success_rate,success_rate\n"
-    for name, rows in (("a.csv", "0,1,0.2,0.8,0.4,0.3\n500000,60,0.6,0.4,0.8,0.7\n"), ("b.csv", "0,1,0.1,0.9,0.3,0.2\n")):
+    runs = {"a.csv": "0,1,0.2,0.8,0.4,0.3\n500000,60,0.6,0.4,0.8,0.7\n", "b.csv": "0,1,0.1,0.9,0.3,0.2\n"}
+    for name, rows in runs.items():
         (tmp_path / name).write_text(header + rows)
     out = tmp_path / "curves.png"
     plot_validation({"a": tmp_path / "a.csv", "b": tmp_path / "b.csv"}, out, {"dwa": {"rocks-val": 0.9, "all": 0.95}})

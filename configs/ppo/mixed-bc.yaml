@@ -14,13 +14,15 @@ pretrain:
   expert: dwa
   steps: 30000                  # behaviour cloning: the DWA drives
   round_steps: 30000            # each DAgger round: the learner drives, the DWA labels in shadow
-  beta: [0.5, 0.25, 0.0]        # the share of steps the DWA still drives, round by round
+  beta: [0.5, 0.25, 0.0, 0.0, 0.0, 0.0]  # the share of steps the DWA still drives, round by round
   n_envs: 32
   workers: 2                    # the DWA's ~9 ms decisions dominate: one process per core
   epochs: 10
   batch_size: 256
   learning_rate: 1e-3
   value_epochs: 5
+  anchor: 0.5                   # the DWA's likelihood beside PPO's loss at first, fading out by 2M steps
+  anchor_steps: 2e6
 hyperparams:
   n_steps: 32                   # 64 envs x 32 = 2048 steps per update
   batch_size: 256

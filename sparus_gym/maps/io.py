@@ -10,7 +10,7 @@ from typing import TYPE_CHECKING, Any
 
 import yaml
 
-from ..validation import check_keys, finite, located, show
+from ..validation import check_keys, finite, located, show, yaml_mapping
 from .model import HULL_RADIUS, Circle, Current, Goal, Map, MapError, Obstacle, Point, Start
 from .polygon import bounds, distance, make_polygon
 
@@ -227,13 +227,7 @@ def read_text(file: Traversable, source: str) -> str:
 
 def load_yaml(text: str, source: str) -> dict[str, Any]:
     """The YAML mapping in ``text``; a :class:`MapError` naming ``source`` if it is not one."""
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise MapError(f"{source}: not valid YAML ({' '.join(str(exc).split())})") from None
-    if not isinstance(data, dict):
-        raise MapError(f"{source}: expected a YAML mapping at the top level, got {type(data).__name__}")
-    return data
+    return yaml_mapping(text, source, MapError)
 
 
 def load_map(path: str | os.PathLike[str]) -> Map:

@@ -1,0 +1,110 @@
+"""Sweeps (sparus_gym.tuning) and the Ray evaluation backend (sparus_gym.distributed)."""
+
+from __future__ import annotations
+
+import csv
+import json
+
+import pytest
+import yaml
+
+from sparus_gym.cli import main
+from sparus_gym.evaluation import Target, evaluate
+from sparus_gym.training import load_train_config
+from sparus_gym.tuning import TuneError, load_sweep
+
+TRAIN = {
+    "algo": "ppo",
+    "n_envs": 2,
+    "vec_env": "batched",
+    "total_timesteps": 256,
+    "policy": "MlpPolicy",
+    "normalize": True,
+    "hyperparams": {"n_steps": 64, "batch_size": 64, "n_epochs": 1, "policy_kwargs": {"net_arch": [16]}},
+    "eval": {"suites": ["rocks-val"], "episodes": 1, "freq": 128},
+    "checkpoint_freq": 128,
+    "env_kwargs": {"map": "rocks"},
+}
+
+
+def _sweep(tmp_path, **change):
+    (tmp_path / "train.yaml").write_text(yaml.safe_dump(TRAIN))
+    sweep = {"train": str(tmp_path / "train.yaml"), "space": {"hyperparams.learning_rate": {"choice": [1e-4, 1e-3]}},
+             "num_samples": 1, "metric": "success_rate", **change}
+    path = tmp_path / "sweep.yaml"
+    path.write_text(yaml.safe_dump(sweep))
+    return path
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        ({"num_sample": 2}, "unknown key 'num_sample'"),
+        ({"space": {"hyperparams.learning_rate": {"loguniform": [0.0, 1e-3]}}},
+         r"space.hyperparams.learning_rate: loguniform takes \[low, high\] with 0 < low < high"),
+        ({"space": {"hyperparams.learning_rate": {"uniform": [1e-3, 1e-4]}}}, "uniform takes"),
+        ({"space": {"hyperparams.learning_rate": {"normal": [0, 1]}}}, "unknown distribution 'normal'"),
+        ({"space": {"hyperparams.learning_rate": {"choice": []}}}, "choice takes a non-empty list"),
+        ({"space": {"hyperparams.learning_rat": {"choice": [1e-4]}}}, "unknown ppo hyperparameter 'learning_rat'"),
+        ({"space": {"hyperparams.n_epochs": {"randint": [1.5, 4]}}}, "randint takes"),
+        ({"metric": "succes_rate"}, "metric 'succes_rate' is not a validation rate"),
+        ({"scheduler": "hyperband"}, "scheduler must be one of none, asha"),
+        ({"searcher": "optuna", "space": {"hyperparams.learning_rate": {"grid": [1e-4, 1e-3]}}},
+         "the optuna searcher samples every value: no grid"),
+        ({"seeds": [0, -1]}, "seeds must be a non-empty list of non-negative integers"),
+        ({"space": {}}, "space is empty"),
+    ],
+)
+def test_bad_search_spaces_fail_naming_the_key(tmp_path, change, message):
+    with pytest.raises(TuneError, match=message) as error:
+        load_sweep(_sweep(tmp_path, **change))
+    assert "sweep.yaml" in str(error.value)
+
+
+def test_the_shipped_sweep_loads_and_its_trials_are_training_configs():
+    sweep, source = load_sweep("mixed")
+    assert source == "configs/tune/mixed.yaml" and sweep.num_samples == 4
+    cfg = load_train_config(sweep.train, {"total_timesteps": 1000, "hyperparams": {"clip_range": 0.3}})
+    assert cfg.total_timesteps == 1000 and cfg.hyperparams["clip_range"] == 0.3
+    assert cfg.hyperparams["learning_rate"] == pytest.approx(3e-4)  # the rest from the base config
+
+
+ray = pytest.importorskip("ray", reason='Ray is not installed: pip install -c constraints.txt ".[ray]"')
+
+
+@pytest.fixture(scope="module")
+def local_ray():
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False, configure_logging=False)
+    yield
+    ray.shutdown()
+
+
+def test_the_ray_backend_gives_the_local_results(local_ray, tmp_path):
+    for policy in ("reactive", "straight"):
+        target = Target("suite", "rocks-val")
+        here = evaluate(policy, target, 3, seed=5)
+        there = evaluate(policy, target, 3, seed=5, backend="ray")
+        strip = [{k: v for k, v in r.row().items() if k != "decision_ms_median"} for r in here]
+        assert strip == [{k: v for k, v in r.row().items() if k != "decision_ms_median"} for r in there]
+    with pytest.raises(ValueError, match="workers applies to the local backend"):
+        evaluate("straight", Target("suite", "rocks-val"), 1, workers=2, backend="ray")
+    out = tmp_path / "out"
+    assert main(["evaluate", "--policy", "straight", "--suite", "rocks-val", "--episodes", "2", "--backend", "ray",
+                 "--out", str(out)]) == 0
+    assert json.loads((out / "results.json").read_text())["results"][0]["episodes"] == 2
+
+
+def test_a_two_trial_sweep_writes_its_runs_results_and_best_config(local_ray, tmp_path):
+    grid = {"hyperparams.learning_rate": {"grid": [1e-4, 1e-3]}}
+    assert main(["tune", "--config", str(_sweep(tmp_path, space=grid)), "--out", str(tmp_path / "sweeps")]) == 0
+    folder = tmp_path / "sweeps" / "sweep"
+    with open(folder / "results.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert sorted(float(r["hyperparams.learning_rate"]) for r in rows) == [1e-4, 1e-3]
+    for r in rows:
+        run = folder / "runs" / r["trial"]
+        assert (run / "final_model.zip").is_file() and (run / "evaluations.csv").is_file()
+        assert float(r["timesteps"]) >= 256 and r["error"] == ""
+    best = yaml.safe_load((folder / "best-config.yaml").read_text())
+    assert best["hyperparams"]["learning_rate"] in (1e-4, 1e-3) and best["total_timesteps"] == 256
+    assert (folder / "validation.png").stat().st_size > 10_000
