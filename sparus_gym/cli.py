@@ -1,10 +1,9 @@
-"""The ``sparus-gym`` command line: one console script with subcommands.
+"""The ``sparus-gym`` command line (also ``python -m sparus_gym``): one console script with subcommands.
 
 ``sparus-gym evaluate`` runs policies on suites and maps, prints the summary table and writes
 results.json, episodes.csv, the resolved env config, figures and, with ``--record``, GIFs.
 ``sparus-gym train`` trains from a YAML config or resumes a run; ``sparus-gym tune`` runs a sweep of
-training runs on Ray Tune. Exit status: 0 done, 1 a training run
-stopped by an env fault, 2 an error (one line naming it), 130 interrupted (Ctrl-C; SIGTERM in train).
+training runs on Ray Tune; ``sparus-gym list`` says what ships. Exit status: see :data:`EPILOG`.
 """
 
 from __future__ import annotations
@@ -21,7 +20,11 @@ import yaml
 
 from .config import ConfigError, config_to_dict, load_config, make_config
 
-__all__ = ["main"]
+__all__ = ["EPILOG", "main"]
+
+#: What ``--help`` says after the subcommands, in plain text.
+EPILOG = ("exit status: 0 done; 1 a training run stopped by an env fault; 2 an error (one line naming it) or a "
+          "usage error; 130 interrupted (Ctrl-C, or SIGTERM while training)")
 
 
 def _print_table(rows: list[dict[str, Any]], columns: Sequence[str]) -> None:
@@ -150,6 +153,18 @@ def cmd_tune(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_list(args: argparse.Namespace) -> int:
+    """Print what ships, one line each."""
+    from .listing import shipped
+
+    for heading, items in shipped(args.kinds or None):
+        print(f"{heading}:")
+        width = max((len(name) for name, _ in items), default=0)
+        for name, description in items:
+            print(f"  {name.ljust(width)}  {description}".rstrip())
+    return 0
+
+
 def _rounded(summary: dict[str, Any]) -> dict[str, Any]:
     return {k: round(v, 3) if isinstance(v, float) else v for k, v in summary.items()}
 
@@ -157,11 +172,17 @@ def _rounded(summary: dict[str, Any]) -> dict[str, Any]:
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``sparus-gym``."""
 
+    from . import __version__
     from .baselines import BASELINES
     from .evaluation import BACKENDS
+    from .listing import KINDS
 
-    parser = argparse.ArgumentParser(prog="sparus-gym", description=__doc__.splitlines()[0])
-    sub = parser.add_subparsers(dest="command", required=True)
+    parser = argparse.ArgumentParser(
+        prog="sparus-gym", epilog=EPILOG,
+        description="SparusMSIS-v0: sonar-based obstacle avoidance for the Sparus II AUV. Evaluate policies, train "
+                    "and tune agents, list what ships.")
+    parser.add_argument("--version", action="version", version=f"sparus-gym {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     e = sub.add_parser("evaluate", help="evaluate policies on suites and maps")
     e.add_argument("--policy", action="append", required=True,
                    help=f"baseline ({', '.join(BASELINES)}), shipped agent or model .zip (repeatable)")
@@ -211,6 +232,12 @@ def build_parser() -> argparse.ArgumentParser:
     u.add_argument("--out", default="sweeps", help="folder for sweep folders (default: sweeps)")
     u.add_argument("--name", help="sweep folder name (default: the search-space file's name)")
     u.set_defaults(func=cmd_tune)
+
+    ls = sub.add_parser("list", help="what ships: baselines, agents, maps, suites, configs",
+                        description="One line per shipped item, with a short description (agents: their success "
+                        "rates on the test suites of their model cards).")
+    ls.add_argument("kinds", nargs="*", metavar="KIND", help=f"any of {', '.join(KINDS)} (default: all)")
+    ls.set_defaults(func=cmd_list)
     return parser
 
 

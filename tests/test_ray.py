@@ -108,3 +108,20 @@ def test_a_two_trial_sweep_writes_its_runs_results_and_best_config(local_ray, tm
     best = yaml.safe_load((folder / "best-config.yaml").read_text())
     assert best["hyperparams"]["learning_rate"] in (1e-4, 1e-3) and best["total_timesteps"] == 256
     assert (folder / "validation.png").stat().st_size > 10_000
+
+
+def test_the_rllib_example_trains_ppo_on_the_registered_env():
+    # ray[rllib] pins its own Gymnasium: this runs in a virtualenv with it (see the README's Ray section).
+    try:
+        import ray.rllib.algorithms.ppo  # noqa: F401
+    except ImportError as exc:
+        pytest.skip(f"RLlib is not installed beside this Gymnasium ({exc}); see the README's Ray section")
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "scripts"))
+    from rllib_ppo import train
+
+    history = train(2, {"map": "rocks"})
+    assert [h["iteration"] for h in history] == [1, 2]
+    assert [h["env_steps"] for h in history] == [400, 800]

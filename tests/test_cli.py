@@ -1,0 +1,60 @@
+"""The command line's own contract: help, version, listing, ``python -m``."""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+
+import pytest
+from sparus_gym.agents import agent_names
+from sparus_gym.baselines import BASELINES
+
+from sparus_gym import __version__
+from sparus_gym.cli import build_parser, main
+from sparus_gym.resources import shipped_names
+
+
+def _helps() -> list[str]:
+    parser = build_parser()
+    subparsers = next(a for a in parser._actions if a.dest == "command").choices
+    return [parser.format_help(), *(p.format_help() for p in subparsers.values())]
+
+
+def test_help_is_plain_text_and_names_every_subcommand_and_the_exit_codes():
+    top, *subcommands = _helps()
+    for command in ("evaluate", "train", "tune", "list"):
+        assert command in top
+    assert "130 interrupted" in top and "2 an error" in top
+    for text in (top, *subcommands):
+        assert not re.search(r"``|:class:|:func:|:data:", text), text
+
+
+def test_python_dash_m_prints_the_version():
+    out = subprocess.run([sys.executable, "-m", "sparus_gym", "--version"], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == f"sparus-gym {__version__}"
+
+
+def test_list_names_every_shipped_item(capsys):
+    assert main(["list"]) == 0
+    out = capsys.readouterr().out
+    names = [*BASELINES, *agent_names(), *(n for kind in ("maps", "suites", "env", "ppo", "tune")
+                                           for n in shipped_names(kind))]
+    listed = {line.split()[0] for line in out.splitlines() if line.startswith("  ")}
+    assert set(names) <= listed
+    # Agents come with their headline scores from their model cards.
+    assert re.search(r"ppo-mixed .* success .*rocks-eval \d\.\d+", out)
+    assert main(["list", "suites"]) == 0
+    assert "rocks-eval" in capsys.readouterr().out
+
+
+def test_list_refuses_an_unknown_kind(capsys):
+    assert main(["list", "reefs"]) == 2
+    assert "nothing of kind 'reefs' ships; kinds: baselines" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("flag", ["--help", "--version"])
+def test_help_and_version_exit_zero(flag, capsys):
+    with pytest.raises(SystemExit) as done:
+        main([flag])
+    assert done.value.code == 0
