@@ -153,6 +153,63 @@ def cmd_tune(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_show(args: argparse.Namespace) -> int:
+    """Draw a map file, a shipped map or the first maps of a suite, optionally with one sonar sweep."""
+    from .envs.sparus_msis import SparusMSISEnv
+    from .evaluation import Target, _reset_options
+    from .maps import load_benchmark, resolve_map
+    from .plots import plot_map
+
+    env_config = _env_config(args.env_config)
+    is_suite = _is_suite(args.target)
+    if is_suite and load_benchmark(args.target) is not None:
+        raise ValueError(f"{args.target} is a benchmark of several suites: show one of them")
+    target = Target("suite", args.target) if is_suite else Target("map", args.target, resolve_map(args.target))
+    out = Path(args.out) if args.out else Path(f"{Path(args.target).stem}.png")
+    count = args.maps if is_suite else 1
+    env = SparusMSISEnv(config=env_config, obs_mode="dict", **target.env_kwargs())
+    for k in range(count):
+        env.reset(seed=k, options=_reset_options(target, k))
+        world_map = env.map
+        assert world_map is not None
+        file = out if count == 1 else out.with_name(f"{out.stem}-{k}{out.suffix or '.png'}")
+        plot_map(world_map, file, env.config.vehicle.hull_radius, _one_sweep(env) if args.sonar else None)
+        print(f"wrote {file}")
+    env.close()
+    return 0
+
+
+def _is_suite(spec: str) -> bool:
+    """Whether ``spec`` names a suite (shipped, or a suite file: one with a family and seeds) rather than a map."""
+    from .resources import shipped_names
+    from .validation import yaml_mapping
+
+    if spec in shipped_names("suites"):
+        return True
+    path = Path(spec)
+    return path.suffix in (".yaml", ".yml") and path.is_file() and {"family", "seeds"} <= set(
+        yaml_mapping(path.read_text(), spec, ValueError, empty=True))
+
+
+def _one_sweep(env: Any) -> dict[str, Any]:
+    """The sonar's beams and detections over one sweep of the head, the vehicle holding still at the start."""
+    import math
+
+    import numpy as np
+
+    sonar = env.config.sonar
+    steps = math.ceil(len(sonar.head_positions) * sonar.ping_period / env.config.control_period)
+    beams = []
+    for _ in range(steps):
+        obs, *_ = env.step(np.zeros(2, dtype=np.float32))
+        beams.append(obs["beams"][obs["beams"][:, 4] > 0, :4])
+    count = int(obs["detections_count"][0])
+    rel, (x, y, yaw) = obs["detections"][:count, :2], obs["pose"]
+    c, s = math.cos(yaw), math.sin(yaw)
+    detections = np.column_stack([x + c * rel[:, 0] - s * rel[:, 1], y + s * rel[:, 0] + c * rel[:, 1]])
+    return {"beams": np.concatenate(beams), "detections": detections}
+
+
 def cmd_list(args: argparse.Namespace) -> int:
     """Print what ships, one line each."""
     from .listing import shipped
@@ -232,6 +289,16 @@ def build_parser() -> argparse.ArgumentParser:
     u.add_argument("--out", default="sweeps", help="folder for sweep folders (default: sweeps)")
     u.add_argument("--name", help="sweep folder name (default: the search-space file's name)")
     u.set_defaults(func=cmd_tune)
+
+    sh = sub.add_parser("show", help="draw a map or the first maps of a suite, and whether the hull can pass",
+                        description="Collidable obstacles filled, low ones (below the keel) hatched; start, goal, "
+                        "current and the hull's shortest path. A malformed map file prints what is wrong with it.")
+    sh.add_argument("target", metavar="MAP|SUITE", help="map YAML path, shipped map name or shipped suite name")
+    sh.add_argument("--out", help="PNG file (default: NAME.png here; a suite's maps get -0, -1... suffixes)")
+    sh.add_argument("--maps", type=int, default=3, help="how many of a suite's first maps to draw (default: 3)")
+    sh.add_argument("--sonar", action="store_true", help="overlay one full sweep of the sonar from the start pose")
+    sh.add_argument("--env-config", help="YAML file (or shipped name) of env config overrides (sonar, vehicle...)")
+    sh.set_defaults(func=cmd_show)
 
     ls = sub.add_parser("list", help="what ships: baselines, agents, maps, suites, configs",
                         description="One line per shipped item, with a short description (agents: their success "

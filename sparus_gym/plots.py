@@ -13,7 +13,7 @@ from .evaluation import EpisodeResult
 from .maps import HULL_RADIUS, Circle, Map
 from .metrics import OUTCOMES
 
-__all__ = ["plot_episode", "plot_rates", "plot_validation"]
+__all__ = ["plot_episode", "plot_map", "plot_rates", "plot_validation"]
 
 
 def _pyplot() -> Any:
@@ -182,5 +182,41 @@ def plot_validation(curves: dict[str, Path], path: Path, reference: dict[str, di
         ax.grid(alpha=0.3)
     axes[0][0].set_ylabel("validation success rate")
     axes[0][-1].legend(fontsize=7, loc="lower right", framealpha=0.9)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_map(world_map: Map, path: Path, hull_radius: float = HULL_RADIUS, sweep: dict[str, np.ndarray] | None = None
+             ) -> None:
+    """A map as the env will meet it: collidable obstacles filled, low ones (below the keel) hatched,
+    start and goal, the current, and the hull's shortest path (or that there is none). ``sweep``
+    (``beams``: (n, 4) sonar x, y, bearing, free range; ``detections``: (m, 2) x, y) overlays one
+    sweep of the sonar."""
+    from .maps import shortest_path, shortest_path_length
+
+    plt = _pyplot()
+    w, h = world_map.size
+    fig, ax = plt.subplots(figsize=(min(14.0, 3.0 + w / 8), min(10.0, 1.5 + h / 8)), constrained_layout=True)
+    _plot_map(ax, world_map, hull_radius)
+    length = shortest_path_length(world_map, clearance=hull_radius, hull_radius=hull_radius)
+    if np.isfinite(length):
+        route = shortest_path(world_map, clearance=hull_radius, hull_radius=hull_radius)
+        ax.plot(route[:, 0], route[:, 1], "--", color="#e08e00", lw=1.3, label=f"shortest path for the hull "
+                f"({length:.0f} m)", zorder=5)
+    if world_map.current is not None and world_map.current.speed > 0:
+        c = world_map.current
+        ax.annotate("", xy=(0.08 * w + 0.06 * w * np.cos(c.direction), 0.92 * h + 0.06 * w * np.sin(c.direction)),
+                    xytext=(0.08 * w, 0.92 * h), arrowprops={"arrowstyle": "->", "color": "#1565c0", "lw": 2})
+        ax.text(0.08 * w, 0.92 * h - 0.05 * h, f"current {c.speed:.2f} m/s", color="#1565c0", fontsize=8, ha="center")
+    if sweep is not None:
+        beams = sweep["beams"]
+        ends = beams[:, :2] + beams[:, 3:4] * np.column_stack([np.cos(beams[:, 2]), np.sin(beams[:, 2])])
+        for (x, y), (ex, ey) in zip(beams[:, :2], ends, strict=True):
+            ax.plot([x, ex], [y, ey], color="#90caf9", lw=0.5, alpha=0.6, zorder=2)
+        if len(sweep["detections"]):
+            ax.plot(*sweep["detections"].T, ".", color="#c62828", ms=3, label="detections of one sweep", zorder=6)
+    feasible = "feasible" if np.isfinite(length) else "NOT feasible: no path clears the hull"
+    ax.set_title(f"{world_map.name}: {len(world_map.obstacles)} obstacles, {feasible}", fontsize=10)
+    ax.legend(loc="lower right", fontsize=8)
     fig.savefig(path, dpi=110)
     plt.close(fig)

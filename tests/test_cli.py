@@ -6,6 +6,7 @@ import re
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 from sparus_gym.agents import agent_names
 from sparus_gym.baselines import BASELINES
@@ -58,3 +59,34 @@ def test_help_and_version_exit_zero(flag, capsys):
     with pytest.raises(SystemExit) as done:
         main([flag])
     assert done.value.code == 0
+
+
+def test_show_draws_a_map_with_a_sweep_and_a_suites_first_maps(tmp_path, capsys):
+    assert main(["show", "breakwater", "--sonar", "--out", str(tmp_path / "bw.png")]) == 0
+    assert (tmp_path / "bw.png").stat().st_size > 20_000
+    assert main(["show", "traps-val", "--maps", "2", "--out", str(tmp_path / "traps.png")]) == 0
+    assert sorted(p.name for p in tmp_path.glob("traps-*.png")) == ["traps-0.png", "traps-1.png"]
+
+
+def test_show_prints_what_is_wrong_with_a_malformed_map(tmp_path, capsys):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("name: bad\nsize: [10, 10]\n")
+    assert main(["show", str(bad)]) == 2
+    assert f"{bad}: missing keys 'altitude', 'start', 'goal'" in capsys.readouterr().err
+    assert not list(tmp_path.glob("*.png"))
+
+
+def test_one_sweep_sees_the_columns_in_range(tmp_path):
+    from sparus_gym.cli import _one_sweep
+    from sparus_gym.envs.sparus_msis import SparusMSISEnv
+
+    env = SparusMSISEnv(obs_mode="dict", map="breakwater", navigation={"drift": 0.0}, current={"speed": 0.0},
+                        sonar={"range": 60.0})
+    env.reset(seed=0)
+    sweep = _one_sweep(env)
+    columns = np.array([(o.x, o.y) for o in env.map.obstacles if o.x == 60.0])
+    # Every detection lies on a column of the first row, the one the beams reach, within a few bins.
+    gaps = np.hypot(*(sweep["detections"][:, None, :] - columns[None]).transpose(2, 0, 1)).min(axis=1)
+    assert len(gaps) > 0 and gaps.max() < 0.6 + 3 * 60.0 / env.config.sonar.bins
+    # The beams fan over the sector ahead: bearings within the ±59 degrees of the head positions.
+    assert np.abs(sweep["beams"][:, 2]).max() <= np.radians(60)
