@@ -26,6 +26,7 @@ __all__ = [
     "ObservationConfig",
     "RewardConfig",
     "SonarConfig",
+    "UnknownKeyError",
     "VehicleConfig",
     "config_to_dict",
     "load_config",
@@ -35,6 +36,12 @@ __all__ = [
 
 class ConfigError(ValueError):
     """A configuration value or key is invalid."""
+
+
+class UnknownKeyError(ConfigError, TypeError):
+    """A configuration key that does not exist. Also a ``TypeError``, what Python raises for an
+    unexpected keyword argument: wrappers that probe optional keywords of ``gym.make`` (TorchRL's
+    ``GymEnv`` tries ``frameskip``) take it for "not supported" and go on."""
 
 
 def _positive(name: str, value: float) -> None:
@@ -367,7 +374,7 @@ def _build(cls: type[T], values: dict[str, Any], path: str) -> T:
         raise ConfigError(f"{path or 'config'} must be a mapping, got {values!r}")
     hints = get_type_hints(cls)
     valid = sorted(f.name for f in fields(cls))  # type: ignore[arg-type]
-    check_keys(values, valid, where=path, what="config key", error=ConfigError)
+    check_keys(values, valid, where=path, what="config key", error=UnknownKeyError)
     kwargs: dict[str, Any] = {}
     for key, value in values.items():
         sub = hints[key]
@@ -402,11 +409,15 @@ def _merge(base: dict[str, Any], override: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
-def make_config(config: EnvConfig | dict[str, Any] | None = None, **overrides: Any) -> EnvConfig:
+def make_config(config: EnvConfig | dict[str, Any] | str | Path | None = None, **overrides: Any) -> EnvConfig:
     """Merge ``config`` and keyword ``overrides`` (applied last) into the defaults and validate.
 
-    Nested parts are given as dictionaries, e.g. ``make_config(sonar={"range": 30.0})``.
+    ``config`` is an :class:`EnvConfig`, a mapping, or a shipped env config's name or a YAML file's
+    path (as ``--env-config`` takes). Nested parts are given as dictionaries, e.g.
+    ``make_config(sonar={"range": 30.0})``.
     """
+    if isinstance(config, str | Path):
+        config = load_config(config)
     if isinstance(config, EnvConfig):
         base = config_to_dict(config)
     elif config is None:
@@ -414,7 +425,8 @@ def make_config(config: EnvConfig | dict[str, Any] | None = None, **overrides: A
     elif isinstance(config, dict):
         base = config
     else:
-        raise ConfigError(f"config must be a mapping or an EnvConfig, got {type(config).__name__}")
+        raise ConfigError(f"config must be a mapping, an EnvConfig, or an env config's name or path, got "
+                          f"{type(config).__name__}")
     return _build(EnvConfig, _merge(base, overrides), "")
 
 

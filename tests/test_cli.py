@@ -90,3 +90,26 @@ def test_one_sweep_sees_the_columns_in_range(tmp_path):
     assert len(gaps) > 0 and gaps.max() < 0.6 + 3 * 60.0 / env.config.sonar.bins
     # The beams fan over the sector ahead: bearings within the ±59 degrees of the head positions.
     assert np.abs(sweep["beams"][:, 2]).max() <= np.radians(60)
+
+
+def test_an_unknown_env_keyword_is_a_type_error_as_well_as_a_config_error():
+    import gymnasium as gym
+
+    from sparus_gym.config import ConfigError
+
+    # TorchRL's GymEnv probes gym.make(..., frameskip=...) and expects a TypeError when it is not taken.
+    with pytest.raises(TypeError, match="unknown config key 'frameskip'") as error:
+        gym.make("SparusMSIS-v0", frameskip=4)
+    assert isinstance(error.value, ConfigError)
+    with pytest.raises(TypeError, match=r"sonar: unknown config key 'rnage' \(valid"):
+        gym.make("SparusMSIS-v0", sonar={"rnage": 30})
+
+
+def test_config_takes_a_shipped_env_config_name_or_a_yaml_path(tmp_path):
+    import gymnasium as gym
+
+    env = gym.make("SparusMSIS-v0", config="thesis")
+    assert env.unwrapped.config.sonar.intensity_model == "thesis"
+    (tmp_path / "mine.yaml").write_text("sonar: {range: 30.0}\n")
+    env = gym.make("SparusMSIS-v0", config=str(tmp_path / "mine.yaml"), current={"speed": 0.2})
+    assert env.unwrapped.config.sonar.range == 30.0 and env.unwrapped.config.current.speed == 0.2

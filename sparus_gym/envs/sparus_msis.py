@@ -88,11 +88,14 @@ class SparusMSISEnv(gym.Env, EzPickle):
 
     ## Arguments
 
-    `gym.make("SparusMSIS-v0", render_mode=None, config=None, **overrides)`: `config` is a mapping
-    (or an `EnvConfig`) and keyword overrides are applied on top, nested as dictionaries, e.g.
+    `gym.make("SparusMSIS-v0", render_mode=None, config=None, **overrides)`: `config` is a mapping,
+    an `EnvConfig`, or a shipped env config's name or a YAML file's path (`config="thesis"`), and
+    keyword overrides are applied on top, nested as dictionaries, e.g.
     `gym.make("SparusMSIS-v0", map="columns", obs_mode="image", sonar={"intensity_model": "thesis"},
-    current={"speed": 0.5})`. Unknown keys raise an error naming them. `map` is `"random"` (a family
-    drawn each episode), a generated family (`"rocks"`, `"columns"`, `"traps"`, `"currents"`,
+    current={"speed": 0.5})`. Unknown keys raise `UnknownKeyError` naming them and the valid ones: a
+    `ValueError` like every config error and also a `TypeError`, as Python raises for an unexpected
+    keyword (wrappers that probe optional keywords, such as TorchRL's `GymEnv`, rely on it). `map`
+    is `"random"` (a family drawn each episode), a generated family (`"rocks"`, `"columns"`, `"traps"`, `"currents"`,
     `"clutter"`, `"decoys"`), a shipped map name (`stone-field`, `breakwater`) or a YAML map path.
     `reset(options={"map_seed": s})` fixes the generated map (the evaluation suites use seeds from 2e9
     upwards; training draws below 1e9). See `sparus_gym.config` for every field.
@@ -131,7 +134,7 @@ class SparusMSISEnv(gym.Env, EzPickle):
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 10}
 
     def __init__(
-        self, render_mode: str | None = None, config: EnvConfig | dict[str, Any] | None = None, **overrides: Any
+        self, render_mode: str | None = None, config: EnvConfig | dict[str, Any] | str | None = None, **overrides: Any
     ) -> None:
         EzPickle.__init__(self, render_mode, config, **overrides)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:

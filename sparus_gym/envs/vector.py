@@ -49,7 +49,7 @@ class SparusMSISVectorEnv(VectorEnv):
         self,
         num_envs: int = 1,
         render_mode: str | None = None,
-        config: EnvConfig | dict[str, Any] | None = None,
+        config: EnvConfig | dict[str, Any] | str | None = None,
         max_episode_steps: int | None = None,
         autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
         **overrides: Any,
