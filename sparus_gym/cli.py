@@ -153,6 +153,25 @@ def cmd_tune(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_play(args: argparse.Namespace) -> int:
+    """Drive the vehicle with the keyboard in the env's window."""
+    from .play import play
+
+    env_kwargs: dict[str, Any] = {"config": _env_config(args.env_config)}
+    if args.map:
+        env_kwargs["map"] = args.map
+    if args.obs_mode:
+        env_kwargs["obs_mode"] = args.obs_mode
+    outcomes = play(env_kwargs, args.seed, Path(args.record) if args.record else None)
+    for k, o in enumerate(outcomes):
+        what = "success" if o["is_success"] else "collision" if o["collision"] else (
+            "out of bounds" if o["out_of_bounds"] else "timeout")
+        print(f"episode {k}: {what} after {o['time']:.0f} s")
+    if args.record:
+        print(f"recorded {args.record}")
+    return 0
+
+
 def cmd_show(args: argparse.Namespace) -> int:
     """Draw a map file, a shipped map or the first maps of a suite, optionally with one sonar sweep."""
     from .envs.sparus_msis import SparusMSISEnv
@@ -289,6 +308,17 @@ def build_parser() -> argparse.ArgumentParser:
     u.add_argument("--out", default="sweeps", help="folder for sweep folders (default: sweeps)")
     u.add_argument("--name", help="sweep folder name (default: the search-space file's name)")
     u.set_defaults(func=cmd_tune)
+
+    pl = sub.add_parser("play", help="drive the Sparus II with the keyboard in the env's window",
+                        description="Up/down: surge set-point +/- 0.25; left/right (held): turn to port/starboard; "
+                        "space: pause; r: new episode; q or esc: quit. The window is render_mode='human'.")
+    pl.add_argument("--map", help="map family, shipped map name or map YAML (default: a family drawn per episode)")
+    pl.add_argument("--env-config", help="YAML file (or shipped name) of env config overrides")
+    pl.add_argument("--obs-mode", choices=("sectors", "image", "dict"),
+                    help="observation mode (the picture is the same)")
+    pl.add_argument("--seed", type=int, help="seed of the first episode")
+    pl.add_argument("--record", metavar="OUT.gif", help="write the drive as a GIF")
+    pl.set_defaults(func=cmd_play)
 
     sh = sub.add_parser("show", help="draw a map or the first maps of a suite, and whether the hull can pass",
                         description="Collidable obstacles filled, low ones (below the keel) hatched; start, goal, "

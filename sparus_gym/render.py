@@ -166,6 +166,7 @@ class Renderer:
         self.map: Map | None = None
         self.window: Any = None
         self.clock: Any = None
+        self.notes: list[str] = []  # lines shown in a corner of the top view (the keys, in `sparus-gym play`)
 
     # -- geometry ------------------------------------------------------------------------------
     def to_pixel(self, x: float, y: float) -> tuple[int, int]:
@@ -327,6 +328,9 @@ class Renderer:
                 self.inset_centre[1] - _INSET_RADIUS * math.sin(angle),
             )
             pygame.draw.aaline(canvas, COLOURS["beam"], self.inset_centre, beam_end)
+        small = self.fonts[17]  # the notes go in the top view's lower left corner, below the map's margin
+        for i, note in enumerate(self.notes):
+            canvas.blit(small.render(note, True, COLOURS["text"]), (12, SIZE[1] - 8 - 16 * (len(self.notes) - i)))
 
     # -- the static layer ----------------------------------------------------------------------
     def _static_layer(self, world_map: Map) -> Any:

@@ -36,9 +36,18 @@ class Recorder:
         """
         if self._steps % self.every == 0 or final:
             frame: np.ndarray = env.render()  # type: ignore[assignment]
-            image = self._image.fromarray(frame)
-            self.frames.append(image.resize((frame.shape[1] // 2, frame.shape[0] // 2)))
+            self._keep(frame)
         self._steps += 1
+
+    def add(self, frame: np.ndarray, final: bool = False) -> None:
+        """Record a picture drawn elsewhere (a window's) if it is an ``every``-th one, the first or the last."""
+        if self._steps % self.every == 0 or final:
+            self._keep(frame)
+        self._steps += 1
+
+    def _keep(self, frame: np.ndarray) -> None:
+        image = self._image.fromarray(frame)
+        self.frames.append(image.resize((frame.shape[1] // 2, frame.shape[0] // 2)))
 
     def save(self, path: Path) -> str:
         """Write the animation to ``path`` (a GIF)."""

@@ -1,0 +1,42 @@
+"""``sparus-gym play``, driven by scripted key events in pygame's headless video driver."""
+
+from __future__ import annotations
+
+import math
+import os
+
+import pytest
+
+pygame = pytest.importorskip("pygame", reason='play needs pygame: pip install ".[render]"')
+os.environ.setdefault("SDL_VIDEODRIVER", "dummy")  # no display needed
+
+from sparus_gym.play import play  # noqa: E402
+
+
+def _key(kind: int, key: int) -> None:
+    pygame.event.post(pygame.event.Event(kind, key=key, mod=0, unicode="", scancode=0))
+
+
+def test_the_keys_drive_the_vehicle_and_reset_and_quit(tmp_path):
+    poses: dict[int, tuple[float, float, float, float]] = {}
+    script = {0: [(pygame.KEYDOWN, pygame.K_UP)] * 4,  # full surge
+              25: [(pygame.KEYDOWN, pygame.K_LEFT)], 45: [(pygame.KEYUP, pygame.K_LEFT)],
+              46: [(pygame.KEYDOWN, pygame.K_SPACE)], 50: [(pygame.KEYDOWN, pygame.K_SPACE)],
+              51: [(pygame.KEYDOWN, pygame.K_r)], 53: [(pygame.KEYDOWN, pygame.K_q)]}
+
+    def before_frame(k, env):
+        sim = env.unwrapped.sim
+        poses[k] = (float(sim.world.x[0]), float(sim.world.y[0]), float(sim.world.yaw[0]), float(sim.time[0]))
+        for kind, key in script.get(k, []):
+            _key(kind, key)
+
+    gif = tmp_path / "drive.gif"
+    play({"map": "stone-field", "current": {"speed": 0.0}}, seed=0, record=gif, before_frame=before_frame)
+    x0, y0, yaw0, _ = poses[0]
+    x, y, yaw, t = poses[25]
+    assert t == pytest.approx(12.5)  # frames 0-24 stepped once each, 0.5 s a step
+    assert math.hypot(x - x0, y - y0) > 6.0 and abs(yaw - yaw0) < 0.05  # ahead, straight
+    assert poses[45][2] - poses[25][2] > 0.5  # held left: a counter-clockwise turn
+    assert poses[50][3] == poses[47][3]  # paused: time stands still
+    assert poses[53][3] <= 0.5 and math.hypot(poses[53][0] - x0, poses[53][1] - y0) < 0.2  # a new episode
+    assert gif.stat().st_size > 10_000
