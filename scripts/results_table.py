@@ -12,7 +12,7 @@ from pathlib import Path
 from typing import Any
 
 COLUMNS = [("success_rate", "success"), ("collision_rate", "collision"), ("out_of_bounds_rate", "out of bounds"),
-           ("timeout_rate", "timeout"), ("aborted_rate", "gave up"), ("spl", "SPL"),
+           ("timeout_rate", "timeout"), ("aborted_rate", "aborted"), ("spl", "SPL"),
            ("mean_min_clearance", "min clearance [m]"), ("decision_ms_median", "decision [ms]")]
 
 

@@ -39,6 +39,8 @@ def _env_config(path: str | None) -> dict[str, Any]:
 
 
 def _progress(results: Any, total: int) -> Any:
+    if not sys.stderr.isatty():  # a log file would get every redraw of the bar
+        return results
     try:
         from tqdm import tqdm
     except ImportError:  # tqdm comes with the train extra; without it, no bar
@@ -50,6 +52,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     """Evaluate policies on suites and maps; write results.json, episodes.csv and figures."""
     from .evaluation import Target, evaluate, summarize, summarize_benchmark
     from .maps import load_benchmark
+    from .metrics import OUTCOMES
 
     env_config = _env_config(args.env_config)
     # A benchmark given as --suite stands for its suites; its policies' means come after the table.
@@ -62,7 +65,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     from .baselines import BASELINES
 
     for spec in args.policy:
-        if spec not in BASELINES and spec not in agent_names() and Path(spec).is_file():
+        if spec not in BASELINES and spec not in agent_names() and spec.endswith(".zip") and Path(spec).is_file():
             print(f"sparus-gym: warning: {spec} is a pickle: loading it runs code from whoever wrote it; "
                   "load only model files you trust (shipped agents are checked against their SHA-256)",
                   file=sys.stderr)
@@ -84,8 +87,8 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
             episodes.extend(results)
     _print_table(
         [_rounded(s) for s in summaries],
-        ["policy", "suite", "episodes", "success_rate", "collision_rate", "timeout_rate", "spl",
-         "mean_path_length", "mean_min_clearance", "decision_ms_median"],
+        ["policy", "suite", "episodes", *(f"{o}_rate" for o in OUTCOMES), "spl", "mean_path_length",
+         "mean_min_clearance", "decision_ms_median"],
     )
     overall = [
         summarize_benchmark(b.name, [s for s in summaries if s["policy"] == policy and s["suite"] in b.suites])
@@ -122,7 +125,8 @@ def cmd_train(args: argparse.Namespace) -> int:
     from .training import TrainingError, load_train_config, parse_assignments, resume, train
 
     if args.resume:
-        given = (args.config, args.env_kwargs, args.hyperparams, args.total_timesteps, args.n_envs, args.seed)
+        given = (args.config, args.env_kwargs, args.hyperparams, args.eval, args.total_timesteps, args.n_envs,
+                 args.seed)
         if any(v is not None for v in given):
             raise TrainingError("--resume continues a run with its saved config; give no other options")
         return resume(Path(args.resume))
@@ -130,6 +134,7 @@ def cmd_train(args: argparse.Namespace) -> int:
         raise TrainingError("give --config (a YAML file or shipped name) or --resume RUN_FOLDER")
     cfg = load_train_config(
         args.config,
+        {"eval": parse_assignments(args.eval, "--eval")} if args.eval else None,
         env_kwargs=parse_assignments(args.env_kwargs or [], "--env-kwargs"),
         hyperparams=parse_assignments(args.hyperparams or [], "--hyperparams"),
         total_timesteps=args.total_timesteps,
@@ -287,12 +292,14 @@ def build_parser() -> argparse.ArgumentParser:
 
     t = sub.add_parser("train", help="train an agent from a YAML config (rl-zoo style), or resume a run",
                        description="Overrides apply in this order: the config file, then --env-kwargs and "
-                       "--hyperparams, then --total-timesteps, --n-envs and --seed. Values are YAML data "
+                       "--hyperparams, then --eval, --total-timesteps, --n-envs and --seed. Values are YAML data "
                        "(2e6 and 3e-4 are numbers); dotted keys reach nested mappings (sonar.range=30).")
     t.add_argument("--config", help="training config: YAML path or shipped name (configs/ppo/: mixed, rocks, ...)")
     t.add_argument("--resume", metavar="RUN", help="continue the run in this folder from its latest checkpoint")
     t.add_argument("--env-kwargs", nargs="+", metavar="KEY=VALUE", help="env keyword overrides")
     t.add_argument("--hyperparams", nargs="+", metavar="KEY=VALUE", help="algorithm hyperparameter overrides")
+    t.add_argument("--eval", nargs="+", metavar="KEY=VALUE",
+                   help="validation overrides: suites=[rocks-val], episodes=10, freq=50000")
     t.add_argument("--total-timesteps", type=_number, help="env steps to train for, e.g. 2e6")
     t.add_argument("--n-envs", type=_number, help="parallel envs")
     t.add_argument("--seed", type=_number, help="seed of the run (default: the config's)")

@@ -117,6 +117,14 @@ def plot_episode(result: EpisodeResult, path: Path, hull_radius: float = HULL_RA
     plt.close(fig)
 
 
+def _policy_label(policy: str) -> str:
+    """A model zip as its run folder and file (two runs' best_model.zip differ), others as named."""
+    if not policy.endswith(".zip"):
+        return policy
+    path = Path(policy)
+    return f"{path.parent.name}/{path.stem}" if path.parent.name else path.stem
+
+
 def plot_rates(summaries: list[dict[str, Any]], path: Path) -> None:
     """One panel per suite or map: each policy's episodes split by outcome (stacked to 1), with the
     95 % Wilson interval of the success rate."""
@@ -139,7 +147,7 @@ def plot_rates(summaries: list[dict[str, Any]], path: Path) -> None:
         ci = np.array([r["success_rate_ci95"] for r in rows])
         err = np.maximum(np.stack([success - ci[:, 0], ci[:, 1] - success]), 0.0)  # rounding can cross it
         ax.errorbar(x, success, yerr=err, fmt="none", ecolor="black", capsize=3, lw=1)
-        ax.set_xticks(x, [Path(r["policy"]).stem if r["policy"].endswith(".zip") else r["policy"] for r in rows],
+        ax.set_xticks(x, [_policy_label(r["policy"]) for r in rows],
                       fontsize=8, rotation=30, ha="right")
         ax.set_title(Path(suite).stem, fontsize=10)
         ax.set_ylim(0, 1.02)

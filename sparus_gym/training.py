@@ -716,6 +716,10 @@ def _train(cfg: TrainConfig, run: Path, extra_callbacks: Sequence[Any], resume_f
             raise TrainingError(f"the envs did not start: {exc}") from exc
         # A new run (fine-tuned or not) counts its steps from 0; a resumed one goes on from its checkpoint.
         start_steps = model.num_timesteps
+        if cfg.total_timesteps - start_steps < cfg.eval.freq and cfg.pretrain is None:
+            print(f"warning: {cfg.total_timesteps - start_steps} steps to train, fewer than eval.freq "
+                  f"({cfg.eval.freq}): the run will not validate, and best_model.zip will be the final model "
+                  "(lower it with --eval freq=N)", file=sys.stderr)
         # Written once the envs run, so that a run that cannot start leaves no folder to be resumed.
         run.mkdir(parents=True, exist_ok=True)
         (run / "config.yaml").write_text(yaml.safe_dump(cfg.to_dict(), sort_keys=False))

@@ -113,3 +113,20 @@ def test_config_takes_a_shipped_env_config_name_or_a_yaml_path(tmp_path):
     (tmp_path / "mine.yaml").write_text("sonar: {range: 30.0}\n")
     env = gym.make("SparusMSIS-v0", config=str(tmp_path / "mine.yaml"), current={"speed": 0.2})
     assert env.unwrapped.config.sonar.range == 30.0 and env.unwrapped.config.current.speed == 0.2
+
+
+def test_train_takes_eval_overrides_and_warns_when_it_would_never_validate(tmp_path, capsys):
+    import yaml
+
+    config = {"algo": "ppo", "n_envs": 2, "vec_env": "batched", "total_timesteps": 128, "policy": "MlpPolicy",
+              "hyperparams": {"n_steps": 64, "batch_size": 64, "n_epochs": 1, "policy_kwargs": {"net_arch": [8]}},
+              "eval": {"suites": ["rocks-val"], "episodes": 1, "freq": 1000}, "env_kwargs": {"map": "rocks"}}
+    (tmp_path / "c.yaml").write_text(yaml.safe_dump(config))
+    args = ["train", "--config", str(tmp_path / "c.yaml"), "--out", str(tmp_path)]
+    assert main([*args, "--name", "quiet"]) == 0
+    assert "fewer than eval.freq (1000): the run will not validate" in capsys.readouterr().err
+    assert not (tmp_path / "quiet" / "evaluations.csv").exists()
+    assert main([*args, "--name", "validated", "--eval", "freq=64", "episodes=1"]) == 0
+    assert "will not validate" not in capsys.readouterr().err
+    assert (tmp_path / "validated" / "evaluations.csv").is_file()
+    assert yaml.safe_load((tmp_path / "validated" / "config.yaml").read_text())["eval"]["freq"] == 64

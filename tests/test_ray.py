@@ -116,12 +116,13 @@ def test_the_rllib_example_trains_ppo_on_the_registered_env():
         import ray.rllib.algorithms.ppo  # noqa: F401
     except ImportError as exc:
         pytest.skip(f"RLlib is not installed beside this Gymnasium ({exc}); see the README's Ray section")
+    import subprocess
     import sys
     from pathlib import Path
 
-    sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "scripts"))
-    from rllib_ppo import train
-
-    history = train(2, {"map": "rocks"})
-    assert [h["iteration"] for h in history] == [1, 2]
-    assert [h["env_steps"] for h in history] == [400, 800]
+    script = Path(__file__).resolve().parent.parent / "scripts" / "rllib_ppo.py"
+    out = subprocess.run([sys.executable, str(script), "--iterations", "2"], capture_output=True, text=True,
+                         check=True, timeout=900).stdout
+    rows = [line for line in out.splitlines() if line.startswith("{'iteration'")]
+    assert [r.split(",")[0] for r in rows] == ["{'iteration': 1", "{'iteration': 2"]
+    assert "'env_steps': 800" in rows[1]

@@ -60,7 +60,7 @@ class SparusMSISEnv(gym.Env, EzPickle):
     - `dict`: `sectors`, `nav`, `image`, plus `detections` (128 × [x, y, age, intensity], body
       frame, nearest first, zero padded) with `detections_count`, `beams` (the pings of the last step
       as [sonar x, y, world bearing, free range, valid] in the navigation frame, for ray-clearing
-      costmaps), `pose` (estimated x, y, yaw), `goal` (x, y, radius) and `area` (width and height
+      costmaps), `pose` (estimated x, y [m], yaw [rad]), `goal` (x, y, radius) and `area` (width and height
       of the operating area: leaving `[0, w] × [0, h]` ends the episode). Goal and area are mission
       knowledge the vehicle has before it starts; the obstacles are not.
 
@@ -102,8 +102,9 @@ class SparusMSISEnv(gym.Env, EzPickle):
 
     `info` carries `is_success`, `collision`, `out_of_bounds`, `distance_to_goal` (true),
     `clearance` (true distance from the hull to the nearest collidable obstacle, capped at 10 m),
-    `cost` (1 when the clearance is under the 1 m safety distance), `rewards`, `pose`, `pose_est`,
-    `time` and `map_name`.
+    `cost` (1 when the clearance is under the 1 m safety distance), `rewards` (the reward's terms),
+    `pose` (true x, y [m] and yaw [rad], counter-clockwise from +x; map files give headings in
+    degrees), `pose_est` (the navigation estimate, same units), `time` [s] and `map_name`.
 
     ## Vector env
 
