@@ -204,15 +204,18 @@ def cmd_show(args: argparse.Namespace) -> int:
 
 
 def _is_suite(spec: str) -> bool:
-    """Whether ``spec`` names a suite (shipped, or a suite file: one with a family and seeds) rather than a map."""
+    """Whether ``spec`` names a suite (shipped, or a suite file: a family and seeds, or a list of maps)
+    rather than a map."""
     from .resources import shipped_names
     from .validation import yaml_mapping
 
     if spec in shipped_names("suites"):
         return True
     path = Path(spec)
-    return path.suffix in (".yaml", ".yml") and path.is_file() and {"family", "seeds"} <= set(
-        yaml_mapping(path.read_text(), spec, ValueError, empty=True))
+    if path.suffix not in (".yaml", ".yml") or not path.is_file():
+        return False
+    keys = set(yaml_mapping(path.read_text(), spec, ValueError, empty=True))
+    return {"family", "seeds"} <= keys or "maps" in keys
 
 
 def _one_sweep(env: Any) -> dict[str, Any]:

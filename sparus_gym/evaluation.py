@@ -21,7 +21,7 @@ import numpy as np
 
 from .config import make_config
 from .jit import warm_up
-from .maps import Map, load_suite, resolve_map, shortest_path_length
+from .maps import Map, Suite, load_suite, resolve_map, shortest_path_length
 from .metrics import OUTCOMES, classify, spl, wilson_interval
 from .video import Recorder
 from .workers import starting_workers, worker_init
@@ -39,19 +39,22 @@ class Target:
     world: Map | None = None  # a map object to use instead of loading ``name`` (tests, notebooks)
 
     def map_seed(self, episode: int) -> int | None:
-        """Map seed of an episode on a suite (None on a fixed map)."""
+        """Map seed of an episode on a generated suite (None on a fixed map or a suite of map files)."""
         if self.kind != "suite":
             return None
-        seeds = load_suite(self.name).seeds
-        if episode >= len(seeds):
-            raise ValueError(f"suite {self.name!r} has {len(seeds)} maps; episode {episode} asked for")
-        return seeds[episode]
+        suite = _suite(self.name)
+        if episode >= len(suite):
+            raise ValueError(f"suite {self.name!r} has {len(suite)} maps; episode {episode} asked for")
+        return suite.seeds[episode] if suite.seeds else None
 
     def env_kwargs(self) -> dict[str, Any]:
-        """``gym.make`` keywords that select this target's maps."""
+        """``gym.make`` keywords that select this target's maps (a suite of map files: none, each
+        episode's map comes with its reset)."""
         if self.kind != "suite":
             return {} if self.world is not None else {"map": self.name}
-        suite = load_suite(self.name)
+        suite = _suite(self.name)
+        if suite.files:
+            return {}
         return {"map": suite.family, "map_params": {suite.family: dict(suite.params)}}
 
 
@@ -182,9 +185,17 @@ class _Episode:
         )
 
 
+@functools.lru_cache(maxsize=64)
+def _suite(name: str) -> Suite:
+    """A suite, read once per process: every episode's reset asks for it."""
+    return load_suite(name)
+
+
 def _reset_options(target: Target, episode: int) -> dict[str, Any] | None:
     if target.world is not None:
         return {"map": target.world}
+    if target.kind == "suite" and (world := _suite(target.name).map_file(episode)) is not None:
+        return {"map": world}
     map_seed = target.map_seed(episode)
     return {"map_seed": map_seed} if map_seed is not None else None
 

@@ -130,3 +130,28 @@ def test_train_takes_eval_overrides_and_warns_when_it_would_never_validate(tmp_p
     assert "will not validate" not in capsys.readouterr().err
     assert (tmp_path / "validated" / "evaluations.csv").is_file()
     assert yaml.safe_load((tmp_path / "validated" / "config.yaml").read_text())["eval"]["freq"] == 64
+
+
+def test_a_suite_of_map_files_evaluates_each_map_in_turn(tmp_path, capsys):
+    import csv
+    import shutil
+
+    from sparus_gym.maps import MapError, load_suite
+    from sparus_gym.resources import shipped_file
+
+    for name in ("breakwater", "stone-field"):
+        shutil.copyfile(str(shipped_file("maps", name)), tmp_path / f"{name}.yaml")
+    (tmp_path / "harbour.yaml").write_text("name: harbour\nmaps: [breakwater.yaml, stone-field.yaml]\n")
+    suite = load_suite(tmp_path / "harbour.yaml")
+    assert len(suite) == 2 and [m.name for m in suite.maps()] == ["breakwater", "stone-field"]
+    out = tmp_path / "out"
+    assert main(["evaluate", "--policy", "straight", "--suite", str(tmp_path / "harbour.yaml"), "--episodes", "2",
+                 "--out", str(out)]) == 0
+    with open(out / "episodes.csv") as f:
+        assert [r["map_name"] for r in csv.DictReader(f)] == ["breakwater", "stone-field"]
+    assert main(["evaluate", "--policy", "straight", "--suite", str(tmp_path / "harbour.yaml"), "--episodes", "3",
+                 "--out", str(out)]) == 2
+    assert "has 2 maps; episode 2 asked for" in capsys.readouterr().err
+    (tmp_path / "bad.yaml").write_text("name: bad\nmaps: [breakwater.yaml, nowhere.yaml]\n")
+    with pytest.raises(MapError, match=r"nowhere\.yaml"):
+        load_suite(tmp_path / "bad.yaml")

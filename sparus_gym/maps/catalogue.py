@@ -47,22 +47,33 @@ def resolve_map(spec: str | os.PathLike[str]) -> Map | None:
 
 @dataclass(frozen=True)
 class Suite:
-    """A fixed set of generated maps for evaluation.
+    """A fixed set of maps for evaluation: generated ones (a family, seeds, parameters) or map files.
 
     Attributes:
         name: Suite name.
-        family: Map family.
+        family: Map family ("" for a suite of map files).
         seeds: Map seeds, in order.
         params: Generator parameters.
+        files: Map files, in order (resolved paths), for a suite of map files.
     """
 
     name: str
     family: str
     seeds: tuple[int, ...]
     params: dict[str, Any]
+    files: tuple[str, ...] = ()
+
+    def __len__(self) -> int:
+        return len(self.files) or len(self.seeds)
+
+    def map_file(self, index: int) -> Map | None:
+        """Map ``index`` of a suite of map files (None for generated suites)."""
+        return load_map(self.files[index]) if self.files else None
 
     def maps(self, hull_radius: float = HULL_RADIUS) -> Iterator[Map]:
-        """The suite's maps for a vehicle of ``hull_radius`` [m], generated one at a time."""
+        """The suite's maps for a vehicle of ``hull_radius`` [m], generated or loaded one at a time."""
+        for file in self.files:
+            yield load_map(file)
         for seed in self.seeds:
             yield generate_map(self.family, seed, hull_radius=hull_radius, **self.params)
 
@@ -74,9 +85,11 @@ def _integer(d: dict[str, Any], key: str, where: str, minimum: int) -> int:
     return value
 
 
-def _parse_suite(d: dict[str, Any]) -> Suite:
+def _parse_suite(d: dict[str, Any], folder: Path) -> Suite:
     if "suites" in d:
         raise MapError("a benchmark (a list of suites), not a suite: evaluate its suites (load_benchmark)")
+    if "maps" in d:
+        return _file_suite(d, folder)
     check_mapping(d, "", ("name", "family", "seeds"), ("params",))
     name, family, params = d["name"], d["family"], d.get("params") or {}
     if not isinstance(name, str) or not name.strip():
@@ -92,6 +105,20 @@ def _parse_suite(d: dict[str, Any]) -> Suite:
     except ValueError as exc:
         raise MapError(f"params: {exc}") from None
     return Suite(name, family, tuple(range(start, start + count)), dict(params))
+
+
+def _file_suite(d: dict[str, Any], folder: Path) -> Suite:
+    """A suite of map files: ``{name, maps: [paths, relative to the suite file's folder]}``."""
+    check_mapping(d, "", ("name", "maps"))
+    name, maps = d["name"], d["maps"]
+    if not isinstance(name, str) or not name.strip():
+        raise MapError(f"'name' must be a non-empty string, got {show(name)}")
+    if not isinstance(maps, list) or not maps or not all(isinstance(m, str) and m for m in maps):
+        raise MapError(f"'maps' must be a non-empty list of map file paths, got {show(maps)}")
+    files = tuple(str(folder / m) for m in maps)
+    for file in files:
+        load_map(file)  # a bad map fails now, named, not in the middle of an evaluation
+    return Suite(name, "", (), {}, files)
 
 
 def _suite_file(name_or_path: str | os.PathLike[str]) -> dict[str, Any]:
@@ -151,6 +178,6 @@ def load_suite(name_or_path: str | os.PathLike[str]) -> Suite:
     data = _suite_file(name_or_path)
     source = data.pop("__source__")
     try:
-        return _parse_suite(data)
+        return _parse_suite(data, Path(source).parent)
     except MapError as exc:
         raise MapError(f"{source}: {exc}") from None
