@@ -69,6 +69,8 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
             print(f"sparus-gym: warning: {spec} is a pickle: loading it runs code from whoever wrote it; "
                   "load only model files you trust (shipped agents are checked against their SHA-256)",
                   file=sys.stderr)
+    if args.compare and (len(args.policy) < 2 or not args.plot):
+        raise ValueError("--compare draws the episodes --plot N traces of two or more --policy: give both")
     if args.record:
         from .video import Recorder
 
@@ -108,12 +110,18 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
         writer.writeheader()
         writer.writerows(rows)
     (out / "env-config.yaml").write_text(yaml.safe_dump(resolved, sort_keys=False))
-    from .plots import plot_episode, plot_rates
+    from .plots import plot_comparison, plot_episode, plot_rates
 
     plot_rates(summaries, out / "rates.png")
     for e in episodes:
         if e.trace is not None:
             plot_episode(e, out / f"{e.stem}.png", config.vehicle.hull_radius)
+    if args.compare:
+        for name in dict.fromkeys(e.target for e in episodes):
+            for i in range(args.plot):
+                same = [e for e in episodes if e.target == name and e.episode == i and e.trace is not None]
+                file = out / f"compare-{Path(name).stem}-{i}.png"
+                plot_comparison(same, file, config.vehicle.hull_radius)
         if e.video:
             print(f"recorded {e.video}")
     print(f"wrote {out / 'results.json'}, {out / 'episodes.csv'} and figures in {out}")
@@ -282,6 +290,8 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--address", help="Ray cluster to run on with --backend ray (auto, HOST:PORT or ray://HOST:10001)")
     e.add_argument("--env-config", help="YAML file (or shipped name) of env config overrides")
     e.add_argument("--plot", type=int, default=0, help="draw figures of the first N episodes (default: 0)")
+    e.add_argument("--compare", action="store_true",
+                   help="also draw the policies' trajectories of each of those episodes on one map (compare-*.png)")
     stats = e.add_mutually_exclusive_group()
     stats.add_argument("--vecnormalize", metavar="PATH",
                        help="VecNormalize statistics of the model zips given (default: found beside each model, "

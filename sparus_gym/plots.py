@@ -13,7 +13,7 @@ from .evaluation import EpisodeResult
 from .maps import HULL_RADIUS, Circle, Map
 from .metrics import OUTCOMES
 
-__all__ = ["plot_episode", "plot_map", "plot_rates", "plot_validation"]
+__all__ = ["plot_comparison", "plot_episode", "plot_map", "plot_rates", "plot_validation"]
 
 
 def _pyplot() -> Any:
@@ -46,6 +46,42 @@ def _plot_map(ax: Any, world_map: Map, hull_radius: float) -> None:
     ax.set_aspect("equal")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
+
+
+#: How an episode's end is marked: matplotlib marker and colour per outcome.
+_END_MARKS = {"success": ("o", "#2e7d32"), "collision": ("X", "#c62828"), "out_of_bounds": ("X", "#6a1b9a"),
+              "timeout": ("s", "#f9a825"), "aborted": ("s", "#757575")}
+
+
+def _mark_end(ax: Any, pose: Any, outcome: str, colour: str | None = None) -> None:
+    """Mark where an episode ended (a cross where it collided), filled in the outcome's colour."""
+    marker, fill = _END_MARKS[outcome]
+    ax.plot([pose[0]], [pose[1]], marker=marker, ms=10, mfc=fill, mec=colour or "black", mew=1.2, ls="none",
+            zorder=9, label=f"end: {outcome.replace('_', ' ')}" if colour is None else None)
+
+
+def plot_comparison(results: list[EpisodeResult], path: Path, hull_radius: float = HULL_RADIUS) -> None:
+    """The traced trajectories of several policies in the same episode (same map, same seed) on one
+    map, each end marked by its outcome."""
+    plt = _pyplot()
+    traced = [r for r in results if r.trace is not None]
+    if len({(r.target, r.episode) for r in traced}) != 1 or len(traced) < 2:
+        raise ValueError("a comparison needs two or more traced results of the same episode")
+    world_map: Map = traced[0].trace["map"]  # type: ignore[index]
+    w, h = world_map.size
+    fig, ax = plt.subplots(figsize=(min(14.0, 3.0 + w / 8), min(10.0, 1.5 + h / 8)), constrained_layout=True)
+    _plot_map(ax, world_map, hull_radius)
+    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for k, r in enumerate(traced):
+        pose = np.asarray(r.trace["pose"])  # type: ignore[index]
+        colour = colours[k % len(colours)]
+        how = f"{r.outcome.replace('_', ' ')}, {r.path_length:.0f} m, {r.time_s:.0f} s"
+        ax.plot(pose[:, 0], pose[:, 1], color=colour, lw=1.6, zorder=7, label=f"{_policy_label(r.policy)}: {how}")
+        _mark_end(ax, pose[-1], r.outcome, colour)
+    ax.set_title(f"{world_map.name}, episode {traced[0].episode} (seed {traced[0].seed})", fontsize=10)
+    ax.legend(loc="lower right", fontsize=8)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
 
 
 def _planned_along(trace: dict[str, Any]) -> np.ndarray | None:
@@ -99,6 +135,7 @@ def plot_episode(result: EpisodeResult, path: Path, hull_radius: float = HULL_RA
             ax.plot(last[:, 0], last[:, 1], "--", color="#e08e00", linewidth=1.4, label="last global plan", zorder=6)
     ax.plot(pose[:, 0], pose[:, 1], color="#1565c0", linewidth=1.6, label="driven (true)", zorder=7)
     ax.plot(est[:, 0], est[:, 1], ":", color="#c62828", linewidth=1.2, label="navigation estimate", zorder=7)
+    _mark_end(ax, pose[-1], result.outcome)
     ax.set_title(f"{result.policy} on {result.map_name} (seed {result.seed}): {result.outcome}, "
                  f"{result.path_length:.1f} m in {result.time_s:.0f} s")
     ax.legend(loc="upper left", fontsize=8)

@@ -155,3 +155,11 @@ def test_a_suite_of_map_files_evaluates_each_map_in_turn(tmp_path, capsys):
     (tmp_path / "bad.yaml").write_text("name: bad\nmaps: [breakwater.yaml, nowhere.yaml]\n")
     with pytest.raises(MapError, match=r"nowhere\.yaml"):
         load_suite(tmp_path / "bad.yaml")
+
+
+def test_compare_draws_the_policies_of_one_episode_on_one_map(tmp_path, capsys):
+    args = ["evaluate", "--policy", "reactive", "--policy", "straight", "--map", "breakwater", "--episodes", "1"]
+    assert main([*args, "--compare", "--out", str(tmp_path)]) == 2
+    assert "--compare draws the episodes --plot N traces" in capsys.readouterr().err
+    assert main([*args, "--plot", "1", "--compare", "--out", str(tmp_path)]) == 0
+    assert (tmp_path / "compare-breakwater-0.png").stat().st_size > 20_000
