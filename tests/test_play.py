@@ -40,3 +40,20 @@ def test_the_keys_drive_the_vehicle_and_reset_and_quit(tmp_path):
     assert poses[50][3] == poses[47][3]  # paused: time stands still
     assert poses[53][3] <= 0.5 and math.hypot(poses[53][0] - x0, poses[53][1] - y0) < 0.2  # a new episode
     assert gif.stat().st_size > 10_000
+
+
+def test_the_window_shows_the_rgb_array_frame_of_the_same_state():
+    import gymnasium as gym
+    import numpy as np
+
+    human = gym.make("SparusMSIS-v0", render_mode="human", map="breakwater")
+    offscreen = gym.make("SparusMSIS-v0", render_mode="rgb_array", map="breakwater")
+    for env in (human, offscreen):
+        env.reset(seed=3)
+        for _ in range(12):
+            env.step(np.array([0.8, 0.3], dtype=np.float32))
+    # The human env drew its last step into the window (headless driver: the same surface, no screen).
+    window = np.transpose(pygame.surfarray.array3d(pygame.display.get_surface()), (1, 0, 2))
+    np.testing.assert_array_equal(window, offscreen.render())
+    human.close()
+    offscreen.close()
