@@ -110,22 +110,33 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
         writer.writeheader()
         writer.writerows(rows)
     (out / "env-config.yaml").write_text(yaml.safe_dump(resolved, sort_keys=False))
+    _figures(args, out, summaries, episodes, config.vehicle.hull_radius)
+    print(f"wrote {out / 'results.json'}, {out / 'episodes.csv'} and figures in {out}")
+    return 0
+
+
+def _figures(args: argparse.Namespace, out: Path, summaries: list[dict[str, Any]], episodes: list[Any],
+             hull_radius: float) -> None:
+    """rates.png, the traced episodes' figures and, with --compare, the policies side by side."""
     from .plots import plot_comparison, plot_episode, plot_rates
+    from .video import side_by_side
 
     plot_rates(summaries, out / "rates.png")
     for e in episodes:
         if e.trace is not None:
-            plot_episode(e, out / f"{e.stem}.png", config.vehicle.hull_radius)
-    if args.compare:
-        for name in dict.fromkeys(e.target for e in episodes):
-            for i in range(args.plot):
-                same = [e for e in episodes if e.target == name and e.episode == i and e.trace is not None]
-                file = out / f"compare-{Path(name).stem}-{i}.png"
-                plot_comparison(same, file, config.vehicle.hull_radius)
+            plot_episode(e, out / f"{e.stem}.png", hull_radius)
         if e.video:
             print(f"recorded {e.video}")
-    print(f"wrote {out / 'results.json'}, {out / 'episodes.csv'} and figures in {out}")
-    return 0
+    if not args.compare:
+        return
+    for name in dict.fromkeys(e.target for e in episodes):
+        for i in range(args.plot):
+            same = [e for e in episodes if e.target == name and e.episode == i and e.trace is not None]
+            plot_comparison(same, out / f"compare-{Path(name).stem}-{i}.png", hull_radius)
+        for i in range(args.record):
+            gifs = [Path(e.video) for e in episodes if e.target == name and e.episode == i and e.video]
+            if len(gifs) > 1:
+                print(f"recorded {side_by_side(gifs, out / f'compare-{Path(name).stem}-{i}.gif')}")
 
 
 def cmd_train(args: argparse.Namespace) -> int:
@@ -291,7 +302,8 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--env-config", help="YAML file (or shipped name) of env config overrides")
     e.add_argument("--plot", type=int, default=0, help="draw figures of the first N episodes (default: 0)")
     e.add_argument("--compare", action="store_true",
-                   help="also draw the policies' trajectories of each of those episodes on one map (compare-*.png)")
+                   help="also draw the policies' trajectories of each of those episodes on one map (compare-*.png) "
+                        "and, with --record, their GIFs side by side (compare-*.gif)")
     stats = e.add_mutually_exclusive_group()
     stats.add_argument("--vecnormalize", metavar="PATH",
                        help="VecNormalize statistics of the model zips given (default: found beside each model, "

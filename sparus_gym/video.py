@@ -8,7 +8,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-__all__ = ["Recorder"]
+__all__ = ["Recorder", "side_by_side"]
 
 
 class Recorder:
@@ -56,3 +56,29 @@ class Recorder:
         self.frames[0].save(path, save_all=True, append_images=self.frames[1:], duration=self.frame_ms, loop=0,
                             optimize=True)
         return str(path)
+
+
+def side_by_side(gifs: list[Path], path: Path, frame_ms: int = 100) -> str:
+    """One GIF of ``gifs`` playing side by side, frame for frame; a shorter one holds its last frame."""
+    from PIL import Image
+
+    movies = []
+    for gif in gifs:
+        with Image.open(gif) as im:
+            frames = []
+            for k in range(im.n_frames):
+                im.seek(k)
+                frames.append(im.convert("RGB"))
+            movies.append(frames)
+    width, height = sum(m[0].width for m in movies), max(m[0].height for m in movies)
+    out = []
+    for k in range(max(len(m) for m in movies)):
+        canvas = Image.new("RGB", (width, height))
+        left = 0
+        for movie in movies:
+            frame = movie[min(k, len(movie) - 1)]
+            canvas.paste(frame, (left, 0))
+            left += frame.width
+        out.append(canvas)
+    out[0].save(path, save_all=True, append_images=out[1:], duration=frame_ms, loop=0, optimize=True)
+    return str(path)

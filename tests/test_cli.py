@@ -161,5 +161,12 @@ def test_compare_draws_the_policies_of_one_episode_on_one_map(tmp_path, capsys):
     args = ["evaluate", "--policy", "reactive", "--policy", "straight", "--map", "breakwater", "--episodes", "1"]
     assert main([*args, "--compare", "--out", str(tmp_path)]) == 2
     assert "--compare draws the episodes --plot N traces" in capsys.readouterr().err
-    assert main([*args, "--plot", "1", "--compare", "--out", str(tmp_path)]) == 0
+    assert main([*args, "--plot", "1", "--record", "--compare", "--out", str(tmp_path)]) == 0
     assert (tmp_path / "compare-breakwater-0.png").stat().st_size > 20_000
+    from PIL import Image
+
+    with Image.open(tmp_path / "compare-breakwater-0.gif") as both, \
+            Image.open(tmp_path / "episode-reactive-breakwater-0.gif") as one, \
+            Image.open(tmp_path / "episode-straight-breakwater-0.gif") as other:
+        assert both.size == (one.width + other.width, one.height)
+        assert both.n_frames == max(one.n_frames, other.n_frames)
