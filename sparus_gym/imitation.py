@@ -5,9 +5,10 @@ drives the batched env and its actions label the learner's observations of the s
 DAgger round after it (Ross, Gordon & Bagnell, 2011) the learner drives — the expert instead, at each
 step of each env, with probability ``beta`` of that round — while the expert runs in shadow on every
 step, seeing what it always sees, and labels each state the learner reaches. After every round the
-policy is fitted by maximum likelihood (``policy.evaluate_actions``) to all labels so far. Last, the
-value head is fitted to the discounted (normalised) returns of the collected episodes, so that PPO's
-first advantages are not the noise of an untrained critic.
+policy is fitted by maximum likelihood (``policy.evaluate_actions``) to all labels so far. The round
+whose policy validated best starts PPO; its value head is fitted to the discounted (normalised)
+returns of the collected episodes, so that PPO's first advantages are not the noise of an untrained
+critic.
 
 Observations are normalised with statistics of the behaviour-cloning data, which then start PPO's
 ``VecNormalize`` (observations and returns); they stay fixed while pretraining, so every round's fit
@@ -18,6 +19,7 @@ fit) and ``pretrain.csv``; an interrupted pretraining goes on after its last com
 
 from __future__ import annotations
 
+import csv
 import dataclasses
 import math
 import multiprocessing
@@ -287,7 +289,7 @@ def pretrain(model: Any, settings: Any, env_kwargs: dict[str, Any], seed: int, f
     ``training.PretrainSettings``) says, into ``folder``; ``validate(model)`` gives a row of validation
     rates for ``pretrain.csv``. Complete rounds found in ``folder`` are loaded, not redone."""
     from .models import save_model
-    from .training import append_csv
+    from .training import append_csv, validation_score
     folder.mkdir(parents=True, exist_ok=True)
     normalizer = model.get_vec_normalize_env()
     final = folder / "pretrained.zip"
@@ -320,6 +322,14 @@ def pretrain(model: Any, settings: Any, env_kwargs: dict[str, Any], seed: int, f
         row["wall_s"] = round(time.time() - tick, 1)
         append_csv(folder / "pretrain.csv", row)
         log("pretraining " + ", ".join(f"{key} {value}" for key, value in row.items()))
+    # DAgger's guarantee is for the best policy of the sequence, not the last: PPO starts from the round
+    # that validated best (the latest of equals, fitted to the most labels).
+    with open(folder / "pretrain.csv") as f:
+        scores = [(validation_score(r), int(r["round"])) for r in csv.DictReader(f)]
+    best = max(scores)[1]
+    if best != len(betas) - 1:
+        _load(model, rounds.model(best))
+        log(f"pretraining: PPO starts from round {best}, the best on validation")
     if settings.value_epochs:
         obs, returns = _value_targets(normalizer, data, model.gamma)
         if len(returns):

@@ -79,6 +79,7 @@ __all__ = [
     "resume",
     "train",
     "validate",
+    "validation_score",
 ]
 
 _NUMBER = re.compile(r"^[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?$")
@@ -600,7 +601,7 @@ def _eval_callback(cfg: TrainConfig, run: Path, clock: Callable[[], float],
             for k, v in row.items():
                 if k != "timesteps":
                     self.logger.record(f"eval/{k}", v)
-            score = (row["success_rate"], -row["collision_rate"], row["mean_reward"])
+            score = validation_score(row)
             row["best"] = self.best is None or score > self.best
             if row["best"]:
                 self.best = score
@@ -639,13 +640,18 @@ def _rate(results: list[Any], outcome: str) -> float:
     return round(sum(r.outcome == outcome for r in results) / len(results), 4)
 
 
+def validation_score(row: dict[str, Any]) -> tuple[float, float, float]:
+    """How validations rank (higher is better): success rate, then fewer collisions, then mean reward."""
+    return float(row["success_rate"]), -float(row["collision_rate"]), float(row["mean_reward"])
+
+
 def _best_so_far(file: Path) -> tuple[float, float, float] | None:
     if not file.is_file():
         return None
     with open(file) as f:
         rows = list(csv.DictReader(f))
     try:
-        scores = [(float(r["success_rate"]), -float(r["collision_rate"]), float(r["mean_reward"])) for r in rows]
+        scores = [validation_score(r) for r in rows]
     except (KeyError, TypeError, ValueError) as exc:
         raise TrainingError(f"{file}: damaged: a row lacks the rates or a rate is not a number "
                             f"({type(exc).__name__}: {exc})") from exc

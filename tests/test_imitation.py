@@ -132,6 +132,14 @@ def test_a_pretrain_config_trains_resumes_after_an_interrupted_round_and_evaluat
     final = load_policy(run / "final_model.zip")
     assert final.model.num_timesteps >= 256
     pretrained = load_policy(run / "pretrain" / "pretrained.zip")
+    # PPO starts from the round that validated best (the latest of equals).
+    from sparus_gym.training import validation_score
+
+    best = max((validation_score(r), int(r["round"])) for r in rounds)[1]
+    chosen = load_policy(run / "pretrain" / f"round_{best}.zip")
+    for a, b in zip(chosen.model.policy.action_net.parameters(), pretrained.model.policy.action_net.parameters(),
+                    strict=True):
+        assert np.array_equal(a.detach().numpy(), b.detach().numpy())
     # PPO starts from the pretrained statistics (and goes on updating them).
     assert pretrained.normalizer.obs_rms.count < final.normalizer.obs_rms.count
     out = tmp_path / "eval"
