@@ -139,12 +139,13 @@ class _Episode:
         self.target, self.episode, self.seed = target, episode, seed
         self.map_seed = target.map_seed(episode)
         self.trace: dict[str, Any] | None = (
-            {"t": [0.0], "pose": [info["pose"]], "pose_est": [info["pose_est"]]} if keep_trace else None)
+            {"t": [0.0], "pose": [info["pose"]], "pose_est": [info["pose_est"]], "sensed": []} if keep_trace else None)
         self.path, self.prev = 0.0, info["pose"]
         self.min_clearance, self.total_reward, self.total_cost = info["clearance"], 0.0, 0.0
         self.decisions: list[float] = []
 
-    def record(self, reward: Any, info: dict[str, Any], decision_ms: float) -> None:
+    def record(self, reward: Any, info: dict[str, Any], decision_ms: float, sensed: np.ndarray | None = None) -> None:
+        """One step's measurements; ``sensed``, the step's new detections (navigation frame), for a trace."""
         self.decisions.append(decision_ms)
         self.total_reward += float(reward)
         self.total_cost += float(info["cost"])
@@ -155,6 +156,8 @@ class _Episode:
             self.trace["t"].append(info["time"])
             self.trace["pose"].append(info["pose"])
             self.trace["pose_est"].append(info["pose_est"])
+            if sensed is not None and len(sensed):
+                self.trace["sensed"].append(sensed)
 
     def result(self, policy: Any, policy_name: str, world_map: Map, hull: float, info: dict[str, Any],
                truncated: bool, aborted: bool) -> EpisodeResult:
@@ -183,6 +186,12 @@ class _Episode:
             decision_ms=self.decisions,
             trace=self.trace,
         )
+
+
+def _sensed(sim: Any, row: int) -> np.ndarray:
+    """Env ``row``'s detections of the last step, in its navigation frame."""
+    env, xy = sim.last_detections
+    return xy[env == row]
 
 
 @functools.lru_cache(maxsize=64)
@@ -233,7 +242,7 @@ def run_episode(
         start = np.zeros(1, dtype=bool)
         obs, reward, terminated, truncated, info = env.step(action)
         aborted = bool(getattr(policy, "gave_up", False))
-        run.record(reward, info, decision)
+        run.record(reward, info, decision, _sensed(env.unwrapped.sim, 0) if keep_trace else None)  # type: ignore[attr-defined]
         if recorder:
             recorder.step(env, final=terminated or truncated or aborted)
     return run.result(policy, policy_name, world_map, hull, info, truncated, aborted)
@@ -293,7 +302,7 @@ def run_batched(
         for i, info in zip(rows, step_infos(sim, result, rows), strict=True):
             run = slots[i]
             assert run is not None and sim.maps[i] is not None
-            run.record(float(result.reward[i]), info, decision)
+            run.record(float(result.reward[i]), info, decision, _sensed(sim, i) if run.trace is not None else None)
             if result.terminated[i] or result.truncated[i]:
                 results[run.episode] = run.result(policy, policy_name, sim.maps[i], hull, info,  # type: ignore[arg-type]
                                                   bool(result.truncated[i]), False)

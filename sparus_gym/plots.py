@@ -126,6 +126,10 @@ def plot_episode(result: EpisodeResult, path: Path, hull_radius: float = HULL_RA
         ax.imshow(shade, origin="lower", extent=extent, cmap="gray", vmin=0, vmax=1, zorder=1,
                   interpolation="nearest")
     _plot_map(ax, world_map, hull_radius)
+    if occupancy is None and trace.get("sensed"):  # what a policy without a map of its own had to go on
+        sensed = np.concatenate(trace["sensed"])
+        ax.plot(sensed[:, 0], sensed[:, 1], ".", color="#c62828", ms=1.5, alpha=0.5, zorder=4,
+                label="detections (navigation frame)")
     if trace.get("plan"):
         for _, plan in trace["plan"][:-1]:
             if len(plan):

@@ -6,6 +6,7 @@ import csv
 import json
 import math
 
+import numpy as np
 import pytest
 
 from sparus_gym.cli import main
@@ -151,3 +152,17 @@ def test_validation_curves_get_a_panel_per_suite_and_one_for_all(tmp_path):
     plot_validation({"a": tmp_path / "a.csv", "b": tmp_path / "b.csv"}, out, {"dwa": {"rocks-val": 0.9, "all": 0.95}})
     height, width = matplotlib.image.imread(out).shape[:2]
     assert (width, height) == (round(3.0 * 3 * 110), round(3.2 * 110))  # rocks-val, columns-val, all
+
+
+def test_a_traced_episode_keeps_what_the_sonar_detected_on_the_obstacles():
+    import gymnasium as gym
+
+    from sparus_gym.evaluation import Target, make_policy, run_episode
+
+    policy, mode = make_policy("reactive")
+    env = gym.make("SparusMSIS-v0", map="breakwater", obs_mode=mode, navigation={"drift": 0.0})
+    result = run_episode(policy, env, "reactive", Target("map", "breakwater"), 0, seed=0, keep_trace=True)
+    sensed = np.concatenate(result.trace["sensed"])
+    columns = np.array([(o.x, o.y) for o in env.unwrapped.map.obstacles])
+    gaps = np.hypot(*(sensed[:, None, :] - columns[None]).transpose(2, 0, 1)).min(axis=1)
+    assert len(sensed) > 20 and np.median(gaps) < 1.0  # on the columns (radius 0.6 m), give or take a bin
