@@ -374,7 +374,14 @@ def _build(cls: type[T], values: dict[str, Any], path: str) -> T:
         raise ConfigError(f"{path or 'config'} must be a mapping, got {values!r}")
     hints = get_type_hints(cls)
     valid = sorted(f.name for f in fields(cls))  # type: ignore[arg-type]
-    check_keys(values, valid, where=path, what="config key", error=UnknownKeyError)
+    try:
+        check_keys(values, valid, where=path, what="config key", error=UnknownKeyError)
+    except UnknownKeyError as exc:
+        if path:
+            raise
+        # At the top, a config key is a keyword of the env's constructor: say it as Python would, too.
+        first = next(k for k in values if k not in valid)
+        raise UnknownKeyError(f"got an unexpected keyword argument {str(first)!r}: {exc}") from None
     kwargs: dict[str, Any] = {}
     for key, value in values.items():
         sub = hints[key]

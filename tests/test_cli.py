@@ -98,7 +98,7 @@ def test_an_unknown_env_keyword_is_a_type_error_as_well_as_a_config_error():
     from sparus_gym.config import ConfigError
 
     # TorchRL's GymEnv probes gym.make(..., frameskip=...) and expects a TypeError when it is not taken.
-    with pytest.raises(TypeError, match="unknown config key 'frameskip'") as error:
+    with pytest.raises(TypeError, match="unexpected keyword argument 'frameskip': unknown config key") as error:
         gym.make("SparusMSIS-v0", frameskip=4)
     assert isinstance(error.value, ConfigError)
     with pytest.raises(TypeError, match=r"sonar: unknown config key 'rnage' \(valid"):
@@ -170,3 +170,15 @@ def test_compare_draws_the_policies_of_one_episode_on_one_map(tmp_path, capsys):
             Image.open(tmp_path / "episode-straight-breakwater-0.gif") as other:
         assert both.size == (one.width + other.width, one.height)
         assert both.n_frames == max(one.n_frames, other.n_frames)
+
+
+@pytest.mark.parametrize("obs_mode", ["sectors", "image", "dict"])
+def test_torchrl_makes_the_env_by_id(obs_mode):
+    torchrl = pytest.importorskip("torchrl", reason="TorchRL is not installed (it comes with the test extra)")
+    from torchrl.envs import GymEnv
+    from torchrl.envs.utils import check_env_specs
+
+    env = GymEnv("SparusMSIS-v0", obs_mode=obs_mode)  # probes frameskip=, which the env refuses as a TypeError
+    check_env_specs(env)
+    rollout = env.rollout(4)
+    assert rollout.batch_size == (4,) and torchrl is not None
