@@ -57,3 +57,40 @@ def test_the_window_shows_the_rgb_array_frame_of_the_same_state():
     np.testing.assert_array_equal(window, offscreen.render())
     human.close()
     offscreen.close()
+
+
+def test_a_real_x_window_shows_the_rgb_array_frame(tmp_path):
+    """The human window on an X server (Xvfb), read back from the screen by a separate process."""
+    import shutil
+    import subprocess
+    import sys
+    import time
+
+    import numpy as np
+
+    if shutil.which("Xvfb") is None:
+        pytest.skip("Xvfb is not installed (.ci/run installs it where it can): the headless-driver test stands in")
+    display = ":97"
+    server = subprocess.Popen(["Xvfb", display, "-screen", "0", "1280x720x24"], stdout=subprocess.DEVNULL,
+                              stderr=subprocess.DEVNULL)
+    try:
+        time.sleep(1.0)
+        script = (
+            "import gymnasium as gym, numpy as np, pygame, sparus_gym\n"
+            "env = gym.make('SparusMSIS-v0', render_mode='human', map='breakwater')\n"
+            "env.reset(seed=3)\n"
+            "for _ in range(12): env.step(np.array([0.8, 0.3], dtype=np.float32))\n"
+            f"pygame.image.save(pygame.display.get_surface(), {str(tmp_path / 'screen.png')!r})\n"
+        )
+        env = {**os.environ, "DISPLAY": display, "SDL_VIDEODRIVER": "x11"}
+        subprocess.run([sys.executable, "-c", script], env=env, check=True, timeout=120)
+    finally:
+        server.terminate()
+    import gymnasium as gym
+
+    offscreen = gym.make("SparusMSIS-v0", render_mode="rgb_array", map="breakwater")
+    offscreen.reset(seed=3)
+    for _ in range(12):
+        offscreen.step(np.array([0.8, 0.3], dtype=np.float32))
+    screen = np.transpose(pygame.surfarray.array3d(pygame.image.load(str(tmp_path / "screen.png"))), (1, 0, 2))
+    np.testing.assert_array_equal(screen, offscreen.render())
