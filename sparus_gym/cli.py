@@ -88,7 +88,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
             summaries.append(summarize(results))
             episodes.extend(results)
     _print_table(
-        [_rounded(s) for s in summaries],
+        [_rounded(s) | {"suite": _short(s["suite"])} for s in summaries],
         ["policy", "suite", "episodes", *(f"{o}_rate" for o in OUTCOMES), "spl", "mean_path_length",
          "mean_min_clearance", "decision_ms_median"],
     )
@@ -266,6 +266,11 @@ def cmd_list(args: argparse.Namespace) -> int:
         for name, description in items:
             print(f"  {name.ljust(width)}  {description}".rstrip())
     return 0
+
+
+def _short(target: str) -> str:
+    """A suite or map file as its figures name it (the file's stem); shipped names as they are."""
+    return Path(target).stem if target.endswith((".yaml", ".yml")) else target
 
 
 def _rounded(summary: dict[str, Any]) -> dict[str, Any]:
