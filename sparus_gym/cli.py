@@ -23,8 +23,9 @@ from .config import ConfigError, config_to_dict, load_config, make_config
 __all__ = ["EPILOG", "main"]
 
 #: What ``--help`` says after the subcommands, in plain text.
-EPILOG = ("exit status: 0 done; 1 a training run stopped by an env fault; 2 an error (one line naming it) or a "
-          "usage error; 130 interrupted (Ctrl-C, or SIGTERM while training)")
+EPILOG = ("exit status: 0 done; 1 an error, named in one line (a bad file, config or value; a training run "
+          "stopped by an env fault); 2 a usage error (unknown option, missing argument); 130 interrupted (Ctrl-C, "
+          "or SIGTERM while training)")
 
 
 def _print_table(rows: list[dict[str, Any]], columns: Sequence[str]) -> None:
@@ -393,7 +394,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return int(args.func(args))
     except (ConfigError, ValueError, FileNotFoundError, ImportError) as exc:
         print(f"sparus-gym: error: {exc}", file=sys.stderr)
-        return 2
+        return 1
     except KeyboardInterrupt:  # the shell's status for a command stopped by Ctrl-C
         print("sparus-gym: interrupted", file=sys.stderr)
         return 130

@@ -26,7 +26,7 @@ def test_help_is_plain_text_and_names_every_subcommand_and_the_exit_codes():
     top, *subcommands = _helps()
     for command in ("evaluate", "train", "tune", "list"):
         assert command in top
-    assert "130 interrupted" in top and "2 an error" in top
+    assert "130 interrupted" in top and "1 an error" in top and "2 a usage error" in top
     for text in (top, *subcommands):
         assert not re.search(r"``|:class:|:func:|:data:", text), text
 
@@ -50,7 +50,7 @@ def test_list_names_every_shipped_item(capsys):
 
 
 def test_list_refuses_an_unknown_kind(capsys):
-    assert main(["list", "reefs"]) == 2
+    assert main(["list", "reefs"]) == 1
     assert "nothing of kind 'reefs' ships; kinds: baselines" in capsys.readouterr().err
 
 
@@ -71,7 +71,7 @@ def test_show_draws_a_map_with_a_sweep_and_a_suites_first_maps(tmp_path, capsys)
 def test_show_prints_what_is_wrong_with_a_malformed_map(tmp_path, capsys):
     bad = tmp_path / "bad.yaml"
     bad.write_text("name: bad\nsize: [10, 10]\n")
-    assert main(["show", str(bad)]) == 2
+    assert main(["show", str(bad)]) == 1
     assert f"{bad}: missing keys 'altitude', 'start', 'goal'" in capsys.readouterr().err
     assert not list(tmp_path.glob("*.png"))
 
@@ -150,7 +150,7 @@ def test_a_suite_of_map_files_evaluates_each_map_in_turn(tmp_path, capsys):
     with open(out / "episodes.csv") as f:
         assert [r["map_name"] for r in csv.DictReader(f)] == ["breakwater", "stone-field"]
     assert main(["evaluate", "--policy", "straight", "--suite", str(tmp_path / "harbour.yaml"), "--episodes", "3",
-                 "--out", str(out)]) == 2
+                 "--out", str(out)]) == 1
     assert "has 2 maps; episode 2 asked for" in capsys.readouterr().err
     (tmp_path / "bad.yaml").write_text("name: bad\nmaps: [breakwater.yaml, nowhere.yaml]\n")
     with pytest.raises(MapError, match=r"nowhere\.yaml"):
@@ -159,7 +159,7 @@ def test_a_suite_of_map_files_evaluates_each_map_in_turn(tmp_path, capsys):
 
 def test_compare_draws_the_policies_of_one_episode_on_one_map(tmp_path, capsys):
     args = ["evaluate", "--policy", "reactive", "--policy", "straight", "--map", "breakwater", "--episodes", "1"]
-    assert main([*args, "--compare", "--out", str(tmp_path)]) == 2
+    assert main([*args, "--compare", "--out", str(tmp_path)]) == 1
     assert "--compare draws the episodes --plot N traces" in capsys.readouterr().err
     assert main([*args, "--plot", "1", "--record", "--compare", "--out", str(tmp_path)]) == 0
     assert (tmp_path / "compare-breakwater-0.png").stat().st_size > 20_000
@@ -182,3 +182,12 @@ def test_torchrl_makes_the_env_by_id(obs_mode):
     check_env_specs(env)
     rollout = env.rollout(4)
     assert rollout.batch_size == (4,) and torchrl is not None
+
+
+def test_a_usage_error_exits_2_and_an_error_1(capsys):
+    with pytest.raises(SystemExit) as usage:
+        main(["evaluate", "--episodes", "3"])  # --policy missing
+    assert usage.value.code == 2
+    assert main(["evaluate", "--policy", "nope", "--map", "breakwater", "--episodes", "1"]) == 1
+    err = capsys.readouterr().err
+    assert "unknown policy 'nope'" in err and "pickle" not in err

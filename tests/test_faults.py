@@ -186,7 +186,7 @@ def cli_error(args: list[str], capsys: pytest.CaptureFixture[str]) -> str:
     """The error the CLI prints for ``args``, after checking it exits 2 without a traceback."""
     code = main(args)
     err = capsys.readouterr().err
-    assert code == 2 and "Traceback" not in err and "sparus-gym: error: " in err, err[-2000:]
+    assert code == 1 and "Traceback" not in err and "sparus-gym: error: " in err, err[-2000:]
     return err.split("sparus-gym: error: ", 1)[1].strip()
 
 

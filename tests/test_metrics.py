@@ -96,7 +96,7 @@ def test_a_map_no_route_crosses_is_refused_not_scored(tmp_path, capsys):
     path = tmp_path / "closed.yaml"
     save_map(closed, path)
     assert main(["evaluate", "--policy", "straight", "--map", str(path), "--episodes", "1",
-                 "--out", str(tmp_path / "out")]) == 2
+                 "--out", str(tmp_path / "out")]) == 1
     err = capsys.readouterr().err
     assert "closed.yaml: no route from start to goal clears the hull" in err and "SPL is undefined" in err
     assert not (tmp_path / "out" / "results.json").exists()
@@ -104,7 +104,7 @@ def test_a_map_no_route_crosses_is_refused_not_scored(tmp_path, capsys):
 
 def test_evaluate_cli_rejects_bad_input(tmp_path, capsys):
     assert main(["evaluate", "--policy", "teleport", "--map", "breakwater", "--episodes", "1",
-                 "--out", str(tmp_path)]) == 2
+                 "--out", str(tmp_path)]) == 1
     err = capsys.readouterr().err
     assert "unknown policy 'teleport'" in err and "pickle" not in err  # no warning about a file that is not there
     # A training run folder given as the policy: the error says what the run holds, and how to finish it.
@@ -113,12 +113,12 @@ def test_evaluate_cli_rejects_bad_input(tmp_path, capsys):
     (run / "config.yaml").write_text("algo: ppo\n")
     (run / "checkpoints" / "rl_model_64_steps.zip").write_bytes(b"")
     assert main(["evaluate", "--policy", str(run), "--map", "breakwater", "--episodes", "1",
-                 "--out", str(tmp_path / "out")]) == 2
+                 "--out", str(tmp_path / "out")]) == 1
     err = capsys.readouterr().err
     assert f"{run}: a folder, not a model zip" in err and "1 checkpoint in checkpoints/" in err
     assert f"sparus-gym train --resume {run}" in err and "pickle" not in err
     assert main(["evaluate", "--policy", "straight", "--suite", "rocks-eval", "--episodes", "101",
-                 "--out", str(tmp_path)]) == 2
+                 "--out", str(tmp_path)]) == 1
     assert "has 100 maps" in capsys.readouterr().err
 
 

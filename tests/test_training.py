@@ -145,11 +145,11 @@ def test_train_interrupt_resume_and_evaluate(tmp_path, vec_env):
 def test_cli_train_refuses_an_existing_run_and_bad_overrides(tmp_path, capsys):
     config = write(tmp_path, TINY)
     (tmp_path / "runs" / "ppo-tiny-0").mkdir(parents=True)
-    assert main(["train", "--config", str(config), "--out", str(tmp_path / "runs")]) == 2
+    assert main(["train", "--config", str(config), "--out", str(tmp_path / "runs")]) == 1
     assert "exists" in capsys.readouterr().err
-    assert main(["train", "--config", str(config), "--hyperparams", "gamma", "--out", str(tmp_path / "r")]) == 2
+    assert main(["train", "--config", str(config), "--hyperparams", "gamma", "--out", str(tmp_path / "r")]) == 1
     assert "key=value" in capsys.readouterr().err
-    assert main(["train", "--config", str(config), "--env-kwargs", "obs_mode=image", "--out", str(tmp_path / "r")]) == 2
+    assert main(["train", "--config", str(config), "--env-kwargs", "obs_mode=image", "--out", str(tmp_path / "r")]) == 1
     assert "use MultiInputPolicy" in capsys.readouterr().err
 
 
@@ -201,7 +201,7 @@ def test_a_model_is_not_scored_without_its_normalisation_statistics(tmp_path, ca
     with pytest.raises(ModelError, match=r"no VecNormalize statistics found .* --vecnormalize PATH, or --no-vecno"):
         load_policy(model)
     args = ["evaluate", "--policy", str(model), "--map", "breakwater", "--episodes", "1", "--out", str(tmp_path / "o")]
-    assert main(args) == 2 and "no VecNormalize statistics found" in capsys.readouterr().err
+    assert main(args) == 1 and "no VecNormalize statistics found" in capsys.readouterr().err
     assert main([*args, "--no-vecnormalize"]) == 0  # stated trained without: scored as it is
     # Statistics where rl_zoo3 keeps them, <run>/<env id>/vecnormalize.pkl, are found; so is a given path.
     shipped = agent_files("ppo-mixed")
