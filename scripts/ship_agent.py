@@ -61,9 +61,9 @@ def _validation(run: Path, name: str, reference: Path | None) -> tuple[str, str]
         evaluations = list(csv.DictReader(f))
     for policy, by_suite in rates.items():
         reached = [r for r in evaluations if float(r["success_rate"]) >= by_suite["all"]]
-        parity += (f"\n\n{policy}'s validation success rate ({by_suite['all']:.3f} on the same episodes) was first "
-                   + (f"reached at {int(reached[0]['timesteps']):,} steps, {float(reached[0]['time_s']) / 60:.1f} min "
-                      "into training" if reached else "not reached"))
+        when = (f"first reached at {int(reached[0]['timesteps']):,} steps, {float(reached[0]['time_s']) / 60:.1f} min "
+                "into training" if reached else "not reached")
+        parity += f"\n\n{policy}'s validation success rate ({by_suite['all']:.3f} on the same episodes) was {when}."
     return figure, parity
 
 
