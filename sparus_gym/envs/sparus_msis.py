@@ -114,6 +114,9 @@ class SparusMSISEnv(gym.Env, EzPickle):
 
     ## Version History
 
+    - v0 (sparus-gym 0.5.0): the same dynamics, sonar, maps and observations; `config=` also takes a
+      shipped env config's name or a YAML path, and an unknown keyword raises `UnknownKeyError`, a
+      `ValueError` and a `TypeError` ("unexpected keyword argument").
     - v0 (sparus-gym 0.4.0): the velocity controller stops each PI integrator only while its own
       request is cut (it stopped both whenever either was, so at speed the vehicle turned up to 30 %
       faster than asked); episodes of a given seed differ from 0.3.0's. The reward term paid on leaving
