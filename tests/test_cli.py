@@ -162,6 +162,8 @@ def test_compare_draws_the_policies_of_one_episode_on_one_map(tmp_path, capsys):
     assert main([*args, "--compare", "--out", str(tmp_path)]) == 1
     assert "--compare draws the episodes --plot N traces" in capsys.readouterr().err
     assert main([*args, "--plot", "1", "--record", "--compare", "--out", str(tmp_path)]) == 0
+    header = next(line for line in capsys.readouterr().out.splitlines() if line.startswith("policy"))
+    assert all(f"{o}_rate" in header for o in ("success", "collision", "out_of_bounds", "timeout", "aborted"))
     assert (tmp_path / "compare-breakwater-0.png").stat().st_size > 20_000
     from PIL import Image
 
