@@ -17,6 +17,7 @@ from .resources import shipped_file, shipped_names
 from .validation import check_keys, check_type, yaml_mapping
 
 __all__ = [
+    "MAX_SUBSTEPS",
     "ConfigError",
     "CurrentConfig",
     "DetectorConfig",
@@ -32,6 +33,10 @@ __all__ = [
     "load_config",
     "make_config",
 ]
+
+
+#: Most physics steps per agent step (``control_period / physics_period``).
+MAX_SUBSTEPS = 10_000
 
 
 class ConfigError(ValueError):
@@ -134,7 +139,8 @@ def _steady_speed(force: float, linear: float, quadratic: float) -> float:
     """Speed at which ``linear * u + quadratic * u**2`` equals ``force``."""
     if quadratic == 0:
         return force / linear if linear > 0 else math.inf
-    return (-linear + math.sqrt(linear**2 + 4 * quadratic * force)) / (2 * quadratic)
+    # The root of the quadratic written without linear**2, which overflows for huge (invalid) damping.
+    return 2 * force / (linear + math.hypot(linear, 2 * math.sqrt(quadratic * force)))
 
 
 @dataclass(frozen=True)
@@ -351,6 +357,10 @@ class EnvConfig:
         _positive("control_period", self.control_period)
         _positive("physics_period", self.physics_period)
         n = self.control_period / self.physics_period
+        # Every physics step of an agent step is kept (the poses of the pings): bound their number.
+        if not n <= MAX_SUBSTEPS:
+            raise ConfigError(f"control_period / physics_period must be at most {MAX_SUBSTEPS} physics steps per "
+                              f"agent step, got {self.control_period} s / {self.physics_period} s")
         if abs(n - round(n)) > 1e-6:
             raise ConfigError(
                 f"control_period ({self.control_period} s) must be a whole multiple of "
