@@ -13,6 +13,7 @@ from sparus_gym.baselines import make_baseline
 from stable_baselines3 import PPO
 
 import sparus_gym.imitation as imitation
+from configs import tiny_training
 from sparus_gym.cli import main
 from sparus_gym.imitation import CollectJob, action_error, collect, fit_policy
 from sparus_gym.models import load_policy
@@ -21,19 +22,7 @@ from sparus_gym.training import TrainingError, load_train_config, resume, train
 OBS = gym.make("SparusMSIS-v0").observation_space.shape[0]  # the sectors observation's length
 PRETRAIN = {"expert": "dwa", "steps": 160, "round_steps": 160, "beta": [0.0], "n_envs": 4, "workers": 1,
             "epochs": 2, "batch_size": 64, "value_epochs": 2, "holdout": 0.25}
-TINY = {
-    "algo": "ppo",
-    "n_envs": 2,
-    "vec_env": "batched",
-    "total_timesteps": 256,
-    "policy": "MlpPolicy",
-    "normalize": True,
-    "hyperparams": {"n_steps": 64, "batch_size": 64, "n_epochs": 1, "policy_kwargs": {"net_arch": [16]}},
-    "eval": {"suites": ["rocks-val"], "episodes": 1, "freq": 10_000},
-    "checkpoint_freq": 128,
-    "env_kwargs": {"map": "rocks"},
-    "pretrain": PRETRAIN,
-}
+TINY = tiny_training(eval={"suites": ["rocks-val"], "episodes": 1, "freq": 10_000}, pretrain=PRETRAIN)
 
 
 def _untrained(tmp_path, net=(16,)):

@@ -8,23 +8,13 @@ import json
 import pytest
 import yaml
 
+from configs import tiny_training
 from sparus_gym.cli import main
 from sparus_gym.evaluation import Target, evaluate
 from sparus_gym.training import load_train_config
 from sparus_gym.tuning import TuneError, load_sweep
 
-TRAIN = {
-    "algo": "ppo",
-    "n_envs": 2,
-    "vec_env": "batched",
-    "total_timesteps": 256,
-    "policy": "MlpPolicy",
-    "normalize": True,
-    "hyperparams": {"n_steps": 64, "batch_size": 64, "n_epochs": 1, "policy_kwargs": {"net_arch": [16]}},
-    "eval": {"suites": ["rocks-val"], "episodes": 1, "freq": 128},
-    "checkpoint_freq": 128,
-    "env_kwargs": {"map": "rocks"},
-}
+TRAIN = tiny_training()
 
 
 def _sweep(tmp_path, **change):
