@@ -12,6 +12,10 @@ from multiprocessing import resource_tracker
 
 __all__ = ["ignore_ctrl_c", "starting_workers", "worker_init"]
 
+# POSIX: a child inherits the starting thread's signal mask. Windows has no masks: there a worker
+# ignores Ctrl-C from its first line of Python on, and one in the moments before reaches it.
+_MASKS = hasattr(signal, "pthread_sigmask")
+
 
 @contextmanager
 def starting_workers(start_method: str) -> Iterator[None]:
@@ -20,7 +24,7 @@ def starting_workers(start_method: str) -> Iterator[None]:
     :func:`ignore_ctrl_c`. A SIGINT or SIGTERM reaching this process meanwhile is held until every
     worker has started, then delivered: raised in the middle, it could leave a worker started but not
     yet known, which nobody would stop."""
-    if start_method != "fork":
+    if _MASKS and start_method != "fork":
         # Started with the first worker otherwise, the resource tracker would unblock SIGINT here
         # before that worker starts.
         resource_tracker.ensure_running()
@@ -31,11 +35,12 @@ def starting_workers(start_method: str) -> Iterator[None]:
     for s, handler in previous.items():
         if handler is not None:  # None: a handler set outside Python, which could not be put back
             signal.signal(s, lambda signum, frame: held.append(signum))
-    mask = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    mask = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT}) if _MASKS else None
     try:
         yield
     finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, mask)  # a SIGINT pending meanwhile is held now
+        if mask is not None:
+            signal.pthread_sigmask(signal.SIG_SETMASK, mask)  # a SIGINT pending meanwhile is held now
         for s, handler in previous.items():
             if handler is not None:
                 signal.signal(s, handler)
@@ -46,7 +51,8 @@ def starting_workers(start_method: str) -> Iterator[None]:
 def ignore_ctrl_c() -> None:
     """In a worker: ignore SIGINT from now on, and discard one that came while it was blocked."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+    if _MASKS:
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
 
 
 def worker_init() -> None:

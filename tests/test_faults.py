@@ -347,7 +347,20 @@ def ctrl_c(*args: object, **kwargs: object) -> None:
     raise KeyboardInterrupt
 
 
-def test_a_ctrl_c_while_workers_are_started_is_held_until_they_all_are():
+def no_masks(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Windows: no signal masks, and nothing may ask for one."""
+    def unavailable(*args: object) -> None:
+        raise AssertionError("pthread_sigmask called without signal masks")
+
+    monkeypatch.setattr(workers, "_MASKS", False)
+    monkeypatch.setattr(signal, "pthread_sigmask", unavailable)
+    monkeypatch.setattr(workers.resource_tracker, "ensure_running", unavailable)
+
+
+@pytest.mark.parametrize("masks", [True, False], ids=["posix", "no-masks"])
+def test_a_ctrl_c_while_workers_are_started_is_held_until_they_all_are(monkeypatch, masks):
+    if not masks:
+        no_masks(monkeypatch)
     # A background shell may have started the tests with SIGINT ignored; a terminal's Ctrl-C would not be.
     previous = signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
@@ -356,6 +369,17 @@ def test_a_ctrl_c_while_workers_are_started_is_held_until_they_all_are():
             signal.raise_signal(signal.SIGINT)
             went_on = True
         assert went_on
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+def test_a_worker_ignores_ctrl_c_without_signal_masks(monkeypatch):
+    no_masks(monkeypatch)
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        workers.ignore_ctrl_c()
+        assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN
+        signal.raise_signal(signal.SIGINT)  # ignored: no KeyboardInterrupt
     finally:
         signal.signal(signal.SIGINT, previous)
 
