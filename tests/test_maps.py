@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pymunk
 import pytest
 import yaml
 from scipy import ndimage
@@ -141,6 +142,24 @@ def test_generated_maps_are_feasible_reproducible_and_distinct(family: str) -> N
         generated.append(m)
     assert len({m.obstacles for m in generated}) == len(generated)
     print(f"{family}: generation {1e3 * np.mean(times):.1f} ms mean, {1e3 * max(times):.1f} ms max")
+
+
+def straight_route_hits(m: Map) -> bool:
+    """Whether the hull, run along the straight start→goal line, touches a collidable obstacle (pymunk)."""
+    space = pymunk.Space()
+    for o in m.obstacles:
+        if m.collidable(o):
+            if isinstance(o, Circle):
+                space.add(pymunk.Circle(space.static_body, o.radius, (o.x, o.y)))
+            else:
+                space.add(*(pymunk.Poly(space.static_body, list(part)) for part in o.parts))
+    hit = space.segment_query_first((m.start.x, m.start.y), (m.goal.x, m.goal.y), HULL_RADIUS, pymunk.ShapeFilter())
+    return hit is not None
+
+
+def test_the_straight_line_of_every_rocks_eval_map_runs_into_a_rock() -> None:
+    # What the README says of the suite: a vehicle that held the line would collide on every map.
+    assert all(straight_route_hits(m) for m in load_suite("rocks-eval").maps())
 
 
 def test_rocks_layout() -> None:
