@@ -12,7 +12,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-__all__ = ["AgentChecksumError", "agent_files", "agent_names", "sha256"]
+__all__ = ["AgentChecksumError", "agent_env_kwargs", "agent_files", "agent_names", "sha256"]
 
 _MANIFEST = "manifest.json"
 
@@ -38,6 +38,18 @@ def _manifest(root: Path | None) -> dict[str, Any]:
 def agent_names(root: Path | None = None) -> list[str]:
     """Names of the shipped agents."""
     return sorted(_manifest(root))
+
+
+def agent_env_kwargs(name: str, root: Path | None = None) -> dict[str, Any] | None:
+    """The env keywords shipped agent ``name`` was trained with (its manifest's ``env_kwargs``), or
+    None if the manifest does not say."""
+    manifest = _manifest(root)
+    if name not in manifest:
+        raise ValueError(f"no shipped agent {name!r}; shipped: {', '.join(sorted(manifest)) or 'none'}")
+    kwargs = manifest[name].get("env_kwargs")
+    if kwargs is not None and not isinstance(kwargs, dict):
+        raise ValueError(f"{_root(root) / _MANIFEST}: env_kwargs of {name!r} must be a mapping, got {kwargs!r}")
+    return kwargs
 
 
 def sha256(path: Path) -> str:

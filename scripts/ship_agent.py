@@ -86,7 +86,8 @@ def main() -> None:
     files = {"model": (model, f"{args.name}.zip")}
     if vecnormalize_path(model).is_file():
         files["vecnormalize"] = (vecnormalize_path(model), f"{args.name}_vecnormalize.pkl")
-    entry: dict[str, Any] = {"algo": config["algo"], "card": f"{args.name}.md", "files": {}}
+    entry: dict[str, Any] = {"algo": config["algo"], "card": f"{args.name}.md", "env_kwargs": config["env_kwargs"],
+                             "files": {}}
     for role, (src, dst) in files.items():
         shutil.copyfile(src, AGENTS / dst)
         entry["files"][role] = {"file": dst, "sha256": sha256(AGENTS / dst)}

@@ -51,7 +51,7 @@ def _progress(results: Any, total: int) -> Any:
 
 def cmd_evaluate(args: argparse.Namespace) -> int:
     """Evaluate policies on suites and maps; write results.json, episodes.csv and figures."""
-    from .evaluation import Target, evaluate, summarize, summarize_benchmark
+    from .evaluation import Target, env_mismatch, evaluate, summarize, summarize_benchmark
     from .maps import load_benchmark
     from .metrics import OUTCOMES
 
@@ -70,6 +70,10 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
             print(f"sparus-gym: warning: {spec} is a pickle: loading it runs code from whoever wrote it; "
                   "load only model files you trust (shipped agents are checked against their SHA-256)",
                   file=sys.stderr)
+    # A model scored on another env than its own is a fair test of it, but it must be the user's choice.
+    warnings = [w for w in (env_mismatch(spec, env_config) for spec in dict.fromkeys(args.policy)) if w]
+    for w in warnings:
+        print(f"sparus-gym: warning: {w}", file=sys.stderr)
     if args.compare and (len(args.policy) < 2 or not args.plot):
         raise ValueError("--compare draws the episodes --plot N traces of two or more --policy: give both")
     if args.record:
@@ -104,7 +108,8 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     config = make_config(env_config)
     resolved = config_to_dict(config)
     (out / "results.json").write_text(json.dumps(
-        {"command": sys.argv, "env_config": resolved, "results": summaries, "benchmarks": overall}, indent=2))
+        {"command": sys.argv, "env_config": resolved, "warnings": warnings, "results": summaries,
+         "benchmarks": overall}, indent=2))
     rows = [e.row() for e in episodes]
     with open(out / "episodes.csv", "w", newline="") as f:
         writer = csv.DictWriter(f, fieldnames=list(rows[0]))

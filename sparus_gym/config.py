@@ -29,6 +29,7 @@ __all__ = [
     "SonarConfig",
     "UnknownKeyError",
     "VehicleConfig",
+    "config_differences",
     "config_to_dict",
     "load_config",
     "make_config",
@@ -414,6 +415,24 @@ def config_to_dict(config: Any) -> dict[str, Any]:
         return v
 
     return {k: plain(v) for k, v in dataclasses.asdict(config).items()}
+
+
+def config_differences(a: EnvConfig, b: EnvConfig, ignore: tuple[str, ...] = ()) -> dict[str, tuple[Any, Any]]:
+    """The fields whose values differ, by dotted name: ``{name: (in a, in b)}``; a name in ``ignore``
+    leaves out that field or section."""
+
+    def flat(d: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+        out: dict[str, Any] = {}
+        for k, v in d.items():
+            if isinstance(v, dict) and k != "map_params":
+                out.update(flat(v, f"{prefix}{k}."))
+            else:
+                out[f"{prefix}{k}"] = v
+        return out
+
+    fa, fb = flat(config_to_dict(a)), flat(config_to_dict(b))
+    skipped = tuple(f"{name}." for name in ignore)
+    return {k: (fa[k], fb[k]) for k in fa if k not in ignore and not k.startswith(skipped) and fa[k] != fb[k]}
 
 
 def _merge(base: dict[str, Any], override: dict[str, Any]) -> dict[str, Any]:

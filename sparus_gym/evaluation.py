@@ -19,15 +19,15 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from .config import make_config
+from .config import ConfigError, config_differences, make_config
 from .jit import warm_up
 from .maps import Map, Suite, load_suite, resolve_map, shortest_path_length
 from .metrics import OUTCOMES, classify, spl, wilson_interval
 from .video import Recorder
 from .workers import starting_workers, worker_init
 
-__all__ = ["BACKENDS", "BATCH", "EpisodeResult", "Target", "evaluate", "make_policy", "run_batched", "run_episode",
-           "summarize"]
+__all__ = ["BACKENDS", "BATCH", "EpisodeResult", "Target", "env_mismatch", "evaluate", "make_policy", "run_batched",
+           "run_episode", "summarize", "trained_env"]
 
 
 @dataclass(frozen=True)
@@ -118,6 +118,43 @@ def make_policy(spec: str, vecnormalize: str | bool | None = None) -> tuple[Any,
         f"unknown policy {spec!r}: not a baseline ({', '.join(BASELINES)}), a shipped agent "
         f"({', '.join(agent_names()) or 'none'}) or a model .zip"
     )
+
+
+def trained_env(spec: str) -> tuple[str, dict[str, Any]] | None:
+    """For a learned policy ``spec``, where its training env keywords are recorded and what they are:
+    a shipped agent's manifest entry, or the ``config.yaml`` of the run folder holding a model zip.
+    None for a baseline, or where nothing records them."""
+    from .agents import agent_env_kwargs, agent_names
+    from .baselines import BASELINES
+    from .models import training_env_kwargs
+
+    if spec in BASELINES:
+        return None
+    if spec in agent_names():
+        kwargs = agent_env_kwargs(spec)
+        return None if kwargs is None else (f"the manifest of agent {spec}", kwargs)
+    found = training_env_kwargs(spec)
+    return None if found is None else (str(found[0]), found[1])
+
+
+def env_mismatch(spec: str, env_config: dict[str, Any]) -> str | None:
+    """What differs between the env a learned policy was trained on and ``env_config``, in words; None
+    if nothing does or nothing records it. The map (each target sets its own), the observation mode
+    (a model reads only its own) and the reward (which the policy never sees) are not compared."""
+    trained = trained_env(spec)
+    if trained is None:
+        return None
+    source, kwargs = trained
+    try:
+        theirs = make_config(**kwargs)
+    except ConfigError as exc:
+        return f"{spec}: the env config it was trained with ({source}) is not valid here ({exc}), so it is not compared"
+    diff = config_differences(theirs, make_config(env_config), ignore=("map", "obs_mode", "reward"))
+    if not diff:
+        return None
+    fields = ", ".join(f"{k} {a!r} there, {b!r} here" for k, (a, b) in diff.items())
+    return (f"{spec} was trained on another env config ({source}): {fields}; to score it as trained, give those "
+            "values with --env-config")
 
 
 @functools.lru_cache(maxsize=8)

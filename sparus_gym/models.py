@@ -21,10 +21,11 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
+import yaml
 
 __all__ = ["ALGOS", "LearnedPolicy", "ModelError", "algo_class", "check_model_zip", "is_batched", "load_model",
-           "load_policy", "map_obs", "obs_mode_of", "read_vecnormalize", "save_model", "vecnormalize_candidates",
-           "vecnormalize_path"]
+           "load_policy", "map_obs", "obs_mode_of", "read_vecnormalize", "save_model", "training_env_kwargs",
+           "vecnormalize_candidates", "vecnormalize_path"]
 
 #: Algorithm name (as in the training configs) → "module:class".
 ALGOS = {
@@ -161,6 +162,28 @@ def _no_model(path: Path) -> ModelError:
     unfinished = "" if (run / "final_model.zip").is_file() else (
         f"; the run did not finish: sparus-gym train --resume {run} continues it")
     return ModelError(f"{path}: {what}; the run folder {run} holds {', '.join(held) or 'no model'}{unfinished}")
+
+
+def training_env_kwargs(path: str | Path) -> tuple[Path, dict[str, Any]] | None:
+    """The env keywords of the training run that saved the model zip at ``path``, and the file they
+    come from: the run's ``config.yaml``, beside the model or one folder up (``checkpoints/``,
+    ``pretrain/``). None when the model lies in no run folder."""
+    path = Path(path)
+    for folder in (path.parent, path.parent.parent):
+        file = folder / "config.yaml"
+        if not file.is_file():
+            continue
+        try:
+            data = yaml.safe_load(file.read_text())
+        except (OSError, yaml.YAMLError) as exc:
+            raise ModelError(f"{file}: cannot read the training config beside the model: {exc}") from None
+        if not isinstance(data, dict) or "env_kwargs" not in data:
+            continue  # some other config.yaml: not a training run's
+        kwargs = data["env_kwargs"] if data["env_kwargs"] is not None else {}
+        if not isinstance(kwargs, dict):
+            raise ModelError(f"{file}: env_kwargs must be a mapping, got {kwargs!r}")
+        return file, kwargs
+    return None
 
 
 def obs_mode_of(space: gym.Space) -> str:

@@ -10,7 +10,7 @@ from pathlib import Path
 import gymnasium as gym
 import pytest
 import yaml
-from sparus_gym.agents import AgentChecksumError, agent_files, agent_names, sha256
+from sparus_gym.agents import AgentChecksumError, agent_env_kwargs, agent_files, agent_names, sha256
 from stable_baselines3.common.callbacks import BaseCallback
 
 from sparus_gym.cli import main
@@ -212,6 +212,35 @@ def test_a_model_is_not_scored_without_its_normalisation_statistics(tmp_path, ca
     assert load_policy(model, vecnormalize=stats).normalizer is not None
     with pytest.raises(ModelError, match="no such VecNormalize statistics file"):
         load_policy(model, vecnormalize=tmp_path / "nope.pkl")
+
+
+def test_a_model_scored_on_another_env_than_its_own_is_flagged(tmp_path, capsys):
+    _fake_agent(tmp_path)
+    run = tmp_path / "run"
+    (run / "checkpoints").mkdir(parents=True)
+    model = run / "checkpoints" / "rl_model_64_steps.zip"
+    shutil.copy(tmp_path / "tiny.zip", model)
+    # The map, the observation mode and the reward are not the policy's env: only the sonar differs.
+    trained = {"map": "rocks", "sonar": {"range": 30.0}, "reward": {"collision": -10.0}}
+    (run / "config.yaml").write_text(yaml.safe_dump({"algo": "ppo", "env_kwargs": trained}))
+    out = tmp_path / "o"
+    args = ["evaluate", "--policy", str(model), "--map", "breakwater", "--episodes", "1", "--no-vecnormalize",
+            "--out", str(out)]
+    assert main(args) == 0
+    warning = (f"{model} was trained on another env config ({run / 'config.yaml'}): sonar.range 30.0 there, 50.0 "
+               "here; to score it as trained, give those values with --env-config")
+    assert f"sparus-gym: warning: {warning}\n" in capsys.readouterr().err
+    assert json.loads((out / "results.json").read_text())["warnings"] == [warning]
+    # Scored on the env it was trained on: nothing to say.
+    same = write(tmp_path, {"sonar": {"range": 30.0}}, "env.yaml")
+    assert main([*args, "--env-config", str(same)]) == 0
+    assert "trained on another env config" not in capsys.readouterr().err
+    assert json.loads((out / "results.json").read_text())["warnings"] == []
+    # A shipped agent's manifest says what it was trained on.
+    assert agent_env_kwargs("ppo-mixed") == {} and agent_env_kwargs("ppo-rocks") == {"map": "rocks"}
+    (run / "config.yaml").write_text(yaml.safe_dump({"algo": "ppo", "env_kwargs": ["sonar"]}))
+    assert main(args) == 1
+    assert f"{run / 'config.yaml'}: env_kwargs must be a mapping, got ['sonar']" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize("name", agent_names())
