@@ -343,17 +343,26 @@ def _draw_clutter(rng: np.random.Generator, cfg: ClutterParams, route: _Route) -
     h = cfg.size[1]
     b0, b1 = cfg.band
     n = round(rng.uniform(*cfg.density) * (b1 - b0) * h / 1000.0)
-    discs: list[tuple[float, float, float]] = []
+    # Two discs too close lie less than the widest rock plus the passage apart, so in the same or
+    # adjacent cells of that size: only those are tested, with the same arithmetic as testing all.
+    reach = cfg.rock_size[1] + cfg.passage
+    cells: dict[tuple[int, int], list[tuple[float, float, float]]] = {}
+    placed = 0
     obstacles: list[Obstacle] = []
     for _ in range(30 * n):  # candidates; a dense field runs out of room before the density is met
-        if len(discs) == n:
+        if placed == n:
             break
         cx, cy, size = _r(rng.uniform(b0, b1)), _r(rng.uniform(0.0, h)), rng.uniform(*cfg.rock_size)
         r = size / 2
         near = min(math.hypot(cx - start.x, cy - start.y), math.hypot(cx - goal.x, cy - goal.y))
-        if near < cfg.keep_out + r or any(math.hypot(cx - x, cy - y) < r + q + cfg.passage for x, y, q in discs):
+        ci, cj = math.floor(cx / reach), math.floor(cy / reach)
+        if near < cfg.keep_out + r or any(
+            math.hypot(cx - x, cy - y) < r + q + cfg.passage
+            for di in (-1, 0, 1) for dj in (-1, 0, 1) for x, y, q in cells.get((ci + di, cj + dj), ())
+        ):
             continue
-        discs.append((cx, cy, r))
+        cells.setdefault((ci, cj), []).append((cx, cy, r))
+        placed += 1
         obstacles.extend(_rock(rng, (cx, cy), size, _r(rng.uniform(*cfg.rock_height))))
     return tuple(obstacles)
 
