@@ -26,6 +26,7 @@ import gymnasium as gym
 import numpy as np
 
 import sparus_gym
+from sparus_gym.config import OBS_MODES
 from sparus_gym.observation import NAV_FIELDS
 
 _SIN, _COS = NAV_FIELDS.index("goal_sin"), NAV_FIELDS.index("goal_cos")
@@ -145,7 +146,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=100_000, help="env steps per run (default 100000)")
     parser.add_argument("--num-envs", type=int, default=16, help="envs of the vector env (default 16)")
-    parser.add_argument("--modes", nargs="+", default=["sectors", "image", "dict"])
+    parser.add_argument("--modes", nargs="+", default=list(OBS_MODES), choices=OBS_MODES)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--heap", action="store_true", help="also trace the Python heap (slow)")
     args = parser.parse_args()

@@ -18,7 +18,7 @@ from typing import Any
 
 import yaml
 
-from .config import ConfigError, config_to_dict, load_config, make_config
+from .config import OBS_MODES, ConfigError, config_to_dict, load_config, make_config
 
 __all__ = ["EPILOG", "main"]
 
@@ -357,7 +357,7 @@ def build_parser() -> argparse.ArgumentParser:
                         "space: pause; r: new episode; q or esc: quit. The window is render_mode='human'.")
     pl.add_argument("--map", help="map family, shipped map name or map YAML (default: a family drawn per episode)")
     pl.add_argument("--env-config", help="YAML file (or shipped name) of env config overrides")
-    pl.add_argument("--obs-mode", choices=("sectors", "image", "dict"),
+    pl.add_argument("--obs-mode", choices=OBS_MODES,
                     help="observation mode (the picture is the same)")
     pl.add_argument("--seed", type=int, help="seed of the first episode")
     pl.add_argument("--record", metavar="OUT.gif", help="write the drive as a GIF")

@@ -18,6 +18,7 @@ from .validation import check_keys, check_type, yaml_mapping
 
 __all__ = [
     "MAX_SUBSTEPS",
+    "OBS_MODES",
     "ConfigError",
     "CurrentConfig",
     "DetectorConfig",
@@ -35,6 +36,9 @@ __all__ = [
     "make_config",
 ]
 
+
+#: The observation modes (``obs_mode``); the env card describes each.
+OBS_MODES = ("sectors", "image", "dict", "costmap")
 
 #: Most physics steps per agent step (``control_period / physics_period``).
 MAX_SUBSTEPS = 10_000
@@ -301,13 +305,21 @@ class ObservationConfig:
     sectors: int = 24  # bearing sectors around the vehicle in the ``sectors`` mode
     max_detections: int = 128  # padded length of the detection list in the ``dict`` mode
     goal_scale: float = 100.0  # goal distance is divided by this and clipped to 1 [m]
+    costmap_cells: int = 48  # the ``costmap`` mode's view is this many cells a side, centred on the vehicle
+    costmap_resolution: float = 1.0  # size of a cell of that view [m]
+    grid_resolution: float = 0.5  # size of a cell of the occupancy grid the view is sampled from [m]
 
     def __post_init__(self) -> None:
         if not isinstance(self.sectors, int) or self.sectors < 4:
             raise ConfigError(f"observation.sectors must be an integer >= 4, got {self.sectors!r}")
         if not isinstance(self.max_detections, int) or self.max_detections < 1:
             raise ConfigError(f"observation.max_detections must be a positive integer, got {self.max_detections!r}")
+        if not isinstance(self.costmap_cells, int) or not 2 <= self.costmap_cells <= 1024:
+            raise ConfigError(f"observation.costmap_cells must be an integer in [2, 1024], got {self.costmap_cells!r}")
         _positive("observation.goal_scale", self.goal_scale)
+        _positive("observation.costmap_resolution", self.costmap_resolution)
+        if not (isinstance(self.grid_resolution, int | float) and self.grid_resolution >= 0.05):
+            raise ConfigError(f"observation.grid_resolution must be at least 0.05 m, got {self.grid_resolution!r}")
 
 
 @dataclass(frozen=True)
@@ -339,7 +351,7 @@ class EnvConfig:
 
     map: str = "random"  # "random" (a family each episode), a family name, a shipped map name or a YAML path
     map_params: dict[str, Any] = field(default_factory=dict)  # {"rocks": {...}, "columns": {...}} generator params
-    obs_mode: str = "sectors"  # "sectors", "image" or "dict"
+    obs_mode: str = "sectors"  # one of OBS_MODES
     control_period: float = 0.5  # time between agent actions [s]
     physics_period: float = 0.1  # vehicle controller and physics step [s] (COLA2 runs at 10 Hz)
     vehicle: VehicleConfig = field(default_factory=VehicleConfig)
@@ -354,7 +366,7 @@ class EnvConfig:
     def __post_init__(self) -> None:
         if not isinstance(self.map, str) or not self.map:
             raise ConfigError(f"map must be a non-empty string, got {self.map!r}")
-        _choice("obs_mode", self.obs_mode, ("sectors", "image", "dict"))
+        _choice("obs_mode", self.obs_mode, OBS_MODES)
         _positive("control_period", self.control_period)
         _positive("physics_period", self.physics_period)
         n = self.control_period / self.physics_period

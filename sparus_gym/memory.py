@@ -1,4 +1,5 @@
-"""Memory of sonar detections, formed into a scan with the dead-reckoned pose of each ping."""
+"""Memory of the sonar: its detections, formed into a scan with the dead-reckoned pose of each ping, and
+the occupancy grid its beams paint (what the ``costmap`` observation shows)."""
 
 from __future__ import annotations
 
@@ -7,10 +8,13 @@ import math
 import numpy as np
 from numba import njit
 
-from .config import MemoryConfig
+from .config import ConfigError, MemoryConfig
 from .sonar import Pings
 
-__all__ = ["DetectionMemory"]
+__all__ = ["FREE", "OCCUPIED", "UNKNOWN", "DetectionMemory", "OccupancyGrid"]
+
+UNKNOWN, FREE, OCCUPIED = 0, 1, 2
+MAX_GRID_CELLS = 4_000_000  # per env: 1000 m x 1000 m at 0.5 m
 
 
 class DetectionMemory:
@@ -104,3 +108,75 @@ def _add(env, xy, origin, time, intensity, m_xy, m_origin, m_time, m_intensity, 
         m_origin[e, slot, 0], m_origin[e, slot, 1] = origin[j, 0], origin[j, 1]
         m_time[e, slot], m_intensity[e, slot] = time[j], intensity[j]
         m_next[e] = (slot + 1) % capacity
+
+
+class OccupancyGrid:
+    """What the sonar has seen of each env's operating area, cell by cell, in the navigation frame:
+    unknown, free (a beam passed through it) or occupied (a detection lies in it). Kept for the whole
+    episode, as move_base's obstacle layer keeps its marks, and painted as that layer does: each beam
+    clears the cells it crossed short of its nearest detection (or over its full range when it saw
+    nothing), then its detections are marked. An occupied cell is cleared only by a beam that passes
+    within a quarter cell of its centre: a beam that grazes a column in a gap of a breakwater row
+    must not wipe the column out.
+
+    Args:
+        resolution: Cell size [m].
+        n: Number of envs.
+    """
+
+    def __init__(self, resolution: float, n: int = 1) -> None:
+        self.resolution = resolution
+        self.cells = np.zeros((n, 1, 1), dtype=np.uint8)  # (envs, rows, columns); row i spans y in [i r, (i + 1) r)
+        self.shape = np.ones((n, 2), dtype=np.int64)  # each env's own rows and columns (the array fits the largest)
+
+    def reset(self, row: int, area: tuple[float, float]) -> None:
+        """Forget env ``row``'s grid and size it to an operating area ``(width, height)`` [m]."""
+        ny, nx = (max(1, math.ceil(v / self.resolution - 1e-9)) for v in (area[1], area[0]))
+        if ny * nx > MAX_GRID_CELLS:
+            raise ConfigError(f"an operating area of {area[0]:g} m x {area[1]:g} m takes {ny * nx:,} occupancy cells "
+                              f"of {self.resolution:g} m, more than {MAX_GRID_CELLS:,}: raise "
+                              "observation.grid_resolution")
+        if ny > self.cells.shape[1] or nx > self.cells.shape[2]:
+            grown = np.zeros((len(self.cells), max(ny, self.cells.shape[1]), max(nx, self.cells.shape[2])), np.uint8)
+            grown[:, : self.cells.shape[1], : self.cells.shape[2]] = self.cells
+            self.cells = grown
+        self.cells[row] = UNKNOWN
+        self.shape[row] = ny, nx
+
+    def add_pings(self, pings: Pings, ranges: np.ndarray, sonar_range: float, mount: float,
+                  detections: np.ndarray) -> None:
+        """Paint the beams of ``pings`` (sonar ``mount`` metres ahead of each ping's estimated pose, its
+        detections at bins whose centres lie ``ranges`` metres out, ``sonar_range`` the full range) and
+        mark their ``detections`` (positions [m], one per entry of ``pings.beam``)."""
+        free = np.full(len(pings.time), sonar_range)
+        np.minimum.at(free, pings.beam, ranges[pings.bin])
+        _paint(pings.env, pings.pose_est, pings.angle, free, mount, pings.env[pings.beam], detections,
+               self.resolution, self.cells, self.shape)
+
+
+@njit(cache=True)
+def _paint(env, pose, angle, free, mount, det_env, det_xy, res, cells, shape):  # pragma: no cover - compiled
+    for p in range(env.shape[0]):
+        e = env[p]
+        ny, nx = shape[e, 0], shape[e, 1]
+        ox, oy = pose[p, 0] + mount * math.cos(pose[p, 2]), pose[p, 1] + mount * math.sin(pose[p, 2])
+        dx, dy = math.cos(pose[p, 2] + angle[p]), math.sin(pose[p, 2] + angle[p])
+        # Samples every half cell, stopping a cell short of the detection: its own cell is marked below.
+        last_i, last_j = -1, -1
+        for k in range(int((free[p] - res) / (0.5 * res)) + 1):
+            t = k * 0.5 * res
+            j, i = math.floor((ox + t * dx) / res), math.floor((oy + t * dy) / res)
+            if (i == last_i and j == last_j) or not (0 <= i < ny and 0 <= j < nx):
+                continue
+            last_i, last_j = i, j
+            if cells[e, i, j] == OCCUPIED:
+                # Distance from the cell's centre to the beam's line.
+                cx, cy = (j + 0.5) * res - ox, (i + 0.5) * res - oy
+                if abs(cx * dy - cy * dx) >= 0.25 * res:
+                    continue
+            cells[e, i, j] = FREE
+    for d in range(det_env.shape[0]):
+        e = det_env[d]
+        j, i = math.floor(det_xy[d, 0] / res), math.floor(det_xy[d, 1] / res)
+        if 0 <= i < shape[e, 0] and 0 <= j < shape[e, 1]:
+            cells[e, i, j] = OCCUPIED

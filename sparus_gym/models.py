@@ -190,8 +190,10 @@ def obs_mode_of(space: gym.Space) -> str:
     """The env's ``obs_mode`` that gives observations in ``space``."""
     if isinstance(space, gym.spaces.Box):
         return "sectors"
-    if isinstance(space, gym.spaces.Dict) and set(space.spaces) == {"image", "nav"}:
-        return "image"
+    if isinstance(space, gym.spaces.Dict):
+        for mode in ("image", "costmap"):  # a view and the navigation vector
+            if set(space.spaces) == {mode, "nav"}:
+                return mode
     return "dict"
 
 

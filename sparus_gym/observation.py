@@ -17,13 +17,14 @@ from gymnasium import spaces
 from numba import njit
 
 from .config import EnvConfig
-from .memory import DetectionMemory
+from .memory import FREE, OCCUPIED, DetectionMemory, OccupancyGrid
 from .sonar import Pings
 
 __all__ = [
     "BEAM_FIELDS",
     "DETECTION_FIELDS",
     "NAV_FIELDS",
+    "CostmapObservation",
     "DictObservation",
     "ImageObservation",
     "Observation",
@@ -66,6 +67,7 @@ class Snapshot:
     image: np.ndarray  # (N, head positions, bins) uint8, latest beam at each head position
     memory: DetectionMemory  # remembered detections
     pings: Pings | None  # the pings of the last step (all envs) and their detections
+    occupancy: OccupancyGrid | None = None  # what the beams painted (kept for the ``costmap`` mode only)
 
 
 class Observation(Protocol):
@@ -252,6 +254,62 @@ class DictObservation:
         return out
 
 
+class CostmapObservation:
+    """Dict for ``MultiInputPolicy``: a heading-up view of the occupancy grid around the vehicle, and
+    navigation. The grid keeps everything the sonar has seen this episode (:class:`~sparus_gym.memory.
+    OccupancyGrid`), where the detection memory of the other modes forgets after ``memory.lifetime``:
+    it is the knowledge a move_base costmap plans on, without the plan.
+
+    ``costmap`` is ``(2, c, c)`` uint8 with ``c = observation.costmap_cells`` cells of
+    ``observation.costmap_resolution`` metres: channel 0 is 255 where an occupied cell or the outside of
+    the operating area (leaving it ends the episode) lies under the view's cell, channel 1 is 255 where
+    a beam has cleared it and nothing occupied does; both 0 where nothing is known. Row 0 lies ahead, at
+    the far edge, column 0 to port; the vehicle is at the centre. Each view cell reads the grid at four
+    points, a quarter of a cell from its centre, so that a pile smaller than it still shows.
+    """
+
+    def __init__(self, config: EnvConfig) -> None:
+        o = config.observation
+        self.cells, self.resolution = o.costmap_cells, o.costmap_resolution
+        self.nav = _Nav(config)
+
+    def space(self) -> spaces.Dict:
+        return spaces.Dict({"costmap": spaces.Box(0, 255, (2, self.cells, self.cells), np.uint8),
+                            "nav": self.nav.space()})
+
+    def observe(self, snap: Snapshot) -> dict[str, np.ndarray]:
+        grid = snap.occupancy
+        assert grid is not None, "the costmap mode needs the simulation's occupancy grid"
+        out = np.empty((len(snap.time), 2, self.cells, self.cells), dtype=np.uint8)
+        _view(grid.cells, grid.shape, grid.resolution, snap.pose_est, snap.area, self.resolution, out)
+        return {"costmap": out, "nav": self.nav.observe(snap)}
+
+
+@njit(cache=True)
+def _view(cells, shape, grid_res, pose, area, res, out):  # pragma: no cover - compiled
+    c = out.shape[2]
+    for e in range(out.shape[0]):
+        x, y, cos, sin = pose[e, 0], pose[e, 1], math.cos(pose[e, 2]), math.sin(pose[e, 2])
+        ny, nx = shape[e, 0], shape[e, 1]
+        for r in range(c):
+            for k in range(c):
+                occupied = seen = False
+                for a in (-0.25, 0.25):
+                    for b in (-0.25, 0.25):
+                        ahead = (0.5 * c - r - 0.5 + a) * res  # body frame: x forward, y to port
+                        port = (0.5 * c - k - 0.5 + b) * res
+                        px, py = x + ahead * cos - port * sin, y + ahead * sin + port * cos
+                        if not (0.0 <= px <= area[e, 0] and 0.0 <= py <= area[e, 1]):
+                            occupied = True
+                            continue
+                        i, j = min(math.floor(py / grid_res), ny - 1), min(math.floor(px / grid_res), nx - 1)
+                        state = cells[e, i, j]
+                        occupied |= state == OCCUPIED
+                        seen |= state == FREE
+                out[e, 0, r, k] = 255 if occupied else 0
+                out[e, 1, r, k] = 255 if seen and not occupied else 0
+
+
 def _relative(xy: np.ndarray, pose: np.ndarray) -> np.ndarray:
     """Points ``xy`` in the body frame of ``pose`` (x forward, y to port)."""
     d = xy - pose[:2]
@@ -265,4 +323,6 @@ def make_observation(config: EnvConfig, max_beams: int) -> Observation:
         return SectorsObservation(config)
     if config.obs_mode == "image":
         return ImageObservation(config)
+    if config.obs_mode == "costmap":
+        return CostmapObservation(config)
     return DictObservation(config, max_beams)

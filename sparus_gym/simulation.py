@@ -23,7 +23,7 @@ from .config import ConfigError, EnvConfig
 from .current import OceanCurrent
 from .detector import make_detector
 from .maps import FAMILIES, TRAIN_SEED_RANGE, Map, generate_map, map_params, resolve_map
-from .memory import DetectionMemory
+from .memory import DetectionMemory, OccupancyGrid
 from .navigation import DeadReckoning
 from .observation import Snapshot, make_observation
 from .raycast import ObstacleBatch, ObstacleSet
@@ -139,6 +139,8 @@ class Simulation:
         self.sonar = Sonar(c.sonar, n)
         self.schedule = PingSchedule(c.sonar, n)
         self.memory = DetectionMemory(c.memory, n)
+        # Only the costmap observation reads the grid: the other modes do not pay for painting it.
+        self.occupancy = OccupancyGrid(c.observation.grid_resolution, n) if c.obs_mode == "costmap" else None
         self.image = np.zeros((n, len(self.head_positions), c.sonar.bins), dtype=np.uint8)
         self.maps: list[Map | None] = [None] * n
         self.rngs: list[np.random.Generator | None] = [None] * n
@@ -212,6 +214,8 @@ class Simulation:
         self.current.reset(row, speed, direction, rng)
         self.schedule.reset(row, int(rng.integers(1 << 30)))
         self.memory.reset(row)
+        if self.occupancy is not None:
+            self.occupancy.reset(row, world_map.size)
         self.image[row] = 0
         self.ticks[row] = self.steps[row] = 0
         self.prev_action[row] = 0.0
@@ -320,6 +324,8 @@ class Simulation:
         self.last_pings = Pings(env, ping_t, position, angle, pose_true, pose_est, intensity, beam, bins)
         # Each detection is placed with the estimated pose of its own ping: motion compensation.
         xy = self.memory.add_detections(self.last_pings, self.sonar.centres, self.mount)
+        if self.occupancy is not None:
+            self.occupancy.add_pings(self.last_pings, self.sonar.centres, c.sonar.range, self.mount, xy)
         self.last_detections = env[beam], xy
 
     # -- what the vehicles know ------------------------------------------------------------------
@@ -337,6 +343,7 @@ class Simulation:
             image=self.image,
             memory=self.memory,
             pings=self.last_pings,
+            occupancy=self.occupancy,
         )
 
     def observe(self) -> Any:

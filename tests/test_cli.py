@@ -13,6 +13,7 @@ from sparus_gym.baselines import BASELINES
 
 from sparus_gym import __version__
 from sparus_gym.cli import build_parser, main
+from sparus_gym.config import OBS_MODES
 from sparus_gym.resources import shipped_names
 
 
@@ -174,7 +175,7 @@ def test_compare_draws_the_policies_of_one_episode_on_one_map(tmp_path, capsys):
         assert both.n_frames == max(one.n_frames, other.n_frames)
 
 
-@pytest.mark.parametrize("obs_mode", ["sectors", "image", "dict"])
+@pytest.mark.parametrize("obs_mode", OBS_MODES)
 def test_torchrl_makes_the_env_by_id(obs_mode):
     torchrl = pytest.importorskip("torchrl", reason="TorchRL is not installed (it comes with the test extra)")
     from torchrl.envs import GymEnv

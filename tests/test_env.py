@@ -20,9 +20,9 @@ from stable_baselines3.common.env_checker import check_env as sb3_check_env
 from trajectories import equal
 
 import sparus_gym
-from sparus_gym.config import ConfigError
+from sparus_gym.config import OBS_MODES, ConfigError
 
-MODES = ("sectors", "image", "dict")
+MODES = OBS_MODES
 
 # Warnings the checkers may raise that are expected for this env, each with its reason.
 ALLOWED_WARNINGS = (

@@ -7,10 +7,10 @@ import math
 import numpy as np
 import pytest
 
-from sparus_gym.config import MemoryConfig, make_config
+from sparus_gym.config import ConfigError, MemoryConfig, make_config
 from sparus_gym.envs.sparus_msis import row_of
-from sparus_gym.memory import DetectionMemory
-from sparus_gym.observation import NAV_FIELDS, DictObservation, SectorsObservation, Snapshot
+from sparus_gym.memory import FREE, OCCUPIED, UNKNOWN, DetectionMemory, OccupancyGrid
+from sparus_gym.observation import NAV_FIELDS, CostmapObservation, DictObservation, SectorsObservation, Snapshot
 from sparus_gym.sonar import Pings
 
 
@@ -111,3 +111,77 @@ def test_memory_forgets_after_its_lifetime_and_keeps_the_newest_when_full():
     later = np.array([6.0, 7.0, 8.0, 9.0])
     memory.add(np.arange(8.0).reshape(4, 2), np.zeros((4, 2)), later, np.full(4, 200, np.uint8))
     assert sorted(memory.recent(9.5)[1].tolist()) == [6.0, 7.0, 8.0, 9.0]
+
+
+def one_ping(pose, angle_deg: float, detection_bin: int | None) -> Pings:
+    """A ping of env 0 from ``pose`` at head angle ``angle_deg``, detecting at ``detection_bin`` (or nothing)."""
+    hit = [] if detection_bin is None else [detection_bin]
+    return Pings(env=np.array([0]), time=np.array([100.0]), position=np.array([0]),
+                 angle=np.radians([angle_deg]), pose_true=np.array([pose]), pose_est=np.array([pose]),
+                 intensity=np.zeros((1, 100), dtype=np.uint8), beam=np.zeros(len(hit), dtype=np.int64),
+                 bin=np.array(hit, dtype=np.int64))
+
+
+def paint(grid: OccupancyGrid, ping: Pings, mount: float = 0.0) -> None:
+    ranges = (np.arange(100) + 0.5) * 0.5  # bin centres of 0.5 m bins [m]
+    det = ping.pose_est[ping.beam, :2] + ranges[ping.bin, None] * np.stack(
+        [np.cos(ping.pose_est[ping.beam, 2] + ping.angle[ping.beam]),
+         np.sin(ping.pose_est[ping.beam, 2] + ping.angle[ping.beam])], axis=1)
+    grid.add_pings(ping, ranges, 50.0, mount, det)
+
+
+def test_a_beam_clears_the_cells_short_of_its_detection_and_marks_the_detection():
+    grid = OccupancyGrid(1.0)
+    grid.reset(0, (120.0, 60.0))
+    assert grid.cells.shape == (1, 60, 120) and (grid.cells == UNKNOWN).all()
+    # From (10.5, 20.5) along +x; bin 19 is centred 9.75 m out: the detection at x = 20.25, cell column 20.
+    paint(grid, one_ping((10.5, 20.5, 0.0), 0.0, 19))
+    row = grid.cells[0, 20]
+    assert (row[10:20] == FREE).all()  # sampled from 10.5 m to 19.25 m, a cell short of the detection
+    assert row[20] == OCCUPIED and (row[21:] == UNKNOWN).all() and (row[:10] == UNKNOWN).all()
+    assert (grid.cells[0, [19, 21]] == UNKNOWN).all()
+    # A beam that saw nothing clears out to the full range (and stops at the area's edge).
+    paint(grid, one_ping((10.5, 40.5, math.pi / 2), 0.0, None))
+    column = grid.cells[0, :, 10]
+    assert (column[40:] == FREE).all() and (column[21:40] == UNKNOWN).all()  # row 20: the first beam
+
+
+def test_an_occupied_cell_is_cleared_only_by_a_beam_through_its_middle():
+    grid = OccupancyGrid(1.0)
+    grid.reset(0, (120.0, 60.0))
+    paint(grid, one_ping((10.5, 20.5, 0.0), 0.0, 19))  # marks cell (20, 20)
+    # Along y = 20.9, 0.4 m off the cell's centre line: it passes through the cell but does not clear it.
+    paint(grid, one_ping((10.5, 20.9, 0.0), 0.0, None))
+    assert grid.cells[0, 20, 20] == OCCUPIED and grid.cells[0, 20, 25] == FREE
+    # Along y = 20.6, 0.1 m off: cleared.
+    paint(grid, one_ping((10.5, 20.6, 0.0), 0.0, None))
+    assert grid.cells[0, 20, 20] == FREE
+
+
+def test_the_costmap_view_is_heading_up_with_port_to_the_left_and_the_area_edge_occupied():
+    config = make_config(obs_mode="costmap", observation={"costmap_cells": 10, "costmap_resolution": 1.0,
+                                                          "grid_resolution": 0.5})
+    obs = CostmapObservation(config)
+    grid = OccupancyGrid(0.5)
+    grid.reset(0, (120.0, 60.0))
+    pose = (30.0, 30.0, math.pi / 2)  # heading +y
+    grid.cells[0, 2 * 33, 2 * 30] = OCCUPIED  # 3 m ahead: the cell spanning y 33.0 .. 33.5, x 30.0 .. 30.5
+    grid.cells[0, 2 * 30, 2 * 27] = FREE  # 3 m to port (-x when heading +y): x 27.0 .. 27.5
+    snap = snapshot([], pose)
+    snap.occupancy = grid
+    out = observe_one(obs, snap)
+    assert obs.space().contains(out)
+    occupied, free = out["costmap"]
+    # The vehicle is at the view's centre (between cells 4 and 5); row 0 is 5 m ahead, column 0 5 m to port.
+    assert np.argwhere(occupied).tolist() == [[1, 5]]  # 3.0 .. 4.0 m ahead, the first column to starboard
+    assert np.argwhere(free).tolist() == [[4, 2]]  # 2.0 .. 3.0 m to port, 0 .. 1 m ahead
+    # Near the operating area's edge the outside reads as occupied.
+    snap = snapshot([], (30.0, 57.5, math.pi / 2))
+    snap.occupancy = grid
+    occupied = observe_one(obs, snap)["costmap"][0]
+    assert occupied[:2].all() and not occupied[3:].any()  # 2.5 m to the edge: rows 0-1 beyond, row 2 straddles it
+
+
+def test_an_occupancy_grid_too_large_for_memory_is_refused_naming_the_setting():
+    with pytest.raises(ConfigError, match=r"1000 m x 1000 m takes 400,000,000 occupancy cells .* observation.grid_res"):
+        OccupancyGrid(0.05).reset(0, (1000.0, 1000.0))

@@ -9,12 +9,12 @@ from gymnasium.vector import AutoresetMode
 from trajectories import equal
 
 import sparus_gym
-from sparus_gym.config import ConfigError
+from sparus_gym.config import OBS_MODES, ConfigError
 from sparus_gym.envs import SparusMSISVectorEnv
 from sparus_gym.envs.sparus_msis import row_of
 from sparus_gym.maps import Current, Goal, Map, Start
 
-MODES = ("sectors", "image", "dict")
+MODES = OBS_MODES
 N = 3
 LIMIT = 25  # short episodes, so every run crosses several resets
 

@@ -63,6 +63,14 @@ class SparusMSISEnv(gym.Env, EzPickle):
       costmaps), `pose` (estimated x, y [m], yaw [rad]), `goal` (x, y, radius) and `area` (width and height
       of the operating area: leaving `[0, w] × [0, h]` ends the episode). Goal and area are mission
       knowledge the vehicle has before it starts; the obstacles are not.
+    - `costmap`: `Dict(costmap=Box(0, 255, (2, 48, 48), uint8), nav=...)`: a heading-up view, 48 m a
+      side in 1 m cells, of an occupancy grid (0.5 m cells) that the beams paint all episode long as
+      move_base's obstacle layer does (cleared short of each detection, the detection marked; an
+      occupied cell cleared only by a beam through its middle). Channel 0: occupied, or outside the
+      operating area; channel 1: cleared by a beam. Row 0 lies ahead, column 0 to port. The other modes
+      forget a detection after 30 s; this one keeps what the planner baselines keep. For
+      `MultiInputPolicy` (SB3's NatureCNN needs at least 36 cells a side; `observation.costmap_cells`,
+      `costmap_resolution` and `grid_resolution` set the view).
 
     ## Rewards
 
@@ -114,6 +122,8 @@ class SparusMSISEnv(gym.Env, EzPickle):
 
     ## Version History
 
+    - v0 (sparus-gym 0.6.0): a fourth observation mode, `costmap`; the other modes, the dynamics, the
+      sonar and the maps are unchanged.
     - v0 (sparus-gym 0.5.0): the same dynamics, sonar, maps and observations; `config=` also takes a
       shipped env config's name or a YAML path, and an unknown keyword raises `UnknownKeyError`, a
       `ValueError` and a `TypeError` ("unexpected keyword argument").
