@@ -8,15 +8,18 @@ import shutil
 from pathlib import Path
 
 import gymnasium as gym
+import numpy as np
 import pytest
 import yaml
 from sparus_gym.agents import AgentChecksumError, agent_env_kwargs, agent_files, agent_names, sha256
 from stable_baselines3.common.callbacks import BaseCallback
 
 from sparus_gym.cli import main
-from sparus_gym.models import ModelError, load_policy, vecnormalize_path
+from sparus_gym.models import ModelError, algo_class, load_policy, vecnormalize_path
+from sparus_gym.resources import shipped_names
 from sparus_gym.training import (
     TrainingError,
+    _hyperparams,
     load_train_config,
     parse_assignments,
     parse_value,
@@ -94,10 +97,17 @@ def test_bad_configs_fail_with_the_key_named(tmp_path, change, message):
         load_train_config(write(tmp_path, {**TINY, **change}))
 
 
-def test_shipped_configs_load():
-    for name in ("mixed", "rocks", "columns", "recurrent", "sac"):
-        cfg = load_train_config(name)
-        assert cfg.total_timesteps > 0 and cfg.algo in ("ppo", "recurrent_ppo", "sac")
+@pytest.mark.parametrize("name", shipped_names("ppo"))
+def test_every_shipped_training_config_makes_a_model_that_acts_on_its_env(name):
+    # Loading validates the file; what is left to go wrong is a policy that cannot read the env's
+    # observations (an MlpPolicy on a dict mode) or hyperparameters the algorithm refuses.
+    cfg = load_train_config(name)
+    env = gym.make(cfg.env_id, **cfg.env_kwargs)
+    model = algo_class(cfg.algo)(cfg.policy, env, device="cpu", **_hyperparams(cfg))
+    assert model.observation_space == env.observation_space
+    obs, _ = env.reset(seed=0)
+    action, _ = model.predict(obs, deterministic=True)
+    assert env.action_space.contains(action.astype(np.float32))
 
 
 class InterruptAt(BaseCallback):
