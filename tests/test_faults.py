@@ -24,6 +24,7 @@ from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
+from configs import tiny_training
 from sparus_gym import sb3, training, workers
 from sparus_gym.cli import main
 from sparus_gym.models import ModelError, load_policy, vecnormalize_path
@@ -31,18 +32,12 @@ from sparus_gym.training import load_train_config, resume, train
 
 # Two rollouts of 16 steps per env: a fault on step 24 comes mid-rollout, after one update.
 FAULT_STEP = 24
-TINY = {
-    "algo": "ppo",
-    "n_envs": 2,
-    "vec_env": "dummy",
-    "total_timesteps": 64,
-    "policy": "MlpPolicy",
-    "normalize": True,
-    "hyperparams": {"n_steps": 16, "batch_size": 16, "n_epochs": 1, "policy_kwargs": {"net_arch": [16]}},
-    "eval": {"suites": ["columns-val"], "episodes": 1, "freq": 10**9},
-    "checkpoint_freq": 10**9,  # the only checkpoint is the one a stop saves
-    "env_kwargs": {"map": "columns"},
-}
+TINY = tiny_training(
+    vec_env="dummy", total_timesteps=64, env_kwargs={"map": "columns"},
+    hyperparams={"n_steps": 16, "batch_size": 16, "n_epochs": 1, "policy_kwargs": {"net_arch": [16]}},
+    eval={"suites": ["columns-val"], "episodes": 1, "freq": 10**9},
+    checkpoint_freq=10**9,  # the only checkpoint is the one a stop saves
+)
 STOPPED = re.compile(r"stopped at (\d+) steps: (.+); saved (\S+); continue: sparus-gym train --resume (\S+)")
 
 

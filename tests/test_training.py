@@ -14,6 +14,7 @@ import yaml
 from sparus_gym.agents import AgentChecksumError, agent_env_kwargs, agent_files, agent_names, sha256
 from stable_baselines3.common.callbacks import BaseCallback
 
+from configs import tiny_training
 from sparus_gym.cli import main
 from sparus_gym.models import ModelError, algo_class, load_policy, vecnormalize_path
 from sparus_gym.resources import shipped_names
@@ -27,18 +28,11 @@ from sparus_gym.training import (
     train,
 )
 
-TINY = {
-    "algo": "ppo",
-    "n_envs": 1,
-    "vec_env": "dummy",
-    "total_timesteps": 512,
-    "policy": "MlpPolicy",
-    "normalize": True,
-    "hyperparams": {"n_steps": 128, "batch_size": 64, "n_epochs": 1, "policy_kwargs": {"net_arch": [16]}},
-    "eval": {"suites": ["columns-val"], "episodes": 1, "freq": 256},
-    "checkpoint_freq": 128,
-    "env_kwargs": {"map": "columns"},
-}
+TINY = tiny_training(
+    n_envs=1, vec_env="dummy", total_timesteps=512, env_kwargs={"map": "columns"},
+    hyperparams={"n_steps": 128, "batch_size": 64, "n_epochs": 1, "policy_kwargs": {"net_arch": [16]}},
+    eval={"suites": ["columns-val"], "episodes": 1, "freq": 256},
+)
 
 
 def write(tmp_path: Path, data: dict, name: str = "tiny.yaml") -> Path:
