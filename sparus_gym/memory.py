@@ -148,10 +148,8 @@ class OccupancyGrid:
         """Paint the beams of ``pings`` (sonar ``mount`` metres ahead of each ping's estimated pose, its
         detections at bins whose centres lie ``ranges`` metres out, ``sonar_range`` the full range) and
         mark their ``detections`` (positions [m], one per entry of ``pings.beam``)."""
-        free = np.full(len(pings.time), sonar_range)
-        np.minimum.at(free, pings.beam, ranges[pings.bin])
-        _paint(pings.env, pings.pose_est, pings.angle, free, mount, pings.env[pings.beam], detections,
-               self.resolution, self.cells, self.shape)
+        _paint(pings.env, pings.pose_est, pings.angle, pings.free_ranges(ranges, sonar_range), mount,
+               pings.env[pings.beam], detections, self.resolution, self.cells, self.shape)
 
 
 @njit(cache=True)

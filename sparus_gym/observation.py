@@ -187,7 +187,7 @@ class DictObservation:
         self.max_beams = max_beams
         self.mount = config.vehicle.sonar_mount
         self.range = config.sonar.range
-        self.bin_length = config.sonar.bin_length
+        self.centres = (np.arange(config.sonar.bins) + 0.5) * config.sonar.bin_length  # range of each bin [m]
 
     def space(self) -> spaces.Dict:
         big = 1e5
@@ -239,9 +239,7 @@ class DictObservation:
         out = np.zeros((n, self.max_beams, len(BEAM_FIELDS)), dtype=np.float32)
         if pings is None or len(pings) == 0:
             return out
-        # Free up to the nearest detection of the beam, else out to the full range.
-        free = np.full(len(pings.time), self.range)
-        np.minimum.at(free, pings.beam, (pings.bin + 0.5) * self.bin_length)
+        free = pings.free_ranges(self.centres, self.range)
         first = np.searchsorted(pings.env, np.arange(n))
         slot = np.arange(len(pings.env)) - first[pings.env]
         keep = slot < self.max_beams

@@ -127,6 +127,13 @@ class Pings:
     def __len__(self) -> int:
         return len(self.time)
 
+    def free_ranges(self, ranges: np.ndarray, full: float) -> np.ndarray:
+        """How far each beam saw nothing [m]: to its nearest detection, bin ``b`` lying ``ranges[b]``
+        metres out, or the ``full`` range when it detected nothing."""
+        free = np.full(len(self.time), full)
+        np.minimum.at(free, self.beam, ranges[self.bin])
+        return free
+
     def of(self, env: int) -> Pings:
         """The pings of one env, their detections' ``beam`` renumbered within them."""
         rows = np.flatnonzero(self.env == env)
