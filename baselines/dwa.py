@@ -56,6 +56,7 @@ from scipy import ndimage
 from scipy.sparse.csgraph import dijkstra
 
 from sparus_gym.maps.paths import grid_graph
+from sparus_gym.navigation import CurrentEstimator
 
 from .base import ScriptedPolicy, parameters
 from .costmap import LETHAL, UNKNOWN, SonarCostmap
@@ -200,9 +201,8 @@ class DWAPolicy(ScriptedPolicy):
         self._backing = 0.0  # metres still to back out
         self._backout_from = np.zeros(2)
         self.dead_ends: list[np.ndarray] = []  # where recoveries began, in the navigation frame
-        # Least squares of the current c from sway readings v = c · n(yaw): A = Σ n nᵀ, b = Σ v n, forgotten.
-        self._drift_a = np.zeros((2, 2))
-        self._drift_b = np.zeros(2)
+        p = self.params
+        self._drift = CurrentEstimator(1, p.control_period, p.drift_time_constant, p.min_vel_theta)
         self.current = np.zeros(2)  # estimated world-frame current [m/s]
         self._slip = 0.0  # sway through the water now [m/s]
         self.velocity = (0.0, 0.0)  # surge over ground [m/s] and yaw rate [rad/s] the DVL and gyro read now
@@ -269,22 +269,10 @@ class DWAPolicy(ScriptedPolicy):
             self.oracle(self.costmap)
 
     def _estimate_current(self, yaw: float, sway: float, yaw_rate: float) -> None:
-        """Update the current's estimate with the DVL's sway over ground at heading ``yaw``.
-
-        Across its heading nothing holds the vehicle, so its sway over ground is the current's
-        component across the heading, up to the sideslip of turning: readings while turning are left
-        out. One heading observes one component; the headings held over time give the vector.
-        """
-        p = self.params
-        forget = math.exp(-p.control_period / p.drift_time_constant)
-        self._drift_a *= forget
-        self._drift_b *= forget
-        if abs(yaw_rate) < p.min_vel_theta:
-            n = np.array([-math.sin(yaw), math.cos(yaw)])
-            self._drift_a += np.outer(n, n)
-            self._drift_b += sway * n
-        # A small ridge keeps the unobserved component at zero instead of undetermined.
-        self.current = np.asarray(np.linalg.solve(self._drift_a + 1e-3 * np.eye(2), self._drift_b), dtype=float)
+        """Update the current's estimate with the DVL's sway over ground at heading ``yaw``
+        (:class:`~sparus_gym.navigation.CurrentEstimator`, the one the ``costmap-drift`` mode observes)."""
+        self._drift.update(np.array([yaw]), np.array([sway]), np.array([yaw_rate]))
+        self.current = self._drift.current[0].copy()
 
     def _needs_plan(self, x: float, y: float) -> bool:
         if len(self.plan) == 0 or self._time - self._plan_time >= self.params.replan_period:

@@ -38,7 +38,7 @@ __all__ = [
 
 
 #: The observation modes (``obs_mode``); the env card describes each.
-OBS_MODES = ("sectors", "image", "dict", "costmap")
+OBS_MODES = ("sectors", "image", "dict", "costmap", "costmap-drift")
 
 #: Most physics steps per agent step (``control_period / physics_period``).
 MAX_SUBSTEPS = 10_000
@@ -308,6 +308,8 @@ class ObservationConfig:
     costmap_cells: int = 48  # the ``costmap`` mode's view is this many cells a side, centred on the vehicle
     costmap_resolution: float = 1.0  # size of a cell of that view [m]
     grid_resolution: float = 0.5  # size of a cell of the occupancy grid the view is sampled from [m]
+    drift_time_constant: float = 30.0  # ``costmap-drift``: the current's estimate forgets readings this old [s]
+    drift_turn_rate: float = 0.1  # ``costmap-drift``: DVL readings at this yaw rate or more are left out [rad/s]
 
     def __post_init__(self) -> None:
         if not isinstance(self.sectors, int) or self.sectors < 4:
@@ -318,6 +320,8 @@ class ObservationConfig:
             raise ConfigError(f"observation.costmap_cells must be an integer in [2, 1024], got {self.costmap_cells!r}")
         _positive("observation.goal_scale", self.goal_scale)
         _positive("observation.costmap_resolution", self.costmap_resolution)
+        _positive("observation.drift_time_constant", self.drift_time_constant)
+        _positive("observation.drift_turn_rate", self.drift_turn_rate)
         if not (isinstance(self.grid_resolution, int | float) and self.grid_resolution >= 0.05):
             raise ConfigError(f"observation.grid_resolution must be at least 0.05 m, got {self.grid_resolution!r}")
 

@@ -188,12 +188,15 @@ def training_env_kwargs(path: str | Path) -> tuple[Path, dict[str, Any]] | None:
 
 def obs_mode_of(space: gym.Space) -> str:
     """The env's ``obs_mode`` that gives observations in ``space``."""
+    from .observation import DRIFT_FIELDS, NAV_FIELDS
+
     if isinstance(space, gym.spaces.Box):
         return "sectors"
     if isinstance(space, gym.spaces.Dict):
         for mode in ("image", "costmap"):  # a view and the navigation vector
             if set(space.spaces) == {mode, "nav"}:
-                return mode
+                nav = space.spaces["nav"].shape
+                return "costmap-drift" if mode == "costmap" and nav == (len(NAV_FIELDS) + len(DRIFT_FIELDS),) else mode
     return "dict"
 
 

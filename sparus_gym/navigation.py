@@ -1,4 +1,5 @@
-"""Dead-reckoning navigation: DVL ground velocity and AHRS heading integrated into a pose estimate."""
+"""Dead-reckoning navigation: DVL ground velocity and AHRS heading integrated into a pose estimate, and
+the current estimated from the DVL's sway over ground."""
 
 from __future__ import annotations
 
@@ -9,7 +10,7 @@ from numba import njit
 
 from .config import NavigationConfig
 
-__all__ = ["DeadReckoning"]
+__all__ = ["CurrentEstimator", "DeadReckoning"]
 
 
 class DeadReckoning:
@@ -103,3 +104,47 @@ def update_one(i, dt, yaw_start, yaw_end, vx, vy, r, n_u, n_v, noise, bias, scal
     x[i] += (c * u[i] - s * v[i]) * dt
     y[i] += (s * u[i] + c * v[i]) * dt
     yaw[i] = yaw_end + bias[i]
+
+
+class CurrentEstimator:
+    """The water current of ``n`` vehicles, estimated from what their DVLs read across the heading.
+
+    Across its heading nothing holds a vehicle, so its sway over ground is the current's component
+    across the heading ``n(ψ) = (-sin ψ, cos ψ)``, up to the sideslip of turning: readings while the yaw
+    rate is ``turn_rate`` or more are left out. One heading observes one component; the headings held
+    over time give the vector, by least squares ``A c = b`` with ``A = Σ n nᵀ`` and ``b = Σ v n``, each
+    reading weighted ``exp(-age / time_constant)``. A small ridge keeps an unobserved component at zero.
+
+    Args:
+        n: Number of vehicles.
+        period: Time between readings [s].
+        time_constant: Readings this old weigh ``1/e`` [s].
+        turn_rate: Readings at this yaw rate or more are left out [rad/s].
+    """
+
+    def __init__(self, n: int, period: float, time_constant: float, turn_rate: float) -> None:
+        self.forget = math.exp(-period / time_constant)
+        self.turn_rate = turn_rate
+        self._a = np.zeros((n, 2, 2))
+        self._b = np.zeros((n, 2))
+        #: Estimated world-frame current x, y of each vehicle [m/s].
+        self.current = np.zeros((n, 2))
+
+    def reset(self, row: int) -> None:
+        """Forget vehicle ``row``'s readings (a new episode)."""
+        self._a[row] = 0.0
+        self._b[row] = 0.0
+        self.current[row] = 0.0
+
+    def update(self, yaw: np.ndarray, sway: np.ndarray, yaw_rate: np.ndarray, live: np.ndarray | None = None) -> None:
+        """Add one reading per ``live`` vehicle (all if None): heading ``yaw`` [rad], DVL sway over ground
+        [m/s], yaw rate [rad/s]. The others keep their estimate."""
+        forget = np.full(len(self._b), self.forget) if live is None else np.where(live, self.forget, 1.0)
+        self._a *= forget[:, None, None]
+        self._b *= forget[:, None]
+        n = np.stack([-np.sin(yaw), np.cos(yaw)], axis=-1)
+        steady = np.abs(yaw_rate) < self.turn_rate
+        steady = (steady if live is None else steady & live)[:, None]
+        self._a += np.where(steady[:, :, None], n[:, :, None] * n[:, None, :], 0.0)
+        self._b += np.where(steady, sway[:, None] * n, 0.0)
+        self.current[:] = np.linalg.solve(self._a + 1e-3 * np.eye(2), self._b[:, :, None])[:, :, 0]

@@ -23,6 +23,7 @@ from .sonar import Pings
 __all__ = [
     "BEAM_FIELDS",
     "DETECTION_FIELDS",
+    "DRIFT_FIELDS",
     "NAV_FIELDS",
     "CostmapObservation",
     "DictObservation",
@@ -47,6 +48,12 @@ NAV_FIELDS = (
     "prev_yaw",
 )
 
+#: Fields the ``costmap-drift`` mode appends to the navigation vector.
+DRIFT_FIELDS = (
+    "drift_surge",  # estimated current along the estimated heading / max_surge (navigation.CurrentEstimator)
+    "drift_sway",  # and across it, to port
+)
+
 #: Columns of the ``beams`` array of the ``dict`` mode (one row per ping of the last step).
 BEAM_FIELDS = ("x", "y", "bearing", "free_range", "valid")
 #: Columns of the ``detections`` array of the ``dict`` mode.
@@ -67,7 +74,8 @@ class Snapshot:
     image: np.ndarray  # (N, head positions, bins) uint8, latest beam at each head position
     memory: DetectionMemory  # remembered detections
     pings: Pings | None  # the pings of the last step (all envs) and their detections
-    occupancy: OccupancyGrid | None = None  # what the beams painted (kept for the ``costmap`` mode only)
+    occupancy: OccupancyGrid | None = None  # what the beams painted (kept for the costmap modes only)
+    current_est: np.ndarray | None = None  # (N, 2) world-frame current estimate [m/s] (``costmap-drift`` only)
 
 
 class Observation(Protocol):
@@ -83,18 +91,32 @@ class Observation(Protocol):
 
 
 class _Nav:
-    def __init__(self, config: EnvConfig) -> None:
+    def __init__(self, config: EnvConfig, drift: bool = False) -> None:
         self.scales = np.array([config.observation.goal_scale, config.vehicle.max_surge, config.vehicle.max_yaw_rate])
+        self.drift = drift
+        self.size = len(NAV_FIELDS) + (len(DRIFT_FIELDS) if drift else 0)
 
     def space(self) -> spaces.Box:
-        return spaces.Box(-1.0, 1.0, (len(NAV_FIELDS),), np.float32)
+        return spaces.Box(-1.0, 1.0, (self.size,), np.float32)
 
     def observe(self, snap: Snapshot, out: np.ndarray | None = None) -> np.ndarray:
-        """The navigation vectors of the batch, written into ``out`` (N, 10) if given."""
+        """The navigation vectors of the batch, written into ``out`` (N, size) if given."""
         if out is None:
-            out = np.empty((len(snap.time), len(NAV_FIELDS)), dtype=np.float32)
-        _nav(snap.pose_est, snap.goal, snap.velocity_est, snap.head_angle, snap.prev_action, self.scales, out)
+            out = np.empty((len(snap.time), self.size), dtype=np.float32)
+        n = len(NAV_FIELDS)
+        _nav(snap.pose_est, snap.goal, snap.velocity_est, snap.head_angle, snap.prev_action, self.scales, out[:, :n])
+        if self.drift:
+            assert snap.current_est is not None, "the costmap-drift mode needs the simulation's current estimate"
+            _drift(snap.pose_est, snap.current_est, self.scales[1], out[:, n:])
         return out
+
+
+@njit(cache=True)
+def _drift(pose, current, scale, out):  # pragma: no cover - compiled
+    for i in range(out.shape[0]):
+        c, s = math.cos(pose[i, 2]), math.sin(pose[i, 2])
+        out[i, 0] = min(max((c * current[i, 0] + s * current[i, 1]) / scale, -1.0), 1.0)
+        out[i, 1] = min(max((-s * current[i, 0] + c * current[i, 1]) / scale, -1.0), 1.0)
 
 
 @njit(cache=True)
@@ -124,7 +146,7 @@ class SectorsObservation:
         self.nav = _Nav(config)
 
     def space(self) -> spaces.Box:
-        return spaces.Box(-1.0, 1.0, (self.n + len(NAV_FIELDS),), np.float32)
+        return spaces.Box(-1.0, 1.0, (self.n + self.nav.size,), np.float32)
 
     def sectors(self, snap: Snapshot, out: np.ndarray | None = None) -> np.ndarray:
         """The sectors of the batch, written into ``out`` (N, sectors) if given."""
@@ -135,7 +157,7 @@ class SectorsObservation:
         return out
 
     def observe(self, snap: Snapshot) -> np.ndarray:
-        out = np.empty((len(snap.time), self.n + len(NAV_FIELDS)), dtype=np.float32)
+        out = np.empty((len(snap.time), self.n + self.nav.size), dtype=np.float32)
         self.sectors(snap, out[:, : self.n])
         self.nav.observe(snap, out[:, self.n :])
         return out
@@ -264,12 +286,17 @@ class CostmapObservation:
     a beam has cleared it and nothing occupied does; both 0 where nothing is known. Row 0 lies ahead, at
     the far edge, column 0 to port; the vehicle is at the centre. Each view cell reads the grid at four
     points, a quarter of a cell from its centre, so that a pile smaller than it still shows.
+
+    The ``costmap-drift`` mode appends :data:`DRIFT_FIELDS` to ``nav``: the current estimated from the
+    DVL's sway over ground over the last ``observation.drift_time_constant`` seconds
+    (:class:`~sparus_gym.navigation.CurrentEstimator`, the DWA's estimate), which one reading of the
+    DVL does not give.
     """
 
     def __init__(self, config: EnvConfig) -> None:
         o = config.observation
         self.cells, self.resolution = o.costmap_cells, o.costmap_resolution
-        self.nav = _Nav(config)
+        self.nav = _Nav(config, drift=config.obs_mode == "costmap-drift")
 
     def space(self) -> spaces.Dict:
         return spaces.Dict({"costmap": spaces.Box(0, 255, (2, self.cells, self.cells), np.uint8),
@@ -321,6 +348,6 @@ def make_observation(config: EnvConfig, max_beams: int) -> Observation:
         return SectorsObservation(config)
     if config.obs_mode == "image":
         return ImageObservation(config)
-    if config.obs_mode == "costmap":
+    if config.obs_mode in ("costmap", "costmap-drift"):
         return CostmapObservation(config)
     return DictObservation(config, max_beams)

@@ -24,7 +24,7 @@ from .current import OceanCurrent
 from .detector import make_detector
 from .maps import FAMILIES, TRAIN_SEED_RANGE, Map, generate_map, map_params, resolve_map
 from .memory import DetectionMemory, OccupancyGrid
-from .navigation import DeadReckoning
+from .navigation import CurrentEstimator, DeadReckoning
 from .observation import Snapshot, make_observation
 from .raycast import ObstacleBatch, ObstacleSet
 from .sonar import Pings, PingSchedule, Sonar
@@ -140,7 +140,12 @@ class Simulation:
         self.schedule = PingSchedule(c.sonar, n)
         self.memory = DetectionMemory(c.memory, n)
         # Only the costmap observation reads the grid: the other modes do not pay for painting it.
-        self.occupancy = OccupancyGrid(c.observation.grid_resolution, n) if c.obs_mode == "costmap" else None
+        self.occupancy = (OccupancyGrid(c.observation.grid_resolution, n)
+                          if c.obs_mode in ("costmap", "costmap-drift") else None)
+        # Only the costmap-drift observation reads the current's estimate, as the DWA makes its own.
+        o = c.observation
+        self.drift = (CurrentEstimator(n, c.control_period, o.drift_time_constant, o.drift_turn_rate)
+                      if c.obs_mode == "costmap-drift" else None)
         self.image = np.zeros((n, len(self.head_positions), c.sonar.bins), dtype=np.uint8)
         self.maps: list[Map | None] = [None] * n
         self.rngs: list[np.random.Generator | None] = [None] * n
@@ -216,6 +221,9 @@ class Simulation:
         self.memory.reset(row)
         if self.occupancy is not None:
             self.occupancy.reset(row, world_map.size)
+        if self.drift is not None:  # the reading at the fix, as a policy reading the first observation takes it
+            self.drift.reset(row)
+            self.drift.update(self.nav.yaw, self.nav.v, self.nav.r, np.arange(self.n) == row)
         self.image[row] = 0
         self.ticks[row] = self.steps[row] = 0
         self.prev_action[row] = 0.0
@@ -260,6 +268,8 @@ class Simulation:
         live = self._everyone if live is None else live
         uniforms = self._draw(live)
         collided, outside = self._simulate(actions, live, uniforms)
+        if self.drift is not None:
+            self.drift.update(self.nav.yaw, self.nav.v, self.nav.r, live)
         self._scan(live)
         self.clearance = self.world.clearance(self.obstacles, CLEARANCE_CAP)
         terms = np.empty((self.n, len(REWARD_TERMS) + 1))  # the terms, then their sum
@@ -344,6 +354,7 @@ class Simulation:
             memory=self.memory,
             pings=self.last_pings,
             occupancy=self.occupancy,
+            current_est=None if self.drift is None else self.drift.current,
         )
 
     def observe(self) -> Any:

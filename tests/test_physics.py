@@ -11,7 +11,8 @@ from sparus_gym.config import CurrentConfig, NavigationConfig, VehicleConfig, ma
 from sparus_gym.current import OceanCurrent
 from sparus_gym.envs.sparus_msis import SparusMSISEnv
 from sparus_gym.maps import Circle, Current, Goal, Map, Start
-from sparus_gym.navigation import DeadReckoning
+from sparus_gym.navigation import CurrentEstimator, DeadReckoning
+from sparus_gym.observation import NAV_FIELDS
 from sparus_gym.vehicle import SparusII
 
 
@@ -193,3 +194,65 @@ def test_heading_holds_against_a_yaw_disturbance_at_speed(speed):
     for _ in range(100):  # 10 s
         v.step(0.1, np.array([speed]), np.array([0.0]), v.u, v.r)
     assert abs(v.r) < 0.01 and v.u == pytest.approx(speed, abs=0.02)
+
+
+def test_the_current_estimate_from_sway_at_two_headings_is_the_current():
+    est = CurrentEstimator(1, period=0.5, time_constant=1e12, turn_rate=0.1)  # no forgetting to speak of
+    current = np.array([0.2, -0.3])
+    zero = np.zeros(1)
+    for _ in range(20):  # heading +x: the sway over ground is the current's y component
+        est.update(zero, np.array([current[1]]), zero)
+    # One heading observes the component across it; the ridge keeps the other at zero.
+    assert est.current[0] == pytest.approx([0.0, -0.3 * 20 / (20 + 1e-3)], abs=1e-9)
+    for _ in range(20):  # heading +y: to port is -x, so the sway is -c_x
+        est.update(np.array([math.pi / 2]), np.array([-current[0]]), zero)
+    assert est.current[0] == pytest.approx(current * 20 / (20 + 1e-3), abs=1e-9)
+
+
+def test_the_current_estimate_leaves_out_turns_and_forgets_old_readings():
+    f = math.exp(-0.5 / 10.0)
+    est = CurrentEstimator(2, period=0.5, time_constant=10.0, turn_rate=0.1)
+    zero = np.zeros(2)
+    for sway in [0.1] * 20 + [0.3] * 20:
+        est.update(zero, np.full(2, sway), zero)
+    est.update(zero, np.full(2, 5.0), np.array([0.1, -0.2]))  # turning: the sideslip is no reading of the current
+    old = sum(f ** k for k in range(21, 41))  # each reading weighs f^age, one more step of age after the turn
+    new = sum(f ** k for k in range(1, 21))
+    assert est.current[:, 1] == pytest.approx((0.1 * old + 0.3 * new) / (old + new + 1e-3), rel=1e-9)
+    est.reset(0)
+    est.update(zero, np.full(2, 0.4), zero, live=np.array([True, False]))
+    assert est.current[0, 1] == pytest.approx(0.4 / (1 + 1e-3))
+    assert est.current[1, 1] == pytest.approx((0.1 * old + 0.3 * new) / (old + new + 1e-3), rel=1e-9)
+
+
+def test_the_costmap_drift_mode_observes_the_current_in_the_body_frame():
+    env = make_env(flow=Current(0.3, math.pi / 2), current={"speed_sigma": 0.0, "direction_sigma": 0.0},
+                   obs_mode="costmap-drift")
+    drift = slice(len(NAV_FIELDS), len(NAV_FIELDS) + 2)
+    for _ in range(60):  # 30 s heading +x, the water flowing to port at 0.3 m/s
+        obs, *_ = env.step(np.array([0.5, 0.0]))
+    assert obs["nav"][drift] == pytest.approx([0.0, 0.3], abs=0.02)  # along: not yet observed
+    while abs(math.remainder(env.sim.world.pose(0)[2] - math.pi / 2, 2 * math.pi)) > 0.1:
+        env.step(np.array([0.3, 1.0]))
+    for _ in range(60):  # 30 s heading about +y (the turn overshoots): the water flows from astern to ahead
+        obs, *_ = env.step(np.array([0.5, 0.0]))
+    yaw = env.sim.world.pose(0)[2]
+    assert obs["nav"][drift] == pytest.approx([0.3 * math.sin(yaw), 0.3 * math.cos(yaw)], abs=0.02)
+
+
+def test_the_dwa_estimates_the_current_the_costmap_drift_mode_observes():
+    from sparus_gym.baselines import make_baseline
+
+    dwa = make_baseline("dwa")
+    envs = [SparusMSISEnv(map="currents", obs_mode=mode) for mode in ("dict", "costmap-drift")]
+    obs, _ = envs[0].reset(seed=4)
+    drift_obs, _ = envs[1].reset(seed=4)
+    for _ in range(40):
+        action = dwa.predict(obs)[0]
+        obs, *_ = envs[0].step(action)
+        drift_obs, *_ = envs[1].step(action)
+    dwa.predict(obs)  # the DWA takes its reading of the last step as it decides on it
+    yaw = envs[1].sim.nav.yaw[0]
+    body = np.array([[math.cos(yaw), math.sin(yaw)], [-math.sin(yaw), math.cos(yaw)]]) @ dwa.current
+    assert np.abs(body).max() > 0.1  # a current was seen
+    assert drift_obs["nav"][len(NAV_FIELDS):] == pytest.approx(body / envs[1].config.vehicle.max_surge, abs=1e-4)

@@ -71,6 +71,12 @@ class SparusMSISEnv(gym.Env, EzPickle):
       forget a detection after 30 s; this one keeps what the planner baselines keep. For
       `MultiInputPolicy` (SB3's NatureCNN needs at least 36 cells a side; `observation.costmap_cells`,
       `costmap_resolution` and `grid_resolution` set the view).
+    - `costmap-drift`: `costmap`, with two more `nav` values (12): the current estimated from the DVL's
+      sway over ground, along and across the estimated heading / 1 m/s. Across its heading nothing
+      holds the vehicle, so each reading outside a turn (yaw rate under 0.1 rad/s) gives the current's
+      component across the heading; a least-squares fit over the headings held in the last 30 s
+      (`observation.drift_time_constant`) gives the vector. It is the estimate the `dwa` baseline makes
+      and plans with; one reading of the DVL gives only its component across the heading.
 
     ## Rewards
 
@@ -122,6 +128,8 @@ class SparusMSISEnv(gym.Env, EzPickle):
 
     ## Version History
 
+    - v0 (sparus-gym 0.7.0): a fifth observation mode, `costmap-drift`; the other modes, the dynamics,
+      the sonar and the maps are unchanged.
     - v0 (sparus-gym 0.6.0): a fourth observation mode, `costmap`; the other modes, the dynamics, the
       sonar and the maps are unchanged.
     - v0 (sparus-gym 0.5.0): the same dynamics, sonar, maps and observations; `config=` also takes a
