@@ -16,7 +16,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 
 from configs import tiny_training
 from sparus_gym.cli import main
-from sparus_gym.models import ModelError, algo_class, load_policy, vecnormalize_path
+from sparus_gym.models import ModelError, algo_class, load_policy, obs_mode_of, vecnormalize_path
 from sparus_gym.resources import shipped_names
 from sparus_gym.training import (
     TrainingError,
@@ -99,6 +99,8 @@ def test_every_shipped_training_config_makes_a_model_that_acts_on_its_env(name):
     env = gym.make(cfg.env_id, **cfg.env_kwargs)
     model = algo_class(cfg.algo)(cfg.policy, env, device="cpu", **_hyperparams(cfg))
     assert model.observation_space == env.observation_space
+    # Evaluation builds a model's env from the mode its observation space names.
+    assert obs_mode_of(model.observation_space) == env.unwrapped.config.obs_mode
     obs, _ = env.reset(seed=0)
     action, _ = model.predict(obs, deterministic=True)
     assert env.action_space.contains(action.astype(np.float32))
