@@ -51,6 +51,8 @@ pretrain:
   - 0.0
   - 0.0
   - 0.0
+  - 0.0
+  - 0.0
   families: []
   n_envs: 32
   workers: 2
