@@ -10,9 +10,9 @@ import sys
 
 import gymnasium as gym
 import numpy as np
-
 from sparus_gym.baselines import make_baseline
 from sparus_gym.baselines.dwa import DWAPolicy
+
 from sparus_gym.evaluation import Target, run_episode
 
 mode, n = sys.argv[1], int(sys.argv[2])
