@@ -17,6 +17,8 @@ from .resources import shipped_file, shipped_names
 from .validation import check_keys, check_type, yaml_mapping
 
 __all__ = [
+    "COSTMAP_MODES",
+    "DRIFT_MODES",
     "MAX_SUBSTEPS",
     "OBS_MODES",
     "ConfigError",
@@ -39,6 +41,10 @@ __all__ = [
 
 #: The observation modes (``obs_mode``); the env card describes each.
 OBS_MODES = ("sectors", "image", "dict", "costmap", "costmap-drift")
+#: The modes that read the occupancy grid, and those that read the current's estimate: the simulation
+#: keeps each only for them.
+COSTMAP_MODES = ("costmap", "costmap-drift")
+DRIFT_MODES = ("costmap-drift",)
 
 #: Most physics steps per agent step (``control_period / physics_period``).
 MAX_SUBSTEPS = 10_000

@@ -195,8 +195,8 @@ def obs_mode_of(space: gym.Space) -> str:
     if isinstance(space, gym.spaces.Dict):
         for mode in ("image", "costmap"):  # a view and the navigation vector
             if set(space.spaces) == {mode, "nav"}:
-                nav = space.spaces["nav"].shape
-                return "costmap-drift" if mode == "costmap" and nav == (len(NAV_FIELDS) + len(DRIFT_FIELDS),) else mode
+                drift = space.spaces["nav"].shape == (len(NAV_FIELDS) + len(DRIFT_FIELDS),)
+                return "costmap-drift" if mode == "costmap" and drift else mode
     return "dict"
 
 

@@ -16,7 +16,7 @@ import numpy as np
 from gymnasium import spaces
 from numba import njit
 
-from .config import EnvConfig
+from .config import COSTMAP_MODES, DRIFT_MODES, EnvConfig
 from .memory import FREE, OCCUPIED, DetectionMemory, OccupancyGrid
 from .sonar import Pings
 
@@ -296,7 +296,7 @@ class CostmapObservation:
     def __init__(self, config: EnvConfig) -> None:
         o = config.observation
         self.cells, self.resolution = o.costmap_cells, o.costmap_resolution
-        self.nav = _Nav(config, drift=config.obs_mode == "costmap-drift")
+        self.nav = _Nav(config, drift=config.obs_mode in DRIFT_MODES)
 
     def space(self) -> spaces.Dict:
         return spaces.Dict({"costmap": spaces.Box(0, 255, (2, self.cells, self.cells), np.uint8),
@@ -348,6 +348,6 @@ def make_observation(config: EnvConfig, max_beams: int) -> Observation:
         return SectorsObservation(config)
     if config.obs_mode == "image":
         return ImageObservation(config)
-    if config.obs_mode in ("costmap", "costmap-drift"):
+    if config.obs_mode in COSTMAP_MODES:
         return CostmapObservation(config)
     return DictObservation(config, max_beams)

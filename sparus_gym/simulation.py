@@ -19,7 +19,7 @@ import numpy as np
 from numba import njit
 
 from . import current, navigation, vehicle, world
-from .config import ConfigError, EnvConfig
+from .config import COSTMAP_MODES, DRIFT_MODES, ConfigError, EnvConfig
 from .current import OceanCurrent
 from .detector import make_detector
 from .maps import FAMILIES, TRAIN_SEED_RANGE, Map, generate_map, map_params, resolve_map
@@ -139,13 +139,12 @@ class Simulation:
         self.sonar = Sonar(c.sonar, n)
         self.schedule = PingSchedule(c.sonar, n)
         self.memory = DetectionMemory(c.memory, n)
-        # Only the costmap observation reads the grid: the other modes do not pay for painting it.
-        self.occupancy = (OccupancyGrid(c.observation.grid_resolution, n)
-                          if c.obs_mode in ("costmap", "costmap-drift") else None)
-        # Only the costmap-drift observation reads the current's estimate, as the DWA makes its own.
+        # Only the costmap modes read the grid: the other modes do not pay for painting it.
+        self.occupancy = OccupancyGrid(c.observation.grid_resolution, n) if c.obs_mode in COSTMAP_MODES else None
+        # Likewise the current's estimate (the DWA makes its own).
         o = c.observation
         self.drift = (CurrentEstimator(n, c.control_period, o.drift_time_constant, o.drift_turn_rate)
-                      if c.obs_mode == "costmap-drift" else None)
+                      if c.obs_mode in DRIFT_MODES else None)
         self.image = np.zeros((n, len(self.head_positions), c.sonar.bins), dtype=np.uint8)
         self.maps: list[Map | None] = [None] * n
         self.rngs: list[np.random.Generator | None] = [None] * n
