@@ -19,8 +19,10 @@ from .validation import check_keys, check_type, yaml_mapping
 __all__ = [
     "COSTMAP_MODES",
     "DRIFT_MODES",
+    "GRID_MODES",
     "MAX_SUBSTEPS",
     "OBS_MODES",
+    "ROUTE_MODES",
     "ConfigError",
     "CurrentConfig",
     "DetectorConfig",
@@ -40,11 +42,14 @@ __all__ = [
 
 
 #: The observation modes (``obs_mode``); the env card describes each.
-OBS_MODES = ("sectors", "image", "dict", "costmap", "costmap-drift")
-#: The modes that read the occupancy grid, and those that read the current's estimate: the simulation
-#: keeps each only for them.
+OBS_MODES = ("sectors", "image", "dict", "costmap", "costmap-drift", "sectors-route")
+#: The modes that show a view of the occupancy grid.
 COSTMAP_MODES = ("costmap", "costmap-drift")
-DRIFT_MODES = ("costmap-drift",)
+#: The modes that read the occupancy grid, the route planned on it, and the current's estimate: the
+#: simulation keeps each only for them.
+GRID_MODES = (*COSTMAP_MODES, "sectors-route")
+ROUTE_MODES = ("sectors-route",)
+DRIFT_MODES = ("costmap-drift", "sectors-route")
 
 #: Most physics steps per agent step (``control_period / physics_period``).
 MAX_SUBSTEPS = 10_000
@@ -316,6 +321,14 @@ class ObservationConfig:
     grid_resolution: float = 0.5  # size of a cell of the occupancy grid the view is sampled from [m]
     drift_time_constant: float = 30.0  # ``costmap-drift``: the current's estimate forgets readings this old [s]
     drift_turn_rate: float = 0.1  # ``costmap-drift``: DVL readings at this yaw rate or more are left out [rad/s]
+    # ``sectors-route``: the route planned on the occupancy grid (sparus_gym.route; the DWA's values)
+    route_lookahead: float = 6.0  # the observed route point lies this far along the route [m]
+    route_period: float = 2.0  # an env replans at most this often, and only when its grid changed [s]
+    route_inscribed_radius: float = 0.45  # cells this close to an occupied one are impassable [m]
+    route_inflation_radius: float = 2.5  # cells this close cost more to cross [m]
+    route_cost_scaling: float = 3.0  # k of the inflation cost 252 exp(-k (d - inscribed radius)) [1/m]
+    route_unknown_distance: float = 1.5  # unknown cells this close to an occupied one are impassable [m]
+    route_edge_margin: float = 1.0  # cells this close to the operating area's edge are impassable [m]
 
     def __post_init__(self) -> None:
         if not isinstance(self.sectors, int) or self.sectors < 4:
@@ -328,6 +341,13 @@ class ObservationConfig:
         _positive("observation.costmap_resolution", self.costmap_resolution)
         _positive("observation.drift_time_constant", self.drift_time_constant)
         _positive("observation.drift_turn_rate", self.drift_turn_rate)
+        for name in ("route_lookahead", "route_period", "route_inflation_radius", "route_cost_scaling"):
+            _positive(f"observation.{name}", getattr(self, name))
+        for name in ("route_inscribed_radius", "route_unknown_distance", "route_edge_margin"):
+            _non_negative(f"observation.{name}", getattr(self, name))
+        if self.route_inscribed_radius >= self.route_inflation_radius:
+            raise ConfigError(f"observation.route_inscribed_radius ({self.route_inscribed_radius}) must be less than "
+                              f"route_inflation_radius ({self.route_inflation_radius})")
         if not (isinstance(self.grid_resolution, int | float) and self.grid_resolution >= 0.05):
             raise ConfigError(f"observation.grid_resolution must be at least 0.05 m, got {self.grid_resolution!r}")
 

@@ -128,6 +128,7 @@ class OccupancyGrid:
         self.resolution = resolution
         self.cells = np.zeros((n, 1, 1), dtype=np.uint8)  # (envs, rows, columns); row i spans y in [i r, (i + 1) r)
         self.shape = np.ones((n, 2), dtype=np.int64)  # each env's own rows and columns (the array fits the largest)
+        self.changes = np.zeros(n, dtype=np.int64)  # cells whose state changed, counted over the grid's life
 
     def reset(self, row: int, area: tuple[float, float]) -> None:
         """Forget env ``row``'s grid and size it to an operating area ``(width, height)`` [m]."""
@@ -142,6 +143,7 @@ class OccupancyGrid:
             self.cells = grown
         self.cells[row] = UNKNOWN
         self.shape[row] = ny, nx
+        self.changes[row] += 1
 
     def add_pings(self, pings: Pings, ranges: np.ndarray, sonar_range: float, mount: float,
                   detections: np.ndarray) -> None:
@@ -149,11 +151,11 @@ class OccupancyGrid:
         detections at bins whose centres lie ``ranges`` metres out, ``sonar_range`` the full range) and
         mark their ``detections`` (positions [m], one per entry of ``pings.beam``)."""
         _paint(pings.env, pings.pose_est, pings.angle, pings.free_ranges(ranges, sonar_range), mount,
-               pings.env[pings.beam], detections, self.resolution, self.cells, self.shape)
+               pings.env[pings.beam], detections, self.resolution, self.cells, self.shape, self.changes)
 
 
 @njit(cache=True)
-def _paint(env, pose, angle, free, mount, det_env, det_xy, res, cells, shape):  # pragma: no cover - compiled
+def _paint(env, pose, angle, free, mount, det_env, det_xy, res, cells, shape, changes):  # pragma: no cover
     for p in range(env.shape[0]):
         e = env[p]
         ny, nx = shape[e, 0], shape[e, 1]
@@ -172,9 +174,12 @@ def _paint(env, pose, angle, free, mount, det_env, det_xy, res, cells, shape):  
                 cx, cy = (j + 0.5) * res - ox, (i + 0.5) * res - oy
                 if abs(cx * dy - cy * dx) >= 0.25 * res:
                     continue
-            cells[e, i, j] = FREE
+            if cells[e, i, j] != FREE:
+                cells[e, i, j] = FREE
+                changes[e] += 1
     for d in range(det_env.shape[0]):
         e = det_env[d]
         j, i = math.floor(det_xy[d, 0] / res), math.floor(det_xy[d, 1] / res)
-        if 0 <= i < shape[e, 0] and 0 <= j < shape[e, 1]:
+        if 0 <= i < shape[e, 0] and 0 <= j < shape[e, 1] and cells[e, i, j] != OCCUPIED:
             cells[e, i, j] = OCCUPIED
+            changes[e] += 1

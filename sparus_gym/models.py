@@ -197,6 +197,8 @@ def obs_mode_of(space: gym.Space) -> str:
             if set(space.spaces) == {mode, "nav"}:
                 drift = space.spaces["nav"].shape == (len(NAV_FIELDS) + len(DRIFT_FIELDS),)
                 return "costmap-drift" if mode == "costmap" and drift else mode
+        if set(space.spaces) == {"sectors", "nav", "route"}:
+            return "sectors-route"
     return "dict"
 
 

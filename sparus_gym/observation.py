@@ -16,8 +16,9 @@ import numpy as np
 from gymnasium import spaces
 from numba import njit
 
-from .config import COSTMAP_MODES, DRIFT_MODES, EnvConfig
+from .config import COSTMAP_MODES, DRIFT_MODES, ROUTE_MODES, EnvConfig
 from .memory import FREE, OCCUPIED, DetectionMemory, OccupancyGrid
+from .route import ROUTE_FIELDS, RoutePlanner
 from .sonar import Pings
 
 __all__ = [
@@ -29,6 +30,7 @@ __all__ = [
     "DictObservation",
     "ImageObservation",
     "Observation",
+    "RouteObservation",
     "SectorsObservation",
     "Snapshot",
     "make_observation",
@@ -48,7 +50,7 @@ NAV_FIELDS = (
     "prev_yaw",
 )
 
-#: Fields the ``costmap-drift`` mode appends to the navigation vector.
+#: Fields the ``costmap-drift`` and ``sectors-route`` modes append to the navigation vector.
 DRIFT_FIELDS = (
     "drift_surge",  # estimated current along the estimated heading / max_surge (navigation.CurrentEstimator)
     "drift_sway",  # and across it, to port
@@ -75,7 +77,8 @@ class Snapshot:
     memory: DetectionMemory  # remembered detections
     pings: Pings | None  # the pings of the last step (all envs) and their detections
     occupancy: OccupancyGrid | None = None  # what the beams painted (kept for the costmap modes only)
-    current_est: np.ndarray | None = None  # (N, 2) world-frame current estimate [m/s] (``costmap-drift`` only)
+    current_est: np.ndarray | None = None  # (N, 2) world-frame current estimate [m/s] (the drift modes only)
+    route: RoutePlanner | None = None  # cost-to-goal fields planned on the occupancy grid (``sectors-route`` only)
 
 
 class Observation(Protocol):
@@ -106,7 +109,7 @@ class _Nav:
         n = len(NAV_FIELDS)
         _nav(snap.pose_est, snap.goal, snap.velocity_est, snap.head_angle, snap.prev_action, self.scales, out[:, :n])
         if self.drift:
-            assert snap.current_est is not None, "the costmap-drift mode needs the simulation's current estimate"
+            assert snap.current_est is not None, "the drift modes need the simulation's current estimate"
             _drift(snap.pose_est, snap.current_est, self.scales[1], out[:, n:])
         return out
 
@@ -335,6 +338,32 @@ def _view(cells, shape, grid_res, pose, area, res, out):  # pragma: no cover - c
                 out[e, 1, r, k] = 255 if seen and not occupied else 0
 
 
+class RouteObservation:
+    """Dict for ``MultiInputPolicy``: the ``sectors`` mode's sectors, the navigation vector with the
+    current's estimate (:data:`DRIFT_FIELDS`), and ``route`` (:data:`ROUTE_FIELDS`): where the way to
+    the goal through what the sonar has seen leads, ``observation.route_lookahead`` metres along it.
+
+    The route is planned on the occupancy grid of the ``costmap`` modes (:mod:`sparus_gym.route`: navfn's
+    Dijkstra with costmap_2d's inflation, unknown cells free unless beside an obstacle, as the DWA plans),
+    so a learned policy gets the DWA's global plan and its current's estimate, and has to learn the rest:
+    the local control. The sectors forget after ``memory.lifetime``; the route does not.
+    """
+
+    def __init__(self, config: EnvConfig) -> None:
+        self.sectors = SectorsObservation(config)
+        self.nav = _Nav(config, drift=True)
+
+    def space(self) -> spaces.Dict:
+        return spaces.Dict({"sectors": spaces.Box(0.0, 1.0, (self.sectors.n,), np.float32), "nav": self.nav.space(),
+                            "route": spaces.Box(-1.0, 1.0, (len(ROUTE_FIELDS),), np.float32)})
+
+    def observe(self, snap: Snapshot) -> dict[str, np.ndarray]:
+        assert snap.route is not None and snap.occupancy is not None, "the route mode needs the simulation's route"
+        route = np.empty((len(snap.time), len(ROUTE_FIELDS)), dtype=np.float32)
+        snap.route.guide(snap.pose_est, snap.goal, snap.occupancy.shape, route)
+        return {"sectors": self.sectors.sectors(snap), "nav": self.nav.observe(snap), "route": route}
+
+
 def _relative(xy: np.ndarray, pose: np.ndarray) -> np.ndarray:
     """Points ``xy`` in the body frame of ``pose`` (x forward, y to port)."""
     d = xy - pose[:2]
@@ -350,4 +379,6 @@ def make_observation(config: EnvConfig, max_beams: int) -> Observation:
         return ImageObservation(config)
     if config.obs_mode in COSTMAP_MODES:
         return CostmapObservation(config)
+    if config.obs_mode in ROUTE_MODES:
+        return RouteObservation(config)
     return DictObservation(config, max_beams)

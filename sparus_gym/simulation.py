@@ -19,7 +19,7 @@ import numpy as np
 from numba import njit
 
 from . import current, navigation, vehicle, world
-from .config import COSTMAP_MODES, DRIFT_MODES, ConfigError, EnvConfig
+from .config import DRIFT_MODES, GRID_MODES, ROUTE_MODES, ConfigError, EnvConfig
 from .current import OceanCurrent
 from .detector import make_detector
 from .maps import FAMILIES, TRAIN_SEED_RANGE, Map, generate_map, map_params, resolve_map
@@ -27,6 +27,7 @@ from .memory import DetectionMemory, OccupancyGrid
 from .navigation import CurrentEstimator, DeadReckoning
 from .observation import Snapshot, make_observation
 from .raycast import ObstacleBatch, ObstacleSet
+from .route import RoutePlanner
 from .sonar import Pings, PingSchedule, Sonar
 from .validation import check_keys
 from .vehicle import SparusII
@@ -139,8 +140,10 @@ class Simulation:
         self.sonar = Sonar(c.sonar, n)
         self.schedule = PingSchedule(c.sonar, n)
         self.memory = DetectionMemory(c.memory, n)
-        # Only the costmap modes read the grid: the other modes do not pay for painting it.
-        self.occupancy = OccupancyGrid(c.observation.grid_resolution, n) if c.obs_mode in COSTMAP_MODES else None
+        # Only the modes that read the grid, or plan on it, pay for painting it and planning.
+        self.occupancy = OccupancyGrid(c.observation.grid_resolution, n) if c.obs_mode in GRID_MODES else None
+        self.route = (RoutePlanner(c.observation, c.observation.grid_resolution, n)
+                      if c.obs_mode in ROUTE_MODES else None)
         # Likewise the current's estimate (the DWA makes its own).
         o = c.observation
         self.drift = (CurrentEstimator(n, c.control_period, o.drift_time_constant, o.drift_turn_rate)
@@ -227,6 +230,9 @@ class Simulation:
         self.ticks[row] = self.steps[row] = 0
         self.prev_action[row] = 0.0
         self.goal[row] = world_map.goal.x, world_map.goal.y, world_map.goal.radius
+        if self.route is not None:
+            assert self.occupancy is not None
+            self.route.reset(row, self.occupancy, self.goal)
         self.size[row] = world_map.size
         self.trails[row] = [start[:2]]
         self._status[row] = 0
@@ -270,6 +276,9 @@ class Simulation:
         if self.drift is not None:
             self.drift.update(self.nav.yaw, self.nav.v, self.nav.r, live)
         self._scan(live)
+        if self.route is not None:
+            assert self.occupancy is not None
+            self.route.update(self.occupancy, self.goal, self.time, live)
         self.clearance = self.world.clearance(self.obstacles, CLEARANCE_CAP)
         terms = np.empty((self.n, len(REWARD_TERMS) + 1))  # the terms, then their sum
         outcome = np.empty((self.n, 5), dtype=np.bool_)
@@ -354,6 +363,7 @@ class Simulation:
             pings=self.last_pings,
             occupancy=self.occupancy,
             current_est=None if self.drift is None else self.drift.current,
+            route=self.route,
         )
 
     def observe(self) -> Any:

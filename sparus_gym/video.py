@@ -60,16 +60,12 @@ class Recorder:
 
 def side_by_side(gifs: list[Path], path: Path, frame_ms: int = 100) -> str:
     """One GIF of ``gifs`` playing side by side, frame for frame; a shorter one holds its last frame."""
-    from PIL import Image
+    from PIL import Image, ImageSequence
 
     movies = []
     for gif in gifs:
         with Image.open(gif) as im:
-            frames = []
-            for k in range(im.n_frames):
-                im.seek(k)
-                frames.append(im.convert("RGB"))
-            movies.append(frames)
+            movies.append([frame.convert("RGB") for frame in ImageSequence.Iterator(im)])
     width, height = sum(m[0].width for m in movies), max(m[0].height for m in movies)
     out = []
     for k in range(max(len(m) for m in movies)):

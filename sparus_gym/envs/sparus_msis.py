@@ -77,6 +77,14 @@ class SparusMSISEnv(gym.Env, EzPickle):
       component across the heading; a least-squares fit over the headings held in the last 30 s
       (`observation.drift_time_constant`) gives the vector. It is the estimate the `dwa` baseline makes
       and plans with; one reading of the DVL gives only its component across the heading.
+    - `sectors-route`: `Dict(sectors=Box(0, 1, (24,)), nav=Box(-1, 1, (12,)), route=Box(-1, 1, (3,)))`:
+      the `sectors`, `nav` with the current's estimate of `costmap-drift`, and `route`: sin and cos of
+      the bearing, from the estimated heading, of the point 6 m (`observation.route_lookahead`) along
+      the cheapest route to the goal through the occupancy grid of `costmap`, and the route's detour
+      (its cost / the straight distance - 1, clipped to [0, 1]; 1 when the sonar has closed every way).
+      The route is the DWA's global plan (`sparus_gym.route`): navfn's Dijkstra with costmap_2d's
+      inflation, unknown cells free except within 1.5 m of an occupied one, replanned when the grid
+      changes, at most every 2 s. For `MultiInputPolicy`.
 
     ## Rewards
 
@@ -128,6 +136,8 @@ class SparusMSISEnv(gym.Env, EzPickle):
 
     ## Version History
 
+    - v0 (sparus-gym 0.8.0): a sixth observation mode, `sectors-route`; the other modes, the dynamics,
+      the sonar and the maps are unchanged.
     - v0 (sparus-gym 0.7.0): a fifth observation mode, `costmap-drift`; the other modes, the dynamics,
       the sonar and the maps are unchanged.
     - v0 (sparus-gym 0.6.0): a fourth observation mode, `costmap`; the other modes, the dynamics, the

@@ -1,0 +1,237 @@
+"""The way to the goal through what the sonar has seen: a global plan on each env's occupancy grid, which
+the ``sectors-route`` observation reads as the bearing of a point some metres along it.
+
+The plan is navfn's, on the grid of :class:`~sparus_gym.memory.OccupancyGrid`: Dijkstra over the
+8-connected cells, from the goal, so one search gives the cost to the goal from every cell and the
+route from wherever the vehicle has got to follows the steepest descent of that field. A step costs its
+length times ``1 + 0.016 c`` (navfn's ``(50 + 0.8 c) / 50``) for the mean inflation cost ``c`` of its two
+cells, ``252 exp(-k (d - r_inscribed))`` out to the inflation radius (costmap_2d's ``computeCost``), so
+the route keeps off obstacles where it can. Cells within the inscribed radius of an occupied cell, or
+within the edge margin of the operating area's edge, are impassable; so are unknown cells within
+``unknown_distance`` of an occupied one: a hole between the columns the sonar has picked out of a
+breakwater is a gap it has not seen through, not an opening (the DWA's rule, ``baselines/dwa.py``).
+
+A search over the whole grid costs milliseconds, against some 0.1 ms for the rest of a step, so an env
+replans only when its grid has changed since its last plan, and at most every ``period`` seconds; the
+field of the last plan stays valid wherever the vehicle has moved since.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from .config import ObservationConfig
+from .memory import OCCUPIED, UNKNOWN, OccupancyGrid
+
+__all__ = ["ROUTE_FIELDS", "RoutePlanner"]
+
+#: What :meth:`RoutePlanner.guide` gives per env, all in [-1, 1].
+ROUTE_FIELDS = (
+    "route_sin",  # sine of the bearing, from the estimated heading, of the point `route_lookahead` along the route
+    "route_cos",
+    "route_detour",  # route cost to the goal / straight-line distance - 1, clipped to [0, 1]; 1 when no route
+)
+
+#: Inflation cost a cell at distance ``d`` from an occupied one pays: costmap_2d's 252 exp(-k (d - r)).
+_INFLATED = 252.0
+
+
+class RoutePlanner:
+    """Cost-to-goal fields of ``n`` envs over their occupancy grids.
+
+    Args:
+        config: The ``route_*`` fields: inscribed and inflation radii, the cost scaling, the unknown
+            rule's distance, the edge margin, the replanning period and the lookahead.
+        resolution: The occupancy grid's cell size [m].
+        n: Number of envs.
+    """
+
+    def __init__(self, config: ObservationConfig, resolution: float, n: int = 1) -> None:
+        self.resolution = resolution
+        self.period = config.route_period
+        self.lookahead = config.route_lookahead
+        self.params = np.array([config.route_inscribed_radius, config.route_inflation_radius,
+                                config.route_cost_scaling, config.route_unknown_distance, config.route_edge_margin])
+        self.cost = np.full((n, 1, 1), np.inf)  # cost to the goal of each cell [m]
+        self.plan_time = np.full(n, -np.inf)  # when each env last planned [s]
+        self.plan_stamp = np.full(n, -1, dtype=np.int64)  # its grid's change count then
+
+    def reset(self, row: int, grid: OccupancyGrid, goal: np.ndarray) -> None:
+        """Plan env ``row``'s first route (its grid was just reset), to ``goal`` (x, y [m])."""
+        self._fit(grid)
+        self._plan(np.array([row]), grid, goal, 0.0)
+
+    def update(self, grid: OccupancyGrid, goal: np.ndarray, time: np.ndarray, live: np.ndarray) -> None:
+        """Replan the ``live`` envs whose grid changed since their last plan, ``period`` seconds ago or more."""
+        due = live & (grid.changes != self.plan_stamp) & (time - self.plan_time >= self.period - 1e-9)
+        if due.any():
+            rows = np.flatnonzero(due)
+            self._plan(rows, grid, goal, time[rows])
+
+    def guide(self, pose: np.ndarray, goal: np.ndarray, grid_shape: np.ndarray, out: np.ndarray) -> np.ndarray:
+        """The :data:`ROUTE_FIELDS` of every env at estimated ``pose`` (N, 3), written into ``out`` (N, 3)."""
+        _guide(self.cost, grid_shape, self.resolution, pose, goal, self.lookahead, out)
+        return out
+
+    def _fit(self, grid: OccupancyGrid) -> None:
+        if self.cost.shape[1:] != grid.cells.shape[1:]:
+            self.cost = np.full((len(self.cost), *grid.cells.shape[1:]), np.inf)
+
+    def _plan(self, rows: np.ndarray, grid: OccupancyGrid, goal: np.ndarray, time: float | np.ndarray) -> None:
+        self._fit(grid)
+        _plan(rows, grid.cells, grid.shape, grid.resolution, goal, self.params, self.cost)
+        self.plan_time[rows] = time
+        self.plan_stamp[rows] = grid.changes[rows]
+
+
+@njit(cache=True)
+def _plan(rows, cells, shape, res, goal, params, cost):  # pragma: no cover - compiled
+    for e in rows:
+        ny, nx = shape[e, 0], shape[e, 1]
+        weight = _weights(cells[e, :ny, :nx], res, params)
+        gi = min(max(math.floor(goal[e, 1] / res), 0), ny - 1)
+        gj = min(max(math.floor(goal[e, 0] / res), 0), nx - 1)
+        if not math.isfinite(weight[gi, gj]):
+            weight[gi, gj] = 1.0  # the goal is where the mission ends, whatever lies beside it
+        _search(weight, gi, gj, res, cost[e])
+
+
+@njit(cache=True)
+def _weights(cells, res, params):  # pragma: no cover - compiled
+    """Cost per metre of crossing each cell; inf where impassable."""
+    inscribed, inflation, scaling, unknown_distance, margin = params[0], params[1], params[2], params[3], params[4]
+    reach = math.ceil(max(inflation, unknown_distance) / res)
+    ny, nx = cells.shape
+    # Distance from each cell's centre to the nearest occupied cell's, out to `reach` cells.
+    dist = np.full((ny, nx), np.inf)
+    for i in range(ny):
+        for j in range(nx):
+            if cells[i, j] != OCCUPIED:
+                continue
+            for a in range(max(0, i - reach), min(ny, i + reach + 1)):
+                for b in range(max(0, j - reach), min(nx, j + reach + 1)):
+                    dist[a, b] = min(dist[a, b], res * math.hypot(a - i, b - j))
+    weight = np.empty((ny, nx))
+    for i in range(ny):
+        for j in range(nx):
+            d = dist[i, j]
+            edge = min((i + 0.5) * res, (ny - i - 0.5) * res, (j + 0.5) * res, (nx - j - 0.5) * res)
+            if d <= inscribed or edge < margin or (cells[i, j] == UNKNOWN and d <= unknown_distance):
+                weight[i, j] = np.inf
+            elif d <= inflation:
+                weight[i, j] = 1.0 + 0.016 * math.floor(_INFLATED * math.exp(-scaling * (d - inscribed)))
+            else:
+                weight[i, j] = 1.0
+    return weight
+
+
+@njit(cache=True)
+def _search(weight, gi, gj, res, field):  # pragma: no cover - compiled
+    """Dijkstra from cell (gi, gj) over the 8-connected cells of finite ``weight``: the cheapest cost to
+    reach it from every cell, written into ``field`` (inf where it cannot be reached)."""
+    ny, nx = weight.shape
+    field[:, :] = np.inf
+    field[gi, gj] = 0.0
+    # Dijkstra with a binary heap in arrays (heapq's tuples cost twice as much); a cell may sit in it
+    # more than once, with stale keys that are skipped when popped.
+    keys, items = np.empty(8 * ny * nx + 1), np.empty(8 * ny * nx + 1, dtype=np.int64)
+    size = _push(keys, items, 0, 0.0, gi * nx + gj)
+    while size > 0:
+        c, k = keys[0], items[0]
+        size = _pop(keys, items, size)
+        i, j = k // nx, k % nx
+        if c > field[i, j]:
+            continue
+        for di in (-1, 0, 1):
+            for dj in (-1, 0, 1):
+                a, b = i + di, j + dj
+                if (di == 0 and dj == 0) or a < 0 or a >= ny or b < 0 or b >= nx:
+                    continue
+                w = weight[a, b]
+                if not math.isfinite(w):
+                    continue
+                step = res * (1.4142135623730951 if di != 0 and dj != 0 else 1.0)
+                nc = c + step * 0.5 * (w + weight[i, j])
+                if nc < field[a, b]:
+                    field[a, b] = nc
+                    size = _push(keys, items, size, nc, a * nx + b)
+
+
+@njit(cache=True, inline="always")
+def _push(keys, items, size, key, item):  # pragma: no cover - compiled
+    k = size
+    while k > 0:
+        parent = (k - 1) >> 1
+        if keys[parent] <= key:
+            break
+        keys[k], items[k] = keys[parent], items[parent]
+        k = parent
+    keys[k], items[k] = key, item
+    return size + 1
+
+
+@njit(cache=True, inline="always")
+def _pop(keys, items, size):  # pragma: no cover - compiled
+    """Drop the heap's root; returns the new size."""
+    size -= 1
+    key, item = keys[size], items[size]
+    k = 0
+    while True:
+        child = 2 * k + 1
+        if child >= size:
+            break
+        if child + 1 < size and keys[child + 1] < keys[child]:
+            child += 1
+        if keys[child] >= key:
+            break
+        keys[k], items[k] = keys[child], items[child]
+        k = child
+    keys[k], items[k] = key, item
+    return size
+
+
+@njit(cache=True)
+def _guide(cost, shape, res, pose, goal, lookahead, out):  # pragma: no cover - compiled
+    for e in range(out.shape[0]):
+        ny, nx = shape[e, 0], shape[e, 1]
+        x, y, yaw = pose[e, 0], pose[e, 1], pose[e, 2]
+        straight = max(math.hypot(goal[e, 0] - x, goal[e, 1] - y), res)
+        i = min(max(math.floor(y / res), 0), ny - 1)
+        j = min(max(math.floor(x / res), 0), nx - 1)
+        field = cost[e]
+        # From a cell the plan cannot use (beside an obstacle, in the edge margin), the route starts at the
+        # passable cell nearby that is cheapest to reach the goal through.
+        travelled = 0.0
+        if not math.isfinite(field[i, j]):
+            span = math.ceil(lookahead / res)
+            best, bi, bj = np.inf, -1, -1
+            for a in range(max(0, i - span), min(ny, i + span + 1)):
+                for b in range(max(0, j - span), min(nx, j + span + 1)):
+                    d = res * math.hypot(a - i, b - j)
+                    if d <= lookahead and field[a, b] + d < best:
+                        best, bi, bj = field[a, b] + d, a, b
+            if bi < 0:  # no route from here: point at the goal
+                bearing = math.atan2(goal[e, 1] - y, goal[e, 0] - x) - yaw
+                out[e, 0], out[e, 1], out[e, 2] = math.sin(bearing), math.cos(bearing), 1.0
+                continue
+            travelled = res * math.hypot(bi - i, bj - j)
+            i, j = bi, bj
+        total = field[i, j] + travelled
+        # Steepest descent of the cost to the goal, until `lookahead` metres along or at the goal.
+        while travelled < lookahead and field[i, j] > 0.0:
+            best, bi, bj = field[i, j], -1, -1
+            for di in (-1, 0, 1):
+                for dj in (-1, 0, 1):
+                    a, b = i + di, j + dj
+                    if 0 <= a < ny and 0 <= b < nx and field[a, b] < best:
+                        best, bi, bj = field[a, b], a, b
+            if bi < 0:
+                break
+            travelled += res * math.hypot(bi - i, bj - j)
+            i, j = bi, bj
+        bearing = math.atan2((i + 0.5) * res - y, (j + 0.5) * res - x) - yaw
+        out[e, 0], out[e, 1] = math.sin(bearing), math.cos(bearing)
+        out[e, 2] = min(max(total / straight - 1.0, 0.0), 1.0)

@@ -1,0 +1,189 @@
+"""The route planned on the occupancy grid (``sectors-route``) against hand-computed costs and an
+independent Dijkstra (scipy's)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import dijkstra
+from test_observation import one_ping, paint
+
+from sparus_gym.config import ConfigError, ObservationConfig, make_config
+from sparus_gym.envs.sparus_msis import SparusMSISEnv
+from sparus_gym.memory import FREE, OCCUPIED, OccupancyGrid
+from sparus_gym.models import obs_mode_of
+from sparus_gym.route import ROUTE_FIELDS, RoutePlanner
+
+AREA = (20.0, 10.0)  # 20 x 10 cells of 1 m
+
+
+def planner(grid: OccupancyGrid, goal, **route) -> RoutePlanner:
+    config = ObservationConfig(**{f"route_{k}": v for k, v in route.items()})
+    p = RoutePlanner(config, grid.resolution)
+    p.reset(0, grid, np.array([goal]))
+    return p
+
+
+def empty_grid() -> OccupancyGrid:
+    grid = OccupancyGrid(1.0)
+    grid.reset(0, AREA)
+    return grid
+
+
+def weight(d: float, inscribed=0.45, inflation=2.5, k=3.0) -> float:
+    """navfn's cost per metre of a cell ``d`` metres from an occupied one."""
+    return 1.0 + 0.016 * math.floor(252 * math.exp(-k * (d - inscribed))) if d <= inflation else 1.0
+
+
+def guide(p: RoutePlanner, grid: OccupancyGrid, pose, goal) -> np.ndarray:
+    out = np.empty((1, len(ROUTE_FIELDS)))
+    return p.guide(np.array([pose]), np.array([goal]), grid.shape, out)[0]
+
+
+def test_on_an_empty_grid_the_cost_is_the_8_connected_distance_and_the_edge_margin_is_impassable():
+    grid = empty_grid()
+    p = planner(grid, (15.5, 5.5, 1.0), edge_margin=1.0)
+    field = p.cost[0]
+    assert field[5, 15] == 0.0
+    assert field[5, 10] == pytest.approx(5.0)  # five cells along the row
+    assert field[2, 12] == pytest.approx(3 * math.sqrt(2))  # three diagonal steps
+    assert field[2, 10] == pytest.approx(3 * math.sqrt(2) + 2)
+    # Cell centres 0.5 m from the edge lie within the 1 m margin; 1.5 m from it, outside.
+    assert np.isinf(field[0]).all() and np.isinf(field[:, 0]).all() and np.isinf(field[:, -1]).all()
+    assert np.isfinite(field[1:-1, 1:-1]).all()
+
+
+def test_inflation_costs_and_impassable_cells_around_an_obstacle():
+    grid = empty_grid()
+    grid.cells[0, 4:7, 8:11] = FREE  # beams have cleared the obstacle's left side
+    grid.cells[0, 5, 10] = OCCUPIED
+    p = planner(grid, (10.5, 8.5, 1.0), edge_margin=0.0, unknown_distance=1.5)
+    field = p.cost[0]
+    assert np.isinf(field[5, 10])  # the occupied cell itself, within the inscribed radius
+    # Goal cell (8, 10) lies 3 m from the obstacle: weight 1. One step down, (7, 10) is 2 m from it and
+    # unknown, beyond the 1.5 m of the unknown rule: passable, at its inflation cost.
+    assert weight(2.0) == pytest.approx(1.032) and weight(1.0) == pytest.approx(1.768)
+    assert field[7, 10] == pytest.approx(0.5 * (1.0 + weight(2.0)))
+    # (6, 10) is 1 m from it and free: passable (the cheapest way is straight down).
+    assert field[6, 10] == pytest.approx(field[7, 10] + 0.5 * (weight(2.0) + weight(1.0)))
+    # 1.41 m off, diagonally: the free cell (6, 9) is passable, the unknown (6, 11) is not (a gap not
+    # seen through); (7, 11), unknown but 2.24 m off, is.
+    assert np.isfinite(field[6, 9]) and np.isinf(field[6, 11]) and np.isfinite(field[7, 11])
+
+
+def test_the_field_is_the_cheapest_cost_to_the_goal_as_an_independent_dijkstra_finds_it():
+    rng = np.random.default_rng(3)
+    grid = empty_grid()
+    cells = grid.cells[0]
+    cells[rng.random(cells.shape) < 0.35] = FREE
+    cells[rng.random(cells.shape) < 0.08] = OCCUPIED
+    goal = (17.5, 6.5, 1.0)
+    cells[6, 17] = FREE
+    p = planner(grid, goal, edge_margin=1.0)
+    # The same graph built apart: cell weights from a brute-force distance to the occupied cells.
+    ny, nx = cells.shape
+    occupied = np.argwhere(cells == OCCUPIED)
+    ii, jj = np.mgrid[0:ny, 0:nx]
+    d = np.full((ny, nx), np.inf)
+    for i, j in occupied:
+        d = np.minimum(d, np.hypot(ii - i, jj - j))
+    edge = np.minimum.reduce([ii + 0.5, ny - ii - 0.5, jj + 0.5, nx - jj - 0.5])
+    w = np.vectorize(weight)(d)
+    blocked = (d <= 0.45) | (edge < 1.0) | ((cells == 0) & (d <= 1.5))
+    blocked[6, 17] = False
+    rows, cols, costs = [], [], []
+    for i in range(ny):
+        for j in range(nx):
+            for di in (-1, 0, 1):
+                for dj in (-1, 0, 1):
+                    a, b = i + di, j + dj
+                    if (di or dj) and 0 <= a < ny and 0 <= b < nx and not blocked[a, b] and not blocked[i, j]:
+                        rows.append(i * nx + j)
+                        cols.append(a * nx + b)
+                        costs.append(math.hypot(di, dj) * 0.5 * (w[i, j] + w[a, b]))
+    graph = coo_matrix((costs, (rows, cols)), shape=(ny * nx, ny * nx)).tocsr()
+    expected = dijkstra(graph, indices=6 * nx + 17).reshape(ny, nx)
+    assert np.isfinite(expected).sum() > 50
+    np.testing.assert_allclose(p.cost[0], expected, rtol=1e-12)
+
+
+def test_the_route_point_lies_along_the_route_and_its_bearing_is_from_the_heading():
+    grid = empty_grid()
+    goal = (15.5, 5.5, 1.0)
+    p = planner(grid, goal, edge_margin=0.0, lookahead=3.0)
+    # Heading along +x, 10 m short of the goal: the point 3 m along lies dead ahead; no detour.
+    assert guide(p, grid, (5.5, 5.5, 0.0), goal) == pytest.approx([0.0, 1.0, 0.0], abs=1e-12)
+    # Heading +y: the route point lies to starboard.
+    assert guide(p, grid, (5.5, 5.5, math.pi / 2), goal) == pytest.approx([-1.0, 0.0, 0.0], abs=1e-12)
+    # A wall across the way with a gap at its top: the route turns to port, round the wall's end.
+    grid.cells[0, 0:8, 10] = OCCUPIED
+    p = planner(grid, goal, edge_margin=0.0, lookahead=3.0, unknown_distance=0.0)
+    sin, _, detour = guide(p, grid, (5.5, 5.5, 0.0), goal)
+    assert sin > 0.5 and detour == pytest.approx(p.cost[0][5, 5] / 10.0 - 1.0) and detour > 0.2
+    # Closed off entirely: no route, so the goal's own bearing and a detour of 1.
+    grid.cells[0, :, 10] = OCCUPIED
+    p = planner(grid, goal, edge_margin=0.0)
+    assert guide(p, grid, (5.5, 5.5, math.pi / 2), goal) == pytest.approx([-1.0, 0.0, 1.0], abs=1e-12)
+
+
+def test_a_vehicle_on_an_impassable_cell_joins_the_route_at_the_cheapest_cell_nearby():
+    grid = empty_grid()
+    grid.cells[0, 5, 6] = OCCUPIED  # the vehicle's cell (5, 5) lies 1 m away, within the inflation
+    goal = (15.5, 5.5, 1.0)
+    p = planner(grid, goal, edge_margin=0.0, inscribed_radius=1.2, unknown_distance=0.0)
+    assert np.isinf(p.cost[0][5, 5])
+    _, cos, detour = guide(p, grid, (5.5, 5.5, 0.0), goal)
+    assert cos > 0 and 0.0 <= detour < 1.0  # a route, not the no-route fallback
+
+
+def test_an_env_replans_only_when_its_grid_changed_and_the_period_has_passed():
+    grid = empty_grid()
+    p = planner(grid, (15.5, 5.5, 1.0), period=2.0)
+    goal, live = np.array([(15.5, 5.5, 1.0)]), np.array([True])
+    before = p.cost.copy()
+    grid.cells[0, 5, 10] = OCCUPIED  # an edit the grid's painting would count
+    p.update(grid, goal, np.array([1.0]), live)
+    assert p.plan_time[0] == 0.0  # nothing counted, and too early anyway
+    p.update(grid, goal, np.array([2.0]), live)
+    assert p.plan_time[0] == 0.0 and (p.cost == before).all()  # the grid's count did not change
+    grid.changes[0] += 1
+    p.update(grid, goal, np.array([1.5]), live)
+    assert p.plan_time[0] == 0.0  # changed, but 1.5 s after the last plan
+    p.update(grid, goal, np.array([2.0]), np.array([False]))
+    assert p.plan_time[0] == 0.0  # not live
+    p.update(grid, goal, np.array([2.0]), live)
+    assert p.plan_time[0] == 2.0 and np.isinf(p.cost[0][5, 10])
+
+
+def test_the_grid_counts_the_cells_whose_state_a_ping_changes():
+    grid = OccupancyGrid(1.0)
+    grid.reset(0, (120.0, 60.0))
+    start = int(grid.changes[0])
+    paint(grid, one_ping((10.5, 20.5, 0.0), 0.0, 19))  # clears cells 10 to 19 of row 20, marks cell 20
+    assert grid.changes[0] - start == 11
+    paint(grid, one_ping((10.5, 20.5, 0.0), 0.0, 19))
+    assert grid.changes[0] - start == 11  # the same beam again changes nothing
+
+
+def test_the_sectors_route_mode_end_to_end():
+    env = SparusMSISEnv(map="columns", obs_mode="sectors-route")
+    obs, _ = env.reset(seed=0)
+    assert env.observation_space.contains(obs) and obs_mode_of(env.observation_space) == "sectors-route"
+    assert set(obs) == {"sectors", "nav", "route"} and obs["nav"].shape == (12,)
+    # At the start nothing is known: the route leads straight at the goal.
+    goal_bearing = math.atan2(obs["nav"][1], obs["nav"][2])
+    assert math.atan2(obs["route"][0], obs["route"][1]) == pytest.approx(goal_bearing, abs=0.15)
+    for _ in range(20):
+        obs, *_ = env.step(np.array([1.0, 0.0]))
+        assert env.observation_space.contains(obs)
+    assert env.sim.route is not None and env.sim.route.plan_time[0] > 0  # replanned as the sonar painted
+
+
+def test_route_settings_are_checked():
+    with pytest.raises(ConfigError, match=r"route_inscribed_radius .* must be less than route_inflation_radius"):
+        make_config(observation={"route_inscribed_radius": 3.0})
+    with pytest.raises(ConfigError, match=r"observation\.route_lookahead must be a positive"):
+        make_config(observation={"route_lookahead": 0.0})
