@@ -8,7 +8,7 @@ env_id: sparus_gym:SparusMSIS-v0
 env_kwargs: {obs_mode: sectors-route}
 n_envs: 64
 vec_env: batched
-workers: 1
+workers: 2                      # the route's replanning dominates the env step: one process per core
 total_timesteps: 2e7
 policy: MultiInputPolicy
 normalize: {norm_obs: true, norm_reward: true, gamma: 0.99}
@@ -16,7 +16,7 @@ pretrain:
   expert: dwa
   steps: 30000                  # behaviour cloning: the DWA drives
   round_steps: 30000            # each DAgger round: the learner drives, the DWA labels in shadow
-  beta: [0.5, 0.25, 0.0, 0.0, 0.0, 0.0]  # the share of steps the DWA still drives, round by round
+  beta: [0.5, 0.25, 0.0, 0.0, 0.0]  # the share of steps the DWA still drives, round by round
   n_envs: 32
   workers: 2                    # the DWA's ~9 ms decisions dominate: one process per core
   epochs: 10
