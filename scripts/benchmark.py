@@ -7,6 +7,7 @@ Everything runs in this one process, one measurement after the other, so the fig
 * single env: ``gym.make("SparusMSIS-v0")`` with the default config (a map family drawn each
   episode), uniform random actions, resets included.
 * vector env: ``gym.make_vec("SparusMSIS-v0", num_envs=N)`` (the native vector env), same actions.
+* other observation modes (``--modes``): the single env and the vector env at N = 64 in each.
 * ``BipedalWalker-v3``: the nearest standard peer, a Box2D world with a 10-ray lidar (``box2d``:
   ``pip install "sparus-gym[bench]"``), run before and after the single env; ratios are to the mean.
 * floor: what every step must do however it is written, batched as the vector env at N = 64 runs
@@ -35,12 +36,12 @@ import numpy as np
 import yaml
 
 import sparus_gym
-from sparus_gym.config import make_config
+from sparus_gym.config import OBS_MODES, make_config
 from sparus_gym.simulation import CLEARANCE_CAP, Simulation, _ping_poses
 
 
-def single(env_id: str, seconds: float, seed: int = 0) -> tuple[float, int]:
-    env = gym.make(env_id)
+def single(env_id: str, seconds: float, seed: int = 0, **kwargs: object) -> tuple[float, int]:
+    env = gym.make(env_id, **kwargs)
     env.reset(seed=seed)
     env.action_space.seed(seed)
     for _ in range(50):  # compile / warm up
@@ -58,8 +59,8 @@ def single(env_id: str, seconds: float, seed: int = 0) -> tuple[float, int]:
     return n / (time.perf_counter() - start), episodes
 
 
-def vector(num_envs: int, seconds: float, seed: int = 0) -> float:
-    envs = gym.make_vec("SparusMSIS-v0", num_envs=num_envs)
+def vector(num_envs: int, seconds: float, seed: int = 0, **kwargs: object) -> float:
+    envs = gym.make_vec("SparusMSIS-v0", num_envs=num_envs, **kwargs)
     envs.reset(seed=seed)
     envs.action_space.seed(seed)
     actions = [envs.action_space.sample() for _ in range(64)]
@@ -138,6 +139,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=10.0, help="time spent on each env measurement (default 10)")
     parser.add_argument("--train-steps", type=int, default=60_000, help="env steps of each training run (0: skip)")
+    parser.add_argument("--modes", nargs="*", default=[], choices=[m for m in OBS_MODES if m != "sectors"],
+                        help="other observation modes to measure, single env and N = 64")
     args = parser.parse_args()
     rows: list[tuple[str, float]] = []
     # The machine's speed drifts over minutes: BipedalWalker runs before and after the single env, and
@@ -151,6 +154,10 @@ def main() -> None:
     rows.append((f"SparusMSIS-v0 single env (default config, random actions, {sparus_eps} resets)", sparus))
     for n in (1, 16, 64, 256):
         rows.append((f"SparusMSIS-v0 vector env, N = {n}", vector(n, args.seconds)))
+    for mode in args.modes:
+        rate, episodes = single("SparusMSIS-v0", args.seconds, obs_mode=mode)
+        rows.append((f"SparusMSIS-v0 single env, obs_mode {mode} ({episodes} resets)", rate))
+        rows.append((f"SparusMSIS-v0 vector env, N = 64, obs_mode {mode}", vector(64, args.seconds, obs_mode=mode)))
     floor_rate, pymunk_share = floor(args.seconds)
     rows.append((f"floor at N = 64: physics + ray casts + clearance ({pymunk_share:.2%} of physics steps in pymunk)",
                  floor_rate))

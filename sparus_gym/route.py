@@ -11,9 +11,9 @@ within the edge margin of the operating area's edge, are impassable; so are unkn
 ``unknown_distance`` of an occupied one: a hole between the columns the sonar has picked out of a
 breakwater is a gap it has not seen through, not an opening (the DWA's rule, ``baselines/dwa.py``).
 
-A search over the whole grid costs milliseconds, against some 0.1 ms for the rest of a step, so an env
-replans only when its grid has changed since its last plan, and at most every ``period`` seconds; the
-field of the last plan stays valid wherever the vehicle has moved since.
+A search over the whole grid (Dial's buckets, exact) costs a few milliseconds, against some 0.1 ms for
+the rest of a step, so an env replans only when its grid has changed since its last plan, and at most
+every ``period`` seconds; the field of the last plan stays valid wherever the vehicle has moved since.
 """
 
 from __future__ import annotations
@@ -131,66 +131,65 @@ def _weights(cells, res, params):  # pragma: no cover - compiled
 @njit(cache=True)
 def _search(weight, gi, gj, res, field):  # pragma: no cover - compiled
     """Dijkstra from cell (gi, gj) over the 8-connected cells of finite ``weight``: the cheapest cost to
-    reach it from every cell, written into ``field`` (inf where it cannot be reached)."""
+    reach it from every cell, written into ``field`` (inf where it cannot be reached).
+
+    The queue is Dial's buckets, not a heap: every step costs at least ``res`` (weights are 1 or more),
+    so with buckets narrower than that no cell of the lowest bucket can lower another's cost, and all of
+    them are settled at once, in any order, with the costs a heap would give, bit for bit. The queued
+    costs span one step's cost at most, so a ring of buckets holds them.
+    """
     ny, nx = weight.shape
+    # A border of impassable cells around the grid spares the bounds checks.
+    w = nx + 2
+    cost = np.full((ny + 2) * w, np.inf)
+    pad = np.full((ny + 2) * w, np.inf)
+    top = 1.0
+    for i in range(ny):
+        for j in range(nx):
+            pad[(i + 1) * w + j + 1] = weight[i, j]
+            if weight[i, j] < np.inf:
+                top = max(top, weight[i, j])
+    diagonal = 1.4142135623730951 * res
+    offsets = np.array([-w - 1, -w, -w + 1, -1, 1, w - 1, w, w + 1])
+    steps = 0.5 * np.array([diagonal, res, diagonal, res, res, diagonal, res, diagonal])
+    width = 0.99 * res
+    ring = math.ceil(diagonal * top / width) + 2
+    head = np.full(ring, -1, dtype=np.int64)
+    # A cell is queued again whenever its cost drops; stale entries are skipped when taken.
+    size = 8 * ny * nx + 1
+    cells, keys, nexts = np.empty(size, dtype=np.int64), np.empty(size), np.empty(size, dtype=np.int64)
+    start = (gi + 1) * w + gj + 1
+    cost[start] = 0.0
+    cells[0], keys[0], nexts[0], head[0] = start, 0.0, -1, 0
+    used, queued, bucket = 1, 1, 0
+    while queued > 0:
+        slot = bucket % ring
+        while head[slot] >= 0:
+            entry = head[slot]
+            head[slot] = nexts[entry]
+            queued -= 1
+            c, k = keys[entry], cells[entry]
+            if c > cost[k]:
+                continue
+            here = pad[k]
+            for n in range(8):
+                m = k + offsets[n]
+                there = pad[m]
+                if there == np.inf:
+                    continue
+                nc = c + steps[n] * (there + here)
+                if nc < cost[m]:
+                    cost[m] = nc
+                    target = math.floor(nc / width) % ring
+                    cells[used], keys[used], nexts[used] = m, nc, head[target]
+                    head[target] = used
+                    used += 1
+                    queued += 1
+        bucket += 1
     field[:, :] = np.inf
-    field[gi, gj] = 0.0
-    # Dijkstra with a binary heap in arrays (heapq's tuples cost twice as much); a cell may sit in it
-    # more than once, with stale keys that are skipped when popped.
-    keys, items = np.empty(8 * ny * nx + 1), np.empty(8 * ny * nx + 1, dtype=np.int64)
-    size = _push(keys, items, 0, 0.0, gi * nx + gj)
-    while size > 0:
-        c, k = keys[0], items[0]
-        size = _pop(keys, items, size)
-        i, j = k // nx, k % nx
-        if c > field[i, j]:
-            continue
-        for di in (-1, 0, 1):
-            for dj in (-1, 0, 1):
-                a, b = i + di, j + dj
-                if (di == 0 and dj == 0) or a < 0 or a >= ny or b < 0 or b >= nx:
-                    continue
-                w = weight[a, b]
-                if not math.isfinite(w):
-                    continue
-                step = res * (1.4142135623730951 if di != 0 and dj != 0 else 1.0)
-                nc = c + step * 0.5 * (w + weight[i, j])
-                if nc < field[a, b]:
-                    field[a, b] = nc
-                    size = _push(keys, items, size, nc, a * nx + b)
-
-
-@njit(cache=True, inline="always")
-def _push(keys, items, size, key, item):  # pragma: no cover - compiled
-    k = size
-    while k > 0:
-        parent = (k - 1) >> 1
-        if keys[parent] <= key:
-            break
-        keys[k], items[k] = keys[parent], items[parent]
-        k = parent
-    keys[k], items[k] = key, item
-    return size + 1
-
-
-@njit(cache=True, inline="always")
-def _pop(keys, items, size):  # pragma: no cover - compiled
-    """Drop the heap's root; returns the new size."""
-    size -= 1
-    key, item = keys[size], items[size]
-    k = 0
-    while True:
-        child = 2 * k + 1
-        if child >= size:
-            break
-        if child + 1 < size and keys[child + 1] < keys[child]:
-            child += 1
-        if keys[child] >= key:
-            break
-        keys[k], items[k] = keys[child], items[child]
-        k = child
-    keys[k], items[k] = key, item
-    return size
+    for i in range(ny):
+        for j in range(nx):
+            field[i, j] = cost[(i + 1) * w + j + 1]
 
 
 @njit(cache=True)
