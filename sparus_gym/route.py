@@ -61,7 +61,6 @@ class RoutePlanner:
 
     def reset(self, row: int, grid: OccupancyGrid, goal: np.ndarray) -> None:
         """Plan env ``row``'s first route (its grid was just reset), to ``goal`` (x, y [m])."""
-        self._fit(grid)
         self._plan(np.array([row]), grid, goal, 0.0)
 
     def update(self, grid: OccupancyGrid, goal: np.ndarray, time: np.ndarray, live: np.ndarray) -> None:
@@ -77,8 +76,12 @@ class RoutePlanner:
         return out
 
     def _fit(self, grid: OccupancyGrid) -> None:
+        """Grow the fields with the grid (an env reset on a larger area), keeping the other envs' plans."""
         if self.cost.shape[1:] != grid.cells.shape[1:]:
-            self.cost = np.full((len(self.cost), *grid.cells.shape[1:]), np.inf)
+            grown = np.full((len(self.cost), *grid.cells.shape[1:]), np.inf)
+            rows, cols = self.cost.shape[1:]
+            grown[:, :rows, :cols] = self.cost
+            self.cost = grown
 
     def _plan(self, rows: np.ndarray, grid: OccupancyGrid, goal: np.ndarray, time: float | np.ndarray) -> None:
         self._fit(grid)

@@ -187,3 +187,21 @@ def test_route_settings_are_checked():
         make_config(observation={"route_inscribed_radius": 3.0})
     with pytest.raises(ConfigError, match=r"observation\.route_lookahead must be a positive"):
         make_config(observation={"route_lookahead": 0.0})
+
+
+def test_a_larger_area_in_one_env_keeps_the_other_envs_routes():
+    grid = OccupancyGrid(1.0, n=2)
+    grid.reset(0, AREA)
+    grid.reset(1, AREA)
+    goal = np.array([(15.5, 5.5, 1.0), (15.5, 5.5, 1.0)])
+    p = RoutePlanner(ObservationConfig(), 1.0, n=2)
+    p.reset(0, grid, goal)
+    p.reset(1, grid, goal)
+    before = p.cost[0].copy()
+    grid.reset(1, (40.0, 30.0))  # env 1 starts an episode on a larger area: the grid grows
+    goal[1] = (35.5, 25.5, 1.0)
+    p.reset(1, grid, goal)
+    assert p.cost.shape == (2, 30, 40)
+    np.testing.assert_array_equal(p.cost[0, :10, :20], before)
+    assert np.isinf(p.cost[0, 10:]).all() and np.isinf(p.cost[0, :, 20:]).all()
+    assert p.cost[1, 25, 35] == 0.0 and np.isfinite(p.cost[1, 5, 5])
