@@ -5,13 +5,16 @@ costmap_2d's obstacle layer does, the beams of the last step first clear the cel
 through (up to their first detection, or the full range when they saw nothing) and then mark the
 cell of their detection as lethal. Inflation follows costmap_2d's ``computeCost``: lethal at the
 obstacle, inscribed within the footprint's inscribed radius, then ``252 exp(-k (d - r_inscribed))``
-out to the inflation radius.
+out to the inflation radius (:func:`sparus_gym.route.inflation_cost`, which the observation's route
+plans with too).
 """
 
 from __future__ import annotations
 
 import numpy as np
 from scipy import ndimage
+
+from sparus_gym.route import inflation_cost
 
 __all__ = ["FREE", "LETHAL", "UNKNOWN", "SonarCostmap"]
 
@@ -134,7 +137,4 @@ class SonarCostmap:
         """costmap_2d's inflation: 254 lethal, 253 inscribed, ``252 exp(-k (d - r))`` out to the radius;
         ``distance`` is :meth:`obstacle_distance` when the caller has it already."""
         d = self.obstacle_distance() if distance is None else distance
-        cost = np.where(d <= inflation_radius, np.floor(252 * np.exp(-scaling * (d - inscribed))), 0.0)
-        cost[d <= inscribed] = 253
-        cost[d == 0] = 254
-        return cost
+        return inflation_cost(d, inscribed, inflation_radius, scaling)

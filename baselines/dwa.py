@@ -57,6 +57,7 @@ from scipy.sparse.csgraph import dijkstra
 
 from sparus_gym.maps.paths import grid_graph
 from sparus_gym.navigation import CurrentEstimator
+from sparus_gym.route import plan_passable
 
 from .base import ScriptedPolicy, parameters
 from .costmap import LETHAL, UNKNOWN, SonarCostmap
@@ -297,14 +298,11 @@ class DWAPolicy(ScriptedPolicy):
         assert costmap is not None
         distance = costmap.obstacle_distance()  # one distance transform serves the inflation and the unknown rule
         cost = costmap.inflated_cost(p.inscribed_radius, p.inflation_radius, p.cost_scaling_factor, distance)
-        passable = cost < 253
+        unknown_distance = np.inf if p.unknown == "forbidden" else p.unknown_obstacle_distance
+        passable = plan_passable(distance, costmap.state == UNKNOWN, p.inscribed_radius, unknown_distance)
         for place in self.dead_ends:
             rows, cols = costmap.disc(place, p.dead_end_radius)
             cost[rows, cols] = np.maximum(cost[rows, cols], _DEAD_END_COST)
-        if p.unknown == "forbidden":
-            passable &= costmap.state != UNKNOWN
-        else:  # a gap the sonar has not seen through, between obstacles it has seen, is presumed closed
-            passable &= ~((costmap.state == UNKNOWN) & (distance <= p.unknown_obstacle_distance))
         rows, cols, inside = costmap.cell(np.array([[x, y], goal]))
         self._plan_time, self._plan_version = self._time, costmap.version
         if not inside.all():

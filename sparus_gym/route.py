@@ -21,12 +21,12 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, vectorize
 
 from .config import ObservationConfig
 from .memory import OCCUPIED, UNKNOWN, OccupancyGrid
 
-__all__ = ["ROUTE_FIELDS", "RoutePlanner"]
+__all__ = ["ROUTE_FIELDS", "RoutePlanner", "inflation_cost", "navfn_weight", "plan_passable"]
 
 #: What :meth:`RoutePlanner.guide` gives per env, all in [-1, 1].
 ROUTE_FIELDS = (
@@ -35,8 +35,36 @@ ROUTE_FIELDS = (
     "route_detour",  # route cost to the goal / straight-line distance - 1, clipped to [0, 1]; 1 when no route
 )
 
-#: Inflation cost a cell at distance ``d`` from an occupied one pays: costmap_2d's 252 exp(-k (d - r)).
-_INFLATED = 252.0
+
+# The cell rules of move_base's global plan, shared with the DWA's costmap (baselines/): ufuncs, so
+# that numpy arrays and compiled kernels get the same numbers.
+
+@vectorize(["float64(float64, float64, float64, float64)"], cache=True)
+def inflation_cost(distance, inscribed, radius, scaling):  # pragma: no cover - compiled
+    """costmap_2d's ``computeCost`` of a cell ``distance`` [m] from the nearest obstacle: 254 on it, 253
+    within the ``inscribed`` radius, ``floor(252 exp(-scaling (d - inscribed)))`` out to ``radius``, 0 beyond."""
+    if distance == 0.0:
+        return 254.0
+    if distance <= inscribed:
+        return 253.0
+    if distance <= radius:
+        return math.floor(252.0 * math.exp(-scaling * (distance - inscribed)))
+    return 0.0
+
+
+@vectorize(["float64(float64)"], cache=True)
+def navfn_weight(cost):  # pragma: no cover - compiled
+    """Cost per metre of crossing a cell of inflation ``cost``: navfn's ``(50 + 0.8 c) / 50``."""
+    return 1.0 + 0.016 * cost
+
+
+@vectorize(["boolean(float64, boolean, float64, float64)"], cache=True)
+def plan_passable(distance, unknown, inscribed, unknown_distance):  # pragma: no cover - compiled
+    """Whether the plan may cross a cell ``distance`` [m] from the nearest obstacle: not within the
+    ``inscribed`` radius, nor, if the cell is ``unknown``, within ``unknown_distance`` (inf: no unknown
+    cell at all). A hole between obstacles the sonar has seen is a gap it has not seen through."""
+    return distance > inscribed and not (unknown and distance <= unknown_distance)
+
 
 
 class RoutePlanner:
@@ -122,12 +150,10 @@ def _weights(cells, res, params):  # pragma: no cover - compiled
         for j in range(nx):
             d = dist[i, j]
             edge = min((i + 0.5) * res, (ny - i - 0.5) * res, (j + 0.5) * res, (nx - j - 0.5) * res)
-            if d <= inscribed or edge < margin or (cells[i, j] == UNKNOWN and d <= unknown_distance):
+            if edge < margin or not plan_passable(d, cells[i, j] == UNKNOWN, inscribed, unknown_distance):
                 weight[i, j] = np.inf
-            elif d <= inflation:
-                weight[i, j] = 1.0 + 0.016 * math.floor(_INFLATED * math.exp(-scaling * (d - inscribed)))
             else:
-                weight[i, j] = 1.0
+                weight[i, j] = navfn_weight(inflation_cost(d, inscribed, inflation, scaling))
     return weight
 
 

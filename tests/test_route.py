@@ -15,7 +15,7 @@ from sparus_gym.config import ConfigError, ObservationConfig, make_config
 from sparus_gym.envs.sparus_msis import SparusMSISEnv
 from sparus_gym.memory import FREE, OCCUPIED, OccupancyGrid
 from sparus_gym.models import obs_mode_of
-from sparus_gym.route import ROUTE_FIELDS, RoutePlanner
+from sparus_gym.route import ROUTE_FIELDS, RoutePlanner, inflation_cost, navfn_weight, plan_passable
 
 AREA = (20.0, 10.0)  # 20 x 10 cells of 1 m
 
@@ -72,6 +72,20 @@ def test_inflation_costs_and_impassable_cells_around_an_obstacle():
     # 1.41 m off, diagonally: the free cell (6, 9) is passable, the unknown (6, 11) is not (a gap not
     # seen through); (7, 11), unknown but 2.24 m off, is.
     assert np.isfinite(field[6, 9]) and np.isinf(field[6, 11]) and np.isfinite(field[7, 11])
+
+
+def test_the_cell_rules_the_route_shares_with_the_dwa():
+    d = np.array([0.0, 0.3, 0.45, 1.0, 2.5, 2.6, np.inf])
+    # 254 on the obstacle, 253 within the inscribed radius, floor(252 exp(-3 (d - 0.45))), 0 beyond 2.5 m.
+    expected = [254, 253, 253, math.floor(252 * math.exp(-3 * 0.55)), math.floor(252 * math.exp(-3 * 2.05)), 0, 0]
+    assert inflation_cost(d, 0.45, 2.5, 3.0).tolist() == expected
+    assert navfn_weight(np.array([0.0, 50.0, 252.0])).tolist() == pytest.approx([1.0, 1.8, 5.032])
+    unknown = np.ones_like(d, dtype=bool)
+    assert plan_passable(d, ~unknown, 0.45, 1.5).tolist() == [False, False, False, True, True, True, True]
+    assert plan_passable(d, unknown, 0.45, 1.5).tolist() == [False, False, False, False, True, True, True]
+    # An infinite distance forbids every unknown cell, seen obstacles nearby or not (the DWA's
+    # unknown: forbidden).
+    assert not plan_passable(d, unknown, 0.45, np.inf).any()
 
 
 def test_the_field_is_the_cheapest_cost_to_the_goal_as_an_independent_dijkstra_finds_it():
