@@ -17,6 +17,7 @@ from .resources import shipped_file, shipped_names
 from .validation import check_keys, check_type, yaml_mapping
 
 __all__ = [
+    "ARC_MODES",
     "COSTMAP_MODES",
     "DRIFT_MODES",
     "GRID_MODES",
@@ -42,14 +43,15 @@ __all__ = [
 
 
 #: The observation modes (``obs_mode``); the env card describes each.
-OBS_MODES = ("sectors", "image", "dict", "costmap", "costmap-drift", "sectors-route")
+OBS_MODES = ("sectors", "image", "dict", "costmap", "costmap-drift", "sectors-route", "sectors-route-arcs")
 #: The modes that show a view of the occupancy grid.
 COSTMAP_MODES = ("costmap", "costmap-drift")
 #: The modes that read the occupancy grid, the route planned on it, and the current's estimate: the
 #: simulation keeps each only for them.
-GRID_MODES = (*COSTMAP_MODES, "sectors-route")
-ROUTE_MODES = ("sectors-route",)
-DRIFT_MODES = ("costmap-drift", "sectors-route")
+GRID_MODES = (*COSTMAP_MODES, "sectors-route", "sectors-route-arcs")
+ROUTE_MODES = ("sectors-route", "sectors-route-arcs")
+ARC_MODES = ("sectors-route-arcs",)
+DRIFT_MODES = ("costmap-drift", *ROUTE_MODES)
 
 #: Most physics steps per agent step (``control_period / physics_period``).
 MAX_SUBSTEPS = 10_000
@@ -329,6 +331,12 @@ class ObservationConfig:
     route_cost_scaling: float = 3.0  # k of the inflation cost 252 exp(-k (d - inscribed radius)) [1/m]
     route_unknown_distance: float = 1.5  # unknown cells this close to an occupied one are impassable [m]
     route_edge_margin: float = 1.0  # cells this close to the operating area's edge are impassable [m]
+    # ``sectors-route-arcs``: the fan of arcs rolled out on the occupancy grid (sparus_gym.arcs; the DWA's horizon)
+    arc_count: int = 9  # arcs, their yaw rates evenly over [-max_yaw_rate, max_yaw_rate]
+    arc_horizon: float = 6.0  # each arc is this long [s]
+    arc_step: float = 0.25  # and sampled this often [s]
+    arc_clearance: float = 0.7  # a sample this close to an occupied cell's centre is blocked: 0.45 + half a cell [m]
+    arc_min_speed: float = 0.3  # the arcs hold the measured surge, or this when slower [m/s]
 
     def __post_init__(self) -> None:
         if not isinstance(self.sectors, int) or self.sectors < 4:
@@ -345,6 +353,13 @@ class ObservationConfig:
             _positive(f"observation.{name}", getattr(self, name))
         for name in ("route_inscribed_radius", "route_unknown_distance", "route_edge_margin"):
             _non_negative(f"observation.{name}", getattr(self, name))
+        if not isinstance(self.arc_count, int) or self.arc_count < 2:
+            raise ConfigError(f"observation.arc_count must be an integer >= 2, got {self.arc_count!r}")
+        for name in ("arc_horizon", "arc_step", "arc_clearance", "arc_min_speed"):
+            _positive(f"observation.{name}", getattr(self, name))
+        if self.arc_step > self.arc_horizon:
+            raise ConfigError(f"observation.arc_step ({self.arc_step}) must not exceed "
+                              f"arc_horizon ({self.arc_horizon})")
         if self.route_inscribed_radius >= self.route_inflation_radius:
             raise ConfigError(f"observation.route_inscribed_radius ({self.route_inscribed_radius}) must be less than "
                               f"route_inflation_radius ({self.route_inflation_radius})")

@@ -199,6 +199,8 @@ def obs_mode_of(space: gym.Space) -> str:
                 return "costmap-drift" if mode == "costmap" and drift else mode
         if set(space.spaces) == {"sectors", "nav", "route"}:
             return "sectors-route"
+        if set(space.spaces) == {"sectors", "nav", "route", "arcs"}:
+            return "sectors-route-arcs"
     return "dict"
 
 

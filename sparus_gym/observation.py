@@ -16,7 +16,8 @@ import numpy as np
 from gymnasium import spaces
 from numba import njit
 
-from .config import COSTMAP_MODES, DRIFT_MODES, ROUTE_MODES, EnvConfig
+from .arcs import Arcs
+from .config import ARC_MODES, COSTMAP_MODES, DRIFT_MODES, ROUTE_MODES, EnvConfig
 from .memory import FREE, OCCUPIED, DetectionMemory, OccupancyGrid
 from .route import ROUTE_FIELDS, RoutePlanner
 from .sonar import Pings
@@ -341,27 +342,42 @@ def _view(cells, shape, grid_res, pose, area, res, out):  # pragma: no cover - c
 class RouteObservation:
     """Dict for ``MultiInputPolicy``: the ``sectors`` mode's sectors, the navigation vector with the
     current's estimate (:data:`DRIFT_FIELDS`), and ``route`` (:data:`ROUTE_FIELDS`): where the way to
-    the goal through what the sonar has seen leads, ``observation.route_lookahead`` metres along it.
+    the goal through what the sonar has seen leads, ``observation.route_lookahead`` metres along it;
+    in ``sectors-route-arcs`` also ``arcs``: the free share of each arc of a fan of turns
+    (:mod:`sparus_gym.arcs`), starboard to port.
 
     The route is planned on the occupancy grid of the ``costmap`` modes (:mod:`sparus_gym.route`: navfn's
     Dijkstra with costmap_2d's inflation, unknown cells free unless beside an obstacle, as the DWA plans),
     so a learned policy gets the DWA's global plan and its current's estimate, and has to learn the rest:
-    the local control. The sectors forget after ``memory.lifetime``; the route does not.
+    the local control. The arcs are the DWA's rollouts on the same grid, so with them it sees which
+    turns are clear as the DWA's trajectory scoring does, and has to learn which to take. The sectors
+    forget after ``memory.lifetime``; the route and the arcs do not.
     """
 
     def __init__(self, config: EnvConfig) -> None:
         self.sectors = SectorsObservation(config)
         self.nav = _Nav(config, drift=True)
+        self.arcs = Arcs(config.observation, config.vehicle.max_yaw_rate) if config.obs_mode in ARC_MODES else None
 
     def space(self) -> spaces.Dict:
-        return spaces.Dict({"sectors": spaces.Box(0.0, 1.0, (self.sectors.n,), np.float32), "nav": self.nav.space(),
-                            "route": spaces.Box(-1.0, 1.0, (len(ROUTE_FIELDS),), np.float32)})
+        parts = {"sectors": spaces.Box(0.0, 1.0, (self.sectors.n,), np.float32), "nav": self.nav.space(),
+                 "route": spaces.Box(-1.0, 1.0, (len(ROUTE_FIELDS),), np.float32)}
+        if self.arcs is not None:
+            parts["arcs"] = spaces.Box(0.0, 1.0, (self.arcs.count,), np.float32)
+        return spaces.Dict(parts)
 
     def observe(self, snap: Snapshot) -> dict[str, np.ndarray]:
         assert snap.route is not None and snap.occupancy is not None, "the route mode needs the simulation's route"
-        route = np.empty((len(snap.time), len(ROUTE_FIELDS)), dtype=np.float32)
-        snap.route.guide(snap.pose_est, snap.goal, snap.occupancy.shape, route)
-        return {"sectors": self.sectors.sectors(snap), "nav": self.nav.observe(snap), "route": route}
+        grid, n = snap.occupancy, len(snap.time)
+        route = np.empty((n, len(ROUTE_FIELDS)), dtype=np.float32)
+        snap.route.guide(snap.pose_est, snap.goal, grid.shape, route)
+        obs = {"sectors": self.sectors.sectors(snap), "nav": self.nav.observe(snap), "route": route}
+        if self.arcs is not None:
+            assert snap.current_est is not None, "the arcs need the current's estimate"
+            obs["arcs"] = self.arcs.observe(grid.cells, grid.shape, grid.resolution, snap.area, snap.pose_est,
+                                            snap.velocity_est[:, 0], snap.current_est,
+                                            np.empty((n, self.arcs.count), dtype=np.float32))
+        return obs
 
 
 def _relative(xy: np.ndarray, pose: np.ndarray) -> np.ndarray:

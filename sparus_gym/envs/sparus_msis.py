@@ -85,6 +85,11 @@ class SparusMSISEnv(gym.Env, EzPickle):
       The route is the DWA's global plan (`sparus_gym.route`): navfn's Dijkstra with costmap_2d's
       inflation, unknown cells free except within 1.5 m of an occupied one, replanned when the grid
       changes, at most every 2 s. For `MultiInputPolicy`.
+    - `sectors-route-arcs`: `sectors-route` and `arcs=Box(0, 1, (9,))`: for 9 yaw rates from -0.5 to
+      +0.5 rad/s (starboard to port, `observation.arc_count`), the share of a 6 s arc (the DWA's rollout
+      horizon, `arc_horizon`) at the measured surge (0.3 m/s at least), drifting with the current's
+      estimate, that the vehicle could follow before it comes within 0.7 m (`arc_clearance`) of an
+      occupied cell of the grid or leaves the operating area (`sparus_gym.arcs`). For `MultiInputPolicy`.
 
     ## Rewards
 
@@ -136,6 +141,8 @@ class SparusMSISEnv(gym.Env, EzPickle):
 
     ## Version History
 
+    - v0 (sparus-gym 0.9.0): a seventh observation mode, `sectors-route-arcs`; the other modes, the
+      dynamics, the sonar and the maps are unchanged.
     - v0 (sparus-gym 0.8.0): a sixth observation mode, `sectors-route`; the other modes, the dynamics,
       the sonar and the maps are unchanged.
     - v0 (sparus-gym 0.7.0): a fifth observation mode, `costmap-drift`; the other modes, the dynamics,
