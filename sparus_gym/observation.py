@@ -360,8 +360,9 @@ class RouteObservation:
         self.arcs = Arcs(config.observation, config.vehicle.max_yaw_rate) if config.obs_mode in ARC_MODES else None
 
     def space(self) -> spaces.Dict:
-        parts = {"sectors": spaces.Box(0.0, 1.0, (self.sectors.n,), np.float32), "nav": self.nav.space(),
-                 "route": spaces.Box(-1.0, 1.0, (len(ROUTE_FIELDS),), np.float32)}
+        parts: dict[str, spaces.Space] = {
+            "sectors": spaces.Box(0.0, 1.0, (self.sectors.n,), np.float32), "nav": self.nav.space(),
+            "route": spaces.Box(-1.0, 1.0, (len(ROUTE_FIELDS),), np.float32)}
         if self.arcs is not None:
             parts["arcs"] = spaces.Box(0.0, 1.0, (self.arcs.count,), np.float32)
         return spaces.Dict(parts)

@@ -16,7 +16,7 @@ pretrain:
   expert: dwa
   steps: 30000                  # behaviour cloning: the DWA drives
   round_steps: 30000            # each DAgger round: the learner drives, the DWA labels in shadow
-  beta: [0.5, 0.25, 0.0, 0.0, 0.0]  # the share of steps the DWA still drives, round by round
+  beta: [0.5, 0.25, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]  # the DWA's share of the driving, round by round
   n_envs: 32
   workers: 2                    # the DWA's ~9 ms decisions dominate: one process per core
   epochs: 10
