@@ -210,7 +210,7 @@ def test_a_model_is_not_scored_without_its_normalisation_statistics(tmp_path, ca
     assert main(args) == 1 and "no VecNormalize statistics found" in capsys.readouterr().err
     assert main([*args, "--no-vecnormalize"]) == 0  # stated trained without: scored as it is
     # Statistics where rl_zoo3 keeps them, <run>/<env id>/vecnormalize.pkl, are found; so is a given path.
-    shipped = agent_files("ppo-mixed")
+    shipped = agent_files("ppo-rocks")  # a sectors agent, as the tiny model
     stats = next(p for k, p in shipped.items() if k != "model")
     (tmp_path / "SparusMSIS-v0").mkdir()
     shutil.copy(stats, tmp_path / "SparusMSIS-v0" / "vecnormalize.pkl")
@@ -243,7 +243,8 @@ def test_a_model_scored_on_another_env_than_its_own_is_flagged(tmp_path, capsys)
     assert "trained on another env config" not in capsys.readouterr().err
     assert json.loads((out / "results.json").read_text())["warnings"] == []
     # A shipped agent's manifest says what it was trained on.
-    assert agent_env_kwargs("ppo-mixed") == {} and agent_env_kwargs("ppo-rocks") == {"map": "rocks"}
+    assert agent_env_kwargs("ppo-mixed") == {"obs_mode": "sectors-route-arcs"}
+    assert agent_env_kwargs("ppo-rocks") == {"map": "rocks"}
     (run / "config.yaml").write_text(yaml.safe_dump({"algo": "ppo", "env_kwargs": ["sonar"]}))
     assert main(args) == 1
     assert f"{run / 'config.yaml'}: env_kwargs must be a mapping, got ['sonar']" in capsys.readouterr().err
