@@ -19,7 +19,7 @@ import numpy as np
 from numba import njit
 
 from .config import ObservationConfig
-from .memory import OCCUPIED
+from .memory import OCCUPIED, OccupancyGrid
 
 __all__ = ["Arcs"]
 
@@ -38,12 +38,12 @@ class Arcs:
         self.rates = np.linspace(-max_yaw_rate, max_yaw_rate, config.arc_count)
         self.params = np.array([config.arc_horizon, config.arc_step, config.arc_clearance, config.arc_min_speed])
 
-    def observe(self, cells: np.ndarray, shape: np.ndarray, resolution: float, area: np.ndarray, pose: np.ndarray,
-                surge: np.ndarray, current: np.ndarray, out: np.ndarray) -> np.ndarray:
-        """Each env's free shares (N, count) into ``out``: the occupancy ``cells`` (N, rows, cols) of
-        ``resolution`` with each env's ``shape`` and ``area`` (width, height [m]), the estimated ``pose``
-        (N, 3), the measured ``surge`` (N,) [m/s] and the ``current`` (N, 2) [m/s], in the navigation frame."""
-        _arcs(cells, shape, resolution, area, pose, surge, current, self.rates, self.params, out)
+    def observe(self, grid: OccupancyGrid, area: np.ndarray, pose: np.ndarray, surge: np.ndarray,
+                current: np.ndarray, out: np.ndarray) -> np.ndarray:
+        """Each env's free shares (N, count) into ``out``, on its occupancy ``grid`` and operating ``area``
+        (width, height [m]), from the estimated ``pose`` (N, 3), at the measured ``surge`` (N,) [m/s],
+        drifting with the ``current`` (N, 2) [m/s], all in the navigation frame."""
+        _arcs(grid.cells, grid.shape, grid.resolution, area, pose, surge, current, self.rates, self.params, out)
         return out
 
 

@@ -375,8 +375,7 @@ class RouteObservation:
         obs = {"sectors": self.sectors.sectors(snap), "nav": self.nav.observe(snap), "route": route}
         if self.arcs is not None:
             assert snap.current_est is not None, "the arcs need the current's estimate"
-            obs["arcs"] = self.arcs.observe(grid.cells, grid.shape, grid.resolution, snap.area, snap.pose_est,
-                                            snap.velocity_est[:, 0], snap.current_est,
+            obs["arcs"] = self.arcs.observe(grid, snap.area, snap.pose_est, snap.velocity_est[:, 0], snap.current_est,
                                             np.empty((n, self.arcs.count), dtype=np.float32))
         return obs
 

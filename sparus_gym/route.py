@@ -39,6 +39,7 @@ ROUTE_FIELDS = (
 # The cell rules of move_base's global plan, shared with the DWA's costmap (baselines/): ufuncs, so
 # that numpy arrays and compiled kernels get the same numbers.
 
+
 @vectorize(["float64(float64, float64, float64, float64)"], cache=True)
 def inflation_cost(distance, inscribed, radius, scaling):  # pragma: no cover - compiled
     """costmap_2d's ``computeCost`` of a cell ``distance`` [m] from the nearest obstacle: 254 on it, 253
@@ -64,7 +65,6 @@ def plan_passable(distance, unknown, inscribed, unknown_distance):  # pragma: no
     ``inscribed`` radius, nor, if the cell is ``unknown``, within ``unknown_distance`` (inf: no unknown
     cell at all). A hole between obstacles the sonar has seen is a gap it has not seen through."""
     return distance > inscribed and not (unknown and distance <= unknown_distance)
-
 
 
 class RoutePlanner:

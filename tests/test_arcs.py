@@ -19,8 +19,7 @@ SAMPLES = 24
 def fan(grid: OccupancyGrid, pose, surge=1.0, current=(0.0, 0.0), **arc) -> np.ndarray:
     arcs = Arcs(ObservationConfig(**{f"arc_{k}": v for k, v in arc.items()}), max_yaw_rate=0.5)
     out = np.empty((1, arcs.count), dtype=np.float32)
-    return arcs.observe(grid.cells, grid.shape, grid.resolution, np.array([AREA]), np.array([pose]),
-                        np.array([surge]), np.array([current]), out)[0]
+    return arcs.observe(grid, np.array([AREA]), np.array([pose]), np.array([surge]), np.array([current]), out)[0]
 
 
 def grid_with(cells=()) -> OccupancyGrid:
