@@ -21,6 +21,7 @@ __all__ = [
     "COSTMAP_MODES",
     "DRIFT_MODES",
     "GRID_MODES",
+    "MAP_KEYS",
     "MAX_SUBSTEPS",
     "OBS_MODES",
     "ROUTE_MODES",
@@ -52,6 +53,9 @@ GRID_MODES = (*COSTMAP_MODES, "sectors-route", "sectors-route-arcs")
 ROUTE_MODES = ("sectors-route", "sectors-route-arcs")
 ARC_MODES = ("sectors-route-arcs",)
 DRIFT_MODES = ("costmap-drift", *ROUTE_MODES)
+
+#: The config keys that choose the maps: a suite or map target sets its own.
+MAP_KEYS = ("map", "map_params", "map_weights")
 
 #: Most physics steps per agent step (``control_period / physics_period``).
 MAX_SUBSTEPS = 10_000
@@ -396,6 +400,7 @@ class EnvConfig:
 
     map: str = "random"  # "random" (a family each episode), a family name, a shipped map name or a YAML path
     map_params: dict[str, Any] = field(default_factory=dict)  # {"rocks": {...}, "columns": {...}} generator params
+    map_weights: dict[str, float] = field(default_factory=dict)  # map="random": {family: weight}, unnamed ones 1
     obs_mode: str = "sectors"  # one of OBS_MODES
     control_period: float = 0.5  # time between agent actions [s]
     physics_period: float = 0.1  # vehicle controller and physics step [s] (COLA2 runs at 10 Hz)
@@ -426,6 +431,14 @@ class EnvConfig:
             )
         if not isinstance(self.map_params, dict):
             raise ConfigError(f"map_params must be a mapping, got {self.map_params!r}")
+        if not isinstance(self.map_weights, dict):
+            raise ConfigError(f"map_weights must be a mapping, got {self.map_weights!r}")
+        if self.map_weights and self.map != "random":
+            raise ConfigError(f"map_weights weigh the families of map='random'; map is {self.map!r}")
+        for family, weight in self.map_weights.items():
+            if isinstance(weight, bool) or not isinstance(weight, int | float) or not (
+                    math.isfinite(weight) and weight >= 0):
+                raise ConfigError(f"map_weights.{family} must be a finite number >= 0, got {weight!r}")
 
     @property
     def substeps(self) -> int:
@@ -481,7 +494,7 @@ def config_differences(a: EnvConfig, b: EnvConfig, ignore: tuple[str, ...] = ())
     def flat(d: dict[str, Any], prefix: str = "") -> dict[str, Any]:
         out: dict[str, Any] = {}
         for k, v in d.items():
-            if isinstance(v, dict) and k != "map_params":
+            if isinstance(v, dict) and k not in MAP_KEYS:
                 out.update(flat(v, f"{prefix}{k}."))
             else:
                 out[f"{prefix}{k}"] = v
@@ -495,7 +508,7 @@ def config_differences(a: EnvConfig, b: EnvConfig, ignore: tuple[str, ...] = ())
 def _merge(base: dict[str, Any], override: dict[str, Any]) -> dict[str, Any]:
     out = dict(base)
     for k, v in override.items():
-        if isinstance(v, dict) and isinstance(out.get(k), dict) and k != "map_params":
+        if isinstance(v, dict) and isinstance(out.get(k), dict) and k not in MAP_KEYS:
             out[k] = _merge(out[k], v)
         else:
             out[k] = v

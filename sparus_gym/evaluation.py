@@ -19,7 +19,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from .config import ConfigError, config_differences, make_config
+from .config import MAP_KEYS, ConfigError, config_differences, make_config
 from .jit import warm_up
 from .maps import Map, Suite, load_suite, resolve_map, shortest_path_length
 from .metrics import OUTCOMES, classify, spl, wilson_interval
@@ -149,7 +149,7 @@ def env_mismatch(spec: str, env_config: dict[str, Any]) -> str | None:
         theirs = make_config(**kwargs)
     except ConfigError as exc:
         return f"{spec}: the env config it was trained with ({source}) is not valid here ({exc}), so it is not compared"
-    diff = config_differences(theirs, make_config(env_config), ignore=("map", "obs_mode", "reward"))
+    diff = config_differences(theirs, make_config(env_config), ignore=(*MAP_KEYS, "obs_mode", "reward"))
     if not diff:
         return None
     fields = ", ".join(f"{k} {a!r} there, {b!r} here" for k, (a, b) in diff.items())

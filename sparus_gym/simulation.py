@@ -126,6 +126,12 @@ class Simulation:
                 map_params(family, params, c.vehicle.hull_radius)
             except ValueError as exc:
                 raise ConfigError(f"map_params: {exc}") from exc
+        check_keys(c.map_weights, FAMILIES, where="map_weights", what="family name", error=ConfigError)
+        weights = np.array([float(c.map_weights.get(f, 1.0)) for f in FAMILIES])
+        if not weights.sum() > 0:
+            raise ConfigError(f"map_weights leave no family to draw: {c.map_weights!r}")
+        # Unweighted, a family is one integer draw; weighted, one uniform draw on the cumulative shares.
+        self._family_shares = None if not c.map_weights else np.cumsum(weights) / weights.sum()
         self.head_positions = np.array(c.sonar.head_positions)  # angles of one sweep's head positions [rad]
         self.max_beams = math.ceil(c.control_period / c.sonar.ping_period) + 1
         self.mount = c.vehicle.sonar_mount
@@ -192,10 +198,17 @@ class Simulation:
             return given if isinstance(given, Map) else resolve_map(given) or self._generate(given, options, rng)
         if self.fixed_map is not None:
             return self.fixed_map
-        family = self.config.map
-        if family == "random":
-            family = FAMILIES[int(rng.integers(len(FAMILIES)))]
-        return self._generate(family, options, rng)
+        return self._generate(self.episode_family(rng), options, rng)
+
+    def episode_family(self, rng: np.random.Generator) -> str:
+        """The family of a new generated map: the config's, or under ``map="random"`` one drawn from ``rng``
+        (uniformly, or by ``map_weights``)."""
+        if self.config.map != "random":
+            return self.config.map
+        if self._family_shares is None:
+            return FAMILIES[int(rng.integers(len(FAMILIES)))]
+        pick = int(np.searchsorted(self._family_shares, rng.random(), side="right"))
+        return FAMILIES[min(pick, len(FAMILIES) - 1)]  # a share rounded below 1 must not run off the end
 
     def _generate(self, family: str, options: dict[str, Any], rng: np.random.Generator) -> Map:
         seed = options.get("map_seed")

@@ -46,6 +46,7 @@ import gymnasium as gym
 import numpy as np
 import yaml
 
+from .config import MAP_KEYS
 from .evaluation import Target, run_batched
 from .maps import FAMILIES
 from .metrics import OUTCOMES
@@ -619,7 +620,7 @@ def validate(model: Any, cfg: TrainConfig) -> dict[str, Any]:
     collisions per suite and over all, and the mean episode reward."""
     policy = LearnedPolicy(model, model.get_vec_normalize_env())
     # The suites fix the maps; the rest of the training env's config applies.
-    env_config = {k: v for k, v in cfg.env_kwargs.items() if k not in ("map", "map_params")}
+    env_config = {k: v for k, v in cfg.env_kwargs.items() if k not in MAP_KEYS}
     row: dict[str, Any] = {}
     results = []
     for suite in cfg.eval.suites:

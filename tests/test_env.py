@@ -302,6 +302,41 @@ def test_map_seed_option_fixes_the_generated_map():
     assert env.map != first
 
 
+def test_map_weights_set_the_family_shares_of_random_maps():
+    from sparus_gym.maps import FAMILIES
+
+    n = 6000
+    sim = gym.make("SparusMSIS-v0", map_weights={"columns": 4, "currents": 4, "decoys": 0}).unwrapped.sim
+    rng = np.random.default_rng(0)
+    drawn = [sim.episode_family(rng) for _ in range(n)]
+    # Weights 1, 4, 1, 4, 1, 0 over the families: shares 1/11, 4/11, ..., and none of decoys.
+    assert FAMILIES == ("rocks", "columns", "traps", "currents", "clutter", "decoys")
+    for family, share in zip(FAMILIES, np.array([1, 4, 1, 4, 1, 0]) / 11, strict=True):
+        sigma = math.sqrt(share * (1 - share) / n)
+        assert abs(drawn.count(family) / n - share) <= 4 * sigma + 1e-12, family
+    env = gym.make("SparusMSIS-v0", map_weights={f: 0 for f in FAMILIES if f != "traps"}).unwrapped
+    env.reset(seed=3)
+    assert env.map.name.startswith("traps-")
+    # Without weights the draw is the uniform integer one of earlier versions: the same families.
+    plain = gym.make("SparusMSIS-v0").unwrapped.sim
+    a, b = np.random.default_rng(1), np.random.default_rng(1)
+    assert [plain.episode_family(a) for _ in range(50)] == [FAMILIES[int(b.integers(6))] for _ in range(50)]
+
+
+@pytest.mark.parametrize(("kwargs", "message"), [
+    ({"map_weights": {"column": 2}}, r"map_weights: unknown family name 'column' \(valid family names: rocks, "),
+    ({"map_weights": {"rocks": -1}}, r"map_weights\.rocks must be a finite number >= 0, got -1"),
+    ({"map_weights": {"rocks": "2"}}, r"map_weights\.rocks must be a finite number >= 0, got '2'"),
+    ({"map_weights": {"rocks": float("nan")}}, r"map_weights\.rocks must be a finite number >= 0"),
+    ({"map_weights": dict.fromkeys(("rocks", "columns", "traps", "currents", "clutter", "decoys"), 0)},
+     "map_weights leave no family to draw"),
+    ({"map": "rocks", "map_weights": {"rocks": 2}}, r"map_weights weigh the families of map='random'; map is 'rocks'"),
+])
+def test_bad_map_weights_are_rejected_by_name(kwargs, message):
+    with pytest.raises(ConfigError, match=message):
+        gym.make("SparusMSIS-v0", **kwargs)
+
+
 def test_generated_maps_are_made_for_the_configured_hull():
     from sparus_gym.maps import generate_map
 

@@ -124,6 +124,9 @@ class SparusMSISEnv(gym.Env, EzPickle):
     keyword (wrappers that probe optional keywords, such as TorchRL's `GymEnv`, rely on it). `map`
     is `"random"` (a family drawn each episode), a generated family (`"rocks"`, `"columns"`, `"traps"`, `"currents"`,
     `"clutter"`, `"decoys"`), a shipped map name (`stone-field`, `breakwater`) or a YAML map path.
+    Under `"random"`, `map_weights={"columns": 3, "currents": 3}` draws the families in proportion to
+    their weights (a family not named weighs 1, a weight of 0 leaves it out); without it each is
+    equally likely.
     `reset(options={"map_seed": s})` fixes the generated map (the evaluation suites use seeds from 2e9
     upwards; training draws below 1e9). See `sparus_gym.config` for every field.
 
@@ -141,6 +144,8 @@ class SparusMSISEnv(gym.Env, EzPickle):
 
     ## Version History
 
+    - v0 (sparus-gym 0.10.0): `map_weights` weighs the families that `map="random"` draws from; without
+      it the draw, and every episode of a given seed, is 0.9.0's.
     - v0 (sparus-gym 0.9.0): a seventh observation mode, `sectors-route-arcs`; the other modes, the
       dynamics, the sonar and the maps are unchanged.
     - v0 (sparus-gym 0.8.0): a sixth observation mode, `sectors-route`; the other modes, the dynamics,

@@ -1,0 +1,32 @@
+# The shipped ppo-mixed (configs/ppo/arcs-bc.yaml: DAgger from the DWA, then PPO on `sectors-route-arcs`)
+# trained on with PPO where it is weakest: columns and currents maps drawn three times as often as the
+# other families, which stay in the mix so that what it does well is kept.
+# sparus-gym train --config configs/ppo/arcs-finetune.yaml
+algo: ppo
+env_id: sparus_gym:SparusMSIS-v0
+env_kwargs:
+  obs_mode: sectors-route-arcs
+  map_weights: {columns: 3, currents: 3}  # of every 10 episodes, 3 columns, 3 currents, 1 of each other family
+n_envs: 64
+vec_env: batched
+workers: 2                      # the route's replanning dominates the env step: one process per core
+total_timesteps: 8e6
+policy: MultiInputPolicy
+normalize: {norm_obs: true, norm_reward: true, gamma: 0.99}
+init_from: ppo-mixed            # the shipped agent (checked against its SHA-256), weights and statistics
+hyperparams:
+  n_steps: 32                   # 64 envs x 32 = 2048 steps per update
+  batch_size: 256
+  n_epochs: 10
+  gamma: 0.99
+  gae_lambda: 0.95
+  learning_rate: 1e-4           # the rate ppo-mixed was trained with
+  clip_range: 0.1
+  ent_coef: 0.0
+  policy_kwargs: {net_arch: [256, 256], activation_fn: tanh}
+eval:
+  suites: [rocks-val, columns-val, traps-val, currents-val, clutter-val, decoys-val]
+  episodes: 20
+  freq: 500000
+checkpoint_freq: 500000
+seed: 1
