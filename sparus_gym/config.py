@@ -24,6 +24,7 @@ __all__ = [
     "MAP_KEYS",
     "MAX_SUBSTEPS",
     "OBS_MODES",
+    "PROGRESS_METRICS",
     "ROUTE_MODES",
     "ConfigError",
     "CurrentConfig",
@@ -54,6 +55,8 @@ ROUTE_MODES = ("sectors-route", "sectors-route-arcs")
 ARC_MODES = ("sectors-route-arcs",)
 DRIFT_MODES = ("costmap-drift", *ROUTE_MODES)
 
+#: How the progress reward measures the distance left to the goal (``sparus_gym.progress``).
+PROGRESS_METRICS = ("straight", "geodesic")
 #: The config keys that choose the maps: a suite or map target sets its own.
 MAP_KEYS = ("map", "map_params", "map_weights")
 
@@ -376,6 +379,7 @@ class RewardConfig:
     """Reward terms; each is reported in ``info["rewards"]``."""
 
     progress: float = 1.0  # per metre of true distance gained towards the goal
+    progress_metric: str = "straight"  # that distance: "straight" to the goal, or "geodesic" through the true map
     success: float = 50.0  # on reaching the goal
     collision: float = -50.0  # on touching a collidable obstacle
     out_of_bounds: float = -50.0  # on leaving the operating area, a failure like a collision (no walls)
@@ -390,6 +394,7 @@ class RewardConfig:
             v = getattr(self, f)
             if not isinstance(v, int | float) or not math.isfinite(v):
                 raise ConfigError(f"reward.{f} must be a finite number, got {v!r}")
+        _choice("reward.progress_metric", self.progress_metric, PROGRESS_METRICS)
         _positive("reward.proximity_distance", self.proximity_distance)
         _non_negative("reward.safety_distance", self.safety_distance)
 

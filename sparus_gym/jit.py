@@ -19,7 +19,7 @@ __all__ = ["KERNEL_MODULES", "drop_stale_kernels", "warm_up"]
 
 #: The modules whose numba kernels call one another.
 KERNEL_MODULES = ("vehicle", "current", "navigation", "world", "raycast", "sonar", "detector", "memory",
-                  "observation", "route", "arcs", "simulation")
+                  "observation", "route", "arcs", "progress", "simulation")
 
 _STAMP = "sparus_gym-kernels.sha256"  # beside the cached kernels: the digest of the sources they came from
 

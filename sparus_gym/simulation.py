@@ -26,6 +26,7 @@ from .maps import FAMILIES, TRAIN_SEED_RANGE, Map, generate_map, map_params, res
 from .memory import DetectionMemory, OccupancyGrid
 from .navigation import CurrentEstimator, DeadReckoning
 from .observation import Snapshot, make_observation
+from .progress import GoalDistance
 from .raycast import ObstacleBatch, ObstacleSet
 from .route import RoutePlanner
 from .sonar import Pings, PingSchedule, Sonar
@@ -163,7 +164,9 @@ class Simulation:
         self.prev_action = np.zeros((n, 2), dtype=np.float32)
         self.goal = np.zeros((n, 3))  # x, y, radius [m]
         self.size = np.zeros((n, 2))  # map width and height [m]
-        self.goal_distance = np.zeros(n)
+        self.goal_distance = np.zeros(n)  # straight to the goal's centre [m]
+        self.progress = GoalDistance(c.reward.progress_metric, c.vehicle.hull_radius, n)
+        self.progress_left = np.zeros(n)  # the distance left by the progress reward's metric [m]
         self.clearance = np.zeros(n)
         self.next_head_angle = np.zeros(n)  # where each head points for its next ping, from the bow [rad]
         self.last_pings: Pings | None = None
@@ -250,6 +253,10 @@ class Simulation:
         self.trails[row] = [start[:2]]
         self._status[row] = 0
         self.goal_distance[row] = math.hypot(world_map.goal.x - start[0], world_map.goal.y - start[1])
+        self.progress_left[row] = self.goal_distance[row]
+        if self.progress.geodesic:
+            self.progress.reset(row, world_map)
+            self.progress_left[row] = self.progress.measure(self.world.x, self.world.y, self.progress_left)[row]
         self.next_head_angle[row] = self.head_positions[self.schedule.next_position[row]]
         self.clearance[row] = self.world.clearance(self.obstacles, CLEARANCE_CAP, row)[row]
         self._forget_pings(np.array([row]))
@@ -295,9 +302,13 @@ class Simulation:
         self.clearance = self.world.clearance(self.obstacles, CLEARANCE_CAP)
         terms = np.empty((self.n, len(REWARD_TERMS) + 1))  # the terms, then their sum
         outcome = np.empty((self.n, 5), dtype=np.bool_)
-        _outcome(actions, live, self.prev_action, self.world.x, self.world.y, self.goal, self.goal_distance,
-                 self.clearance, collided, outside, self.steps, -1 if self.max_episode_steps is None else
-                 self.max_episode_steps, self._weights, terms, outcome, self._status)
+        # Straight, the kernel measures the distance itself; geodesic, it is looked up first.
+        geodesic, left = self.progress.geodesic, self.progress_left
+        to_go = self.progress.measure(self.world.x, self.world.y, left) if geodesic else left
+        limit = -1 if self.max_episode_steps is None else self.max_episode_steps
+        _outcome(actions, live, self.prev_action, self.world.x, self.world.y, self.goal, self.goal_distance, geodesic,
+                 to_go, left, self.clearance, collided, outside, self.steps, limit, self._weights, terms,
+                 outcome, self._status)
         success, terminated, truncated = outcome[:, 0], outcome[:, 3], outcome[:, 4]
         return StepResult(terms[:, -1], terms[:, :-1], success, outcome[:, 1], outcome[:, 2], terminated, truncated)
 
@@ -496,9 +507,11 @@ def _ping_poses(t, env, position, head_positions, start_tick, end_tick, dt, pose
 
 
 @njit(cache=True)
-def _outcome(actions, live, prev_action, x, y, goal, goal_distance, clearance, collided, outside, steps, limit, w,
-             terms, outcome, status):  # pragma: no cover - compiled
-    """Rewards and episode ends of the live envs (see the env card); ``w`` holds the reward weights:
+def _outcome(actions, live, prev_action, x, y, goal, goal_distance, geodesic, to_go, progress_left, clearance,
+             collided, outside, steps, limit, w, terms, outcome, status):  # pragma: no cover - compiled
+    """Rewards and episode ends of the live envs (see the env card). ``progress_left`` is the distance
+    left by the progress metric, the straight one unless ``geodesic`` (then ``to_go`` holds the new
+    one). ``w`` holds the reward weights:
     progress, success, collision, out of bounds, time and proximity per step, proximity distance,
     action change. The last column of ``terms`` is the reward, their sum in order (as numpy sums a
     row of seven).
@@ -516,7 +529,8 @@ def _outcome(actions, live, prev_action, x, y, goal, goal_distance, clearance, c
         change = 0.0
         if w[7] != 0.0:  # the action-change term, off by default
             change = w[7] * ((actions[i, 0] - prev_action[i, 0]) ** 2 + (actions[i, 1] - prev_action[i, 1]) ** 2)
-        terms[i, 0] = w[0] * (goal_distance[i] - distance)
+        left = to_go[i] if geodesic else distance
+        terms[i, 0] = w[0] * (progress_left[i] - left)
         terms[i, 1] = w[1] if success else 0.0
         terms[i, 2] = w[2] if collided[i] else 0.0
         # A hull that touches an obstacle as it leaves the area has collided (as status says): one of
@@ -529,6 +543,7 @@ def _outcome(actions, live, prev_action, x, y, goal, goal_distance, clearance, c
         for k in range(7):
             terms[i, 7] += terms[i, k]
         goal_distance[i] = distance
+        progress_left[i] = left
         prev_action[i, 0], prev_action[i, 1] = actions[i, 0], actions[i, 1]
         steps[i] += 1
         terminated = success or collided[i] or outside[i]

@@ -94,7 +94,9 @@ class SparusMSISEnv(gym.Env, EzPickle):
     ## Rewards
 
     Per step, each term also reported in `info["rewards"]`: `progress` +1 per metre of true
-    distance gained towards the goal; `success` +50 on arrival; `collision` -50 on touching a
+    distance gained towards the goal (straight to its centre; with `reward.progress_metric="geodesic"`,
+    along the shortest path the hull can take through the true map, on 0.25 m cells, so that a detour
+    to an opening pays: training-time shaping, `sparus_gym.progress`); `success` +50 on arrival; `collision` -50 on touching a
     collidable obstacle; `out_of_bounds` -50 on leaving the map's bounds (a hull that does both at
     once has collided: only `collision` is paid); `time` -0.1 per second; `proximity`
     -(1 - clearance / 3 m)² per second while the true clearance is under 3 m; `action_change`
@@ -144,8 +146,9 @@ class SparusMSISEnv(gym.Env, EzPickle):
 
     ## Version History
 
-    - v0 (sparus-gym 0.10.0): `map_weights` weighs the families that `map="random"` draws from; without
-      it the draw, and every episode of a given seed, is 0.9.0's.
+    - v0 (sparus-gym 0.10.0): `map_weights` weighs the families that `map="random"` draws from, and
+      `reward.progress_metric="geodesic"` measures progress along the true map's shortest path; with
+      neither, the maps, rewards and every episode of a given seed are 0.9.0's.
     - v0 (sparus-gym 0.9.0): a seventh observation mode, `sectors-route-arcs`; the other modes, the
       dynamics, the sonar and the maps are unchanged.
     - v0 (sparus-gym 0.8.0): a sixth observation mode, `sectors-route`; the other modes, the dynamics,
