@@ -121,7 +121,10 @@ class InterruptAt(BaseCallback):
 
 @pytest.mark.parametrize("vec_env", ["dummy", "batched"])
 def test_train_interrupt_resume_and_evaluate(tmp_path, vec_env):
-    data = TINY if vec_env == "dummy" else {**TINY, "vec_env": "batched", "n_envs": 2,
+    # The batched run trains on weighted random maps with the geodesic progress reward; its validation
+    # episodes take the suites' maps and keep the reward.
+    batched_env = {"map_weights": {"columns": 3, "rocks": 0}, "reward": {"progress_metric": "geodesic"}}
+    data = TINY if vec_env == "dummy" else {**TINY, "vec_env": "batched", "n_envs": 2, "env_kwargs": batched_env,
                                              "hyperparams": {**TINY["hyperparams"], "n_steps": 64}}
     cfg = load_train_config(write(tmp_path, data))
     run = tmp_path / "run"
@@ -226,8 +229,9 @@ def test_a_model_scored_on_another_env_than_its_own_is_flagged(tmp_path, capsys)
     (run / "checkpoints").mkdir(parents=True)
     model = run / "checkpoints" / "rl_model_64_steps.zip"
     shutil.copy(tmp_path / "tiny.zip", model)
-    # The map, the observation mode and the reward are not the policy's env: only the sonar differs.
-    trained = {"map": "rocks", "sonar": {"range": 30.0}, "reward": {"collision": -10.0}}
+    # The maps, the observation mode and the reward are not the policy's env: only the sonar differs.
+    trained = {"map_weights": {"columns": 3}, "map_params": {"columns": {"clearance": 0.7}}, "sonar": {"range": 30.0},
+               "reward": {"collision": -10.0, "progress_metric": "geodesic"}}
     (run / "config.yaml").write_text(yaml.safe_dump({"algo": "ppo", "env_kwargs": trained}))
     out = tmp_path / "o"
     args = ["evaluate", "--policy", str(model), "--map", "breakwater", "--episodes", "1", "--no-vecnormalize",
