@@ -988,6 +988,8 @@ def test_validation_suites_are_disjoint_from_training_and_evaluation(name: str) 
 def test_the_benchmark_lists_every_eval_suite_and_is_validated(tmp_path: Path) -> None:
     benchmark = load_benchmark("benchmark")
     assert benchmark is not None and benchmark.suites == tuple(f"{family}-eval" for family in FAMILIES)
+    validation = load_benchmark("validation")
+    assert validation is not None and validation.suites == tuple(f"{family}-val" for family in FAMILIES)
     assert load_benchmark("rocks-eval") is None  # a single suite
     with pytest.raises(MapError, match=r"a benchmark .* not a suite"):
         load_suite("benchmark")
