@@ -97,8 +97,8 @@ class SparusMSISEnv(gym.Env, EzPickle):
     distance gained towards the goal (straight to its centre; with `reward.progress_metric="geodesic"`,
     along the shortest path the hull can take through the true map, on 0.25 m cells, so that a detour
     to an opening pays: training-time shaping, `sparus_gym.progress`); `success` +50 on arrival;
-    `collision` -50 on touching a collidable obstacle; `out_of_bounds` -50 on leaving the map's bounds (a hull that does both at
-    once has collided: only `collision` is paid); `time` -0.1 per second; `proximity`
+    `collision` -50 on touching a collidable obstacle; `out_of_bounds` -50 on leaving the map's bounds
+    (a hull that does both at once has collided: only `collision` is paid); `time` -0.1 per second; `proximity`
     -(1 - clearance / 3 m)² per second while the true clearance is under 3 m; `action_change`
     `reward.action_change` (default 0) times |a_t - a_(t-1)|², a smoothness term for training.
 
