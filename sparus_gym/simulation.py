@@ -131,8 +131,8 @@ class Simulation:
         weights = np.array([float(c.map_weights.get(f, 1.0)) for f in FAMILIES])
         if not weights.sum() > 0:
             raise ConfigError(f"map_weights leave no family to draw: {c.map_weights!r}")
-        # Unweighted, a family is one integer draw; weighted, one uniform draw on the cumulative shares.
-        self._family_shares = None if not c.map_weights else np.cumsum(weights) / weights.sum()
+        # Unweighted, a family is one integer draw, as before weights existed; weighted, one uniform draw.
+        self._family_shares = None if not c.map_weights else weights / weights.sum()
         self.head_positions = np.array(c.sonar.head_positions)  # angles of one sweep's head positions [rad]
         self.max_beams = math.ceil(c.control_period / c.sonar.ping_period) + 1
         self.mount = c.vehicle.sonar_mount
@@ -210,8 +210,7 @@ class Simulation:
             return self.config.map
         if self._family_shares is None:
             return FAMILIES[int(rng.integers(len(FAMILIES)))]
-        pick = int(np.searchsorted(self._family_shares, rng.random(), side="right"))
-        return FAMILIES[min(pick, len(FAMILIES) - 1)]  # a share rounded below 1 must not run off the end
+        return FAMILIES[int(rng.choice(len(FAMILIES), p=self._family_shares))]
 
     def _generate(self, family: str, options: dict[str, Any], rng: np.random.Generator) -> Map:
         seed = options.get("map_seed")
