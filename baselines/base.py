@@ -41,6 +41,8 @@ class ScriptedPolicy:
 
     #: The ``obs_mode`` the policy reads.
     obs_mode = "sectors"
+    #: Its actions are the commands themselves.
+    action_mode = "direct"
     #: Set by a policy that has given up on reaching the goal; the evaluation then ends the episode.
     gave_up = False
 

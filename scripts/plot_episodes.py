@@ -30,8 +30,8 @@ def main() -> None:
     policies = [(spec, *make_policy(spec)) for spec in args.policy]
     for episode in args.episode:
         results = []
-        for spec, policy, mode in policies:
-            env = gym.make("SparusMSIS-v0", obs_mode=mode, **target.env_kwargs())
+        for spec, policy, modes in policies:
+            env = gym.make("SparusMSIS-v0", **modes, **target.env_kwargs())
             result = run_episode(policy, env, spec, target, episode, episode, keep_trace=True)
             print(f"{args.suite} episode {episode}: {spec} {result.outcome} after {result.steps} steps")
             results.append(result)

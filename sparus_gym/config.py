@@ -17,6 +17,7 @@ from .resources import shipped_file, shipped_names
 from .validation import check_keys, check_type, yaml_mapping
 
 __all__ = [
+    "ACTION_MODES",
     "ARC_MODES",
     "COSTMAP_MODES",
     "DRIFT_MODES",
@@ -55,6 +56,9 @@ ROUTE_MODES = ("sectors-route", "sectors-route-arcs")
 ARC_MODES = ("sectors-route-arcs",)
 DRIFT_MODES = ("costmap-drift", *ROUTE_MODES)
 
+#: What the action is (``action_mode``): the command itself, or a correction added to the DWA's command
+#: (``sparus_gym.assist``).
+ACTION_MODES = ("direct", "dwa-residual")
 #: How the progress reward measures the distance left to the goal (``sparus_gym.progress``).
 PROGRESS_METRICS = ("straight", "geodesic")
 #: The config keys that choose the maps: a suite or map target sets its own.
@@ -407,6 +411,7 @@ class EnvConfig:
     map_params: dict[str, Any] = field(default_factory=dict)  # {"rocks": {...}, "columns": {...}} generator params
     map_weights: dict[str, float] = field(default_factory=dict)  # map="random": {family: weight}, unnamed ones 1
     obs_mode: str = "sectors"  # one of OBS_MODES
+    action_mode: str = "direct"  # one of ACTION_MODES
     control_period: float = 0.5  # time between agent actions [s]
     physics_period: float = 0.1  # vehicle controller and physics step [s] (COLA2 runs at 10 Hz)
     vehicle: VehicleConfig = field(default_factory=VehicleConfig)
@@ -422,6 +427,10 @@ class EnvConfig:
         if not isinstance(self.map, str) or not self.map:
             raise ConfigError(f"map must be a non-empty string, got {self.map!r}")
         _choice("obs_mode", self.obs_mode, OBS_MODES)
+        _choice("action_mode", self.action_mode, ACTION_MODES)
+        if self.action_mode != "direct" and self.obs_mode == "sectors":
+            raise ConfigError(f"action_mode {self.action_mode!r} shows the planner's command under the observation's "
+                              "'assist' key, so it needs a dict obs_mode, not 'sectors'")
         _positive("control_period", self.control_period)
         _positive("physics_period", self.physics_period)
         n = self.control_period / self.physics_period

@@ -26,8 +26,8 @@ from .metrics import OUTCOMES, classify, spl, wilson_interval
 from .video import Recorder
 from .workers import starting_workers, worker_init
 
-__all__ = ["BACKENDS", "BATCH", "EpisodeResult", "Target", "env_mismatch", "evaluate", "make_policy", "run_batched",
-           "run_episode", "summarize", "trained_env"]
+__all__ = ["BACKENDS", "BATCH", "EpisodeResult", "Target", "env_mismatch", "evaluate", "make_policy", "modes_of",
+           "run_batched", "run_episode", "summarize", "trained_env"]
 
 
 @dataclass(frozen=True)
@@ -97,8 +97,9 @@ class EpisodeResult:
         return d
 
 
-def make_policy(spec: str, vecnormalize: str | bool | None = None) -> tuple[Any, str]:
-    """The policy ``spec`` names and the observation mode it reads.
+def make_policy(spec: str, vecnormalize: str | bool | None = None) -> tuple[Any, dict[str, str]]:
+    """The policy ``spec`` names and the env keywords of its interface: the ``obs_mode`` it reads and
+    the ``action_mode`` its actions are meant for.
 
     ``spec`` is a scripted baseline (``sparus_gym.baselines.BASELINES``), a shipped agent (checked
     against its SHA-256 first, ``sparus_gym.agents``) or the path of a model zip, whose statistics
@@ -108,16 +109,21 @@ def make_policy(spec: str, vecnormalize: str | bool | None = None) -> tuple[Any,
     from .baselines import BASELINES, make_baseline
 
     if spec in BASELINES:
-        policy = make_baseline(spec)
-        return policy, policy.obs_mode
+        policy: Any = make_baseline(spec)
+        return policy, modes_of(policy)
     # A folder is meant as a model too (a training run's): loading it says which models the run holds.
     if spec in agent_names() or spec.endswith(".zip") or Path(spec).exists():
-        learned = _learned(spec, vecnormalize)
-        return learned, learned.obs_mode
+        policy = _learned(spec, vecnormalize)
+        return policy, modes_of(policy)
     raise ValueError(
         f"unknown policy {spec!r}: not a baseline ({', '.join(BASELINES)}), a shipped agent "
         f"({', '.join(agent_names()) or 'none'}) or a model .zip"
     )
+
+
+def modes_of(policy: Any) -> dict[str, str]:
+    """The env keywords of ``policy``'s interface (see :func:`make_policy`)."""
+    return {"obs_mode": policy.obs_mode, "action_mode": policy.action_mode}
 
 
 def trained_env(spec: str) -> tuple[str, dict[str, Any]] | None:
@@ -139,8 +145,8 @@ def trained_env(spec: str) -> tuple[str, dict[str, Any]] | None:
 
 def env_mismatch(spec: str, env_config: dict[str, Any]) -> str | None:
     """What differs between the env a learned policy was trained on and ``env_config``, in words; None
-    if nothing does or nothing records it. The map (each target sets its own), the observation mode
-    (a model reads only its own) and the reward (which the policy never sees) are not compared."""
+    if nothing does or nothing records it. The map (each target sets its own), the observation and
+    action modes (a model has its own) and the reward (which the policy never sees) are not compared."""
     trained = trained_env(spec)
     if trained is None:
         return None
@@ -149,7 +155,7 @@ def env_mismatch(spec: str, env_config: dict[str, Any]) -> str | None:
         theirs = make_config(**kwargs)
     except ConfigError as exc:
         return f"{spec}: the env config it was trained with ({source}) is not valid here ({exc}), so it is not compared"
-    diff = config_differences(theirs, make_config(env_config), ignore=(*MAP_KEYS, "obs_mode", "reward"))
+    diff = config_differences(theirs, make_config(env_config), ignore=(*MAP_KEYS, "obs_mode", "action_mode", "reward"))
     if not diff:
         return None
     fields = ", ".join(f"{k} {a!r} there, {b!r} here" for k, (a, b) in diff.items())
@@ -305,8 +311,8 @@ def run_batched(
     from .envs.vector import SparusMSISVectorEnv
 
     n = max(1, min(batch, len(episodes)))
-    venv = SparusMSISVectorEnv(n, config=env_config, max_episode_steps=MAX_EPISODE_STEPS, obs_mode=policy.obs_mode,
-                               **target.env_kwargs())
+    venv = SparusMSISVectorEnv(n, config=env_config, max_episode_steps=MAX_EPISODE_STEPS,
+                               **modes_of(policy), **target.env_kwargs())
     policy.check_space(venv.single_observation_space)
     sim, hull = venv.sim, venv.config.vehicle.hull_radius
     queue = list(episodes)
@@ -353,9 +359,9 @@ def _job(args: tuple[str, Target, int, int, dict[str, Any], bool, str | None, st
     policy_name, target, episode, seed, env_config, keep_trace, record_dir, vecnormalize = args
     import sparus_gym  # noqa: F401 (registers the env in worker processes)
 
-    policy, obs_mode = make_policy(policy_name, vecnormalize)
+    policy, modes = make_policy(policy_name, vecnormalize)
     env = gym.make("SparusMSIS-v0", render_mode="rgb_array" if record_dir else None, config=env_config,
-                   obs_mode=obs_mode, **target.env_kwargs())
+                   **modes, **target.env_kwargs())
     recorder = Recorder() if record_dir else None
     try:
         result = run_episode(policy, env, policy_name, target, episode, seed, keep_trace, recorder)
@@ -438,11 +444,11 @@ def evaluate(
     if backend == "ray":
         from .distributed import ray_imap
 
-        warm_up(config=env_config, obs_mode=make_policy(policy_name, vecnormalize)[1], **target.env_kwargs())
+        warm_up(config=env_config, **make_policy(policy_name, vecnormalize)[1], **target.env_kwargs())
         done: Iterator[Any] = ray_imap(_call, jobs, address)
         return _in_order(progress(_flat(done), episodes) if progress else _flat(done))
     if workers > 1:
-        warm_up(config=env_config, obs_mode=make_policy(policy_name, vecnormalize)[1], **target.env_kwargs())
+        warm_up(config=env_config, **make_policy(policy_name, vecnormalize)[1], **target.env_kwargs())
         with starting_workers("spawn"):  # on Ctrl-C this process alone stops, and ends them
             pool = multiprocessing.get_context("spawn").Pool(workers, initializer=worker_init)
         with pool:

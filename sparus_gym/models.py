@@ -23,9 +23,9 @@ import gymnasium as gym
 import numpy as np
 import yaml
 
-__all__ = ["ALGOS", "LearnedPolicy", "ModelError", "algo_class", "check_model_zip", "is_batched", "load_model",
-           "load_policy", "map_obs", "obs_mode_of", "read_vecnormalize", "save_model", "training_env_kwargs",
-           "vecnormalize_candidates", "vecnormalize_path"]
+__all__ = ["ALGOS", "LearnedPolicy", "ModelError", "action_mode_of", "algo_class", "check_model_zip", "is_batched",
+           "load_model", "load_policy", "map_obs", "obs_mode_of", "read_vecnormalize", "save_model",
+           "training_env_kwargs", "vecnormalize_candidates", "vecnormalize_path"]
 
 #: Algorithm name (as in the training configs) → "module:class".
 ALGOS = {
@@ -193,15 +193,22 @@ def obs_mode_of(space: gym.Space) -> str:
     if isinstance(space, gym.spaces.Box):
         return "sectors"
     if isinstance(space, gym.spaces.Dict):
+        keys = set(space.spaces) - {"assist"}  # the residual action modes' command
         for mode in ("image", "costmap"):  # a view and the navigation vector
-            if set(space.spaces) == {mode, "nav"}:
+            if keys == {mode, "nav"}:
                 drift = space.spaces["nav"].shape == (len(NAV_FIELDS) + len(DRIFT_FIELDS),)
                 return "costmap-drift" if mode == "costmap" and drift else mode
-        if set(space.spaces) == {"sectors", "nav", "route"}:
+        if keys == {"sectors", "nav", "route"}:
             return "sectors-route"
-        if set(space.spaces) == {"sectors", "nav", "route", "arcs"}:
+        if keys == {"sectors", "nav", "route", "arcs"}:
             return "sectors-route-arcs"
     return "dict"
+
+
+def action_mode_of(space: gym.Space) -> str:
+    """The env's ``action_mode`` whose observations are in ``space``: a residual one shows the planner's
+    command (``assist``)."""
+    return "dwa-residual" if isinstance(space, gym.spaces.Dict) and "assist" in space.spaces else "direct"
 
 
 class LearnedPolicy:
@@ -224,6 +231,7 @@ class LearnedPolicy:
         self.model = model
         self.normalizer = normalizer
         self.obs_mode = obs_mode_of(model.observation_space)
+        self.action_mode = action_mode_of(model.observation_space)
 
     def predict(
         self,

@@ -19,6 +19,7 @@ import numpy as np
 from numba import njit
 
 from . import current, navigation, vehicle, world
+from .assist import Assist, AssistedObservation
 from .config import DRIFT_MODES, GRID_MODES, ROUTE_MODES, ConfigError, EnvConfig
 from .current import OceanCurrent
 from .detector import make_detector
@@ -136,7 +137,11 @@ class Simulation:
         self.head_positions = np.array(c.sonar.head_positions)  # angles of one sweep's head positions [rad]
         self.max_beams = math.ceil(c.control_period / c.sonar.ping_period) + 1
         self.mount = c.vehicle.sonar_mount
+        # The residual action modes' planner, whose command the observation shows and the action corrects.
+        self.assist = None if c.action_mode == "direct" else Assist(c, n, self.max_beams)
         self.observation = make_observation(c, self.max_beams)
+        if self.assist is not None:
+            self.observation = AssistedObservation(self.observation, self.assist)
         self.detector = make_detector(c.detector, c.sonar.bin_length)
         self._obstacle_sets = _ObstacleCache(c.vehicle.hull_radius)
         self.vehicle = SparusII(c.vehicle, n)
@@ -259,6 +264,8 @@ class Simulation:
         self.next_head_angle[row] = self.head_positions[self.schedule.next_position[row]]
         self.clearance[row] = self.world.clearance(self.obstacles, CLEARANCE_CAP, row)[row]
         self._forget_pings(np.array([row]))
+        if self.assist is not None:
+            self.assist.restart(row)
 
     def _current(self, world_map: Map, rng: np.random.Generator) -> tuple[float, float]:
         cc = self.config.current
@@ -290,6 +297,9 @@ class Simulation:
         checked and clipped. The others keep their state and draw nothing; their entries of the result
         mean nothing."""
         live = self._everyone if live is None else live
+        if self.assist is not None:  # the action corrects the planner's command for the state stepped from
+            actions = np.clip(self.assist.commands(self.snapshot()) + actions, -1.0, 1.0)
+            self.assist.advance(live)
         uniforms = self._draw(live)
         collided, outside = self._simulate(actions, live, uniforms)
         if self.drift is not None:

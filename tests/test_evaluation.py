@@ -17,9 +17,9 @@ def _same(a, b) -> bool:
 
 
 def test_batched_evaluation_equals_one_episode_at_a_time():
-    policy, mode = make_policy("ppo-mixed")
+    policy, modes = make_policy("ppo-mixed")
     target = Target("suite", "columns-eval")
-    env = gym.make("SparusMSIS-v0", obs_mode=mode, **target.env_kwargs())
+    env = gym.make("SparusMSIS-v0", **modes, **target.env_kwargs())
     alone = [run_episode(policy, env, "ppo-mixed", target, i, 100 + i, keep_trace=i == 2) for i in range(5)]
     # Three slots for five episodes: slots are reused, and episodes run beside different neighbours.
     together = run_batched(policy, "ppo-mixed", target, list(range(5)), 100, batch=3, keep_trace={2})

@@ -159,8 +159,8 @@ def test_a_traced_episode_keeps_what_the_sonar_detected_on_the_obstacles():
 
     from sparus_gym.evaluation import Target, make_policy, run_episode
 
-    policy, mode = make_policy("reactive")
-    env = gym.make("SparusMSIS-v0", map="breakwater", obs_mode=mode, navigation={"drift": 0.0})
+    policy, modes = make_policy("reactive")
+    env = gym.make("SparusMSIS-v0", map="breakwater", **modes, navigation={"drift": 0.0})
     result = run_episode(policy, env, "reactive", Target("map", "breakwater"), 0, seed=0, keep_trace=True)
     sensed = np.concatenate(result.trace["sensed"])
     columns = np.array([(o.x, o.y) for o in env.unwrapped.map.obstacles])

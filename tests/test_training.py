@@ -258,8 +258,8 @@ def test_a_model_scored_on_another_env_than_its_own_is_flagged(tmp_path, capsys)
 def test_every_shipped_agent_loads_by_name_with_its_checksum(name, tmp_path):
     from sparus_gym.evaluation import make_policy
 
-    policy, obs_mode = make_policy(name)
-    env = gym.make("SparusMSIS-v0", obs_mode=obs_mode)
+    policy, modes = make_policy(name)
+    env = gym.make("SparusMSIS-v0", **modes)
     policy.check_space(env.observation_space)
     obs, _ = env.reset(seed=0)
     action, _ = policy.predict(obs, deterministic=True)

@@ -1,0 +1,33 @@
+# Residual PPO over the DWA (action_mode: dwa-residual, sparus_gym/assist.py): the vehicle is sent the
+# DWA's command plus the agent's action, so a zero action is the DWA, and PPO learns where to depart
+# from it. The agent reads `sectors-route-arcs` and the DWA's command (`assist`).
+# The DWA's decisions (some 10-25 ms each) dominate the step: both cores run envs.
+# sparus-gym train --config configs/ppo/dwa-residual.yaml
+algo: ppo
+env_id: sparus_gym:SparusMSIS-v0
+env_kwargs:
+  obs_mode: sectors-route-arcs
+  action_mode: dwa-residual
+n_envs: 16
+vec_env: batched
+workers: 2
+total_timesteps: 2e6
+policy: MultiInputPolicy
+normalize: {norm_obs: true, norm_reward: true, gamma: 0.99}
+hyperparams:
+  n_steps: 128                  # 16 envs x 128 = 2048 steps per update
+  batch_size: 256
+  n_epochs: 10
+  gamma: 0.99
+  gae_lambda: 0.95
+  learning_rate: 2e-4
+  clip_range: 0.15
+  ent_coef: 0.0
+  # Exploration about the DWA's command: a standard deviation of 0.22 of the full command.
+  policy_kwargs: {net_arch: [256, 256], activation_fn: tanh, log_std_init: -1.5}
+eval:
+  suites: [rocks-val, columns-val, traps-val, currents-val, clutter-val, decoys-val]
+  episodes: 10
+  freq: 200000
+checkpoint_freq: 50000
+seed: 1
