@@ -360,8 +360,8 @@ def _job(args: tuple[str, Target, int, int, dict[str, Any], bool, str | None, st
     import sparus_gym  # noqa: F401 (registers the env in worker processes)
 
     policy, modes = make_policy(policy_name, vecnormalize)
-    env = gym.make("SparusMSIS-v0", render_mode="rgb_array" if record_dir else None, config=env_config,
-                   **modes, **target.env_kwargs())
+    kwargs: dict[str, Any] = {**modes, **target.env_kwargs()}
+    env = gym.make("SparusMSIS-v0", render_mode="rgb_array" if record_dir else None, config=env_config, **kwargs)
     recorder = Recorder() if record_dir else None
     try:
         result = run_episode(policy, env, policy_name, target, episode, seed, keep_trace, recorder)

@@ -45,6 +45,13 @@ class SparusMSISEnv(gym.Env, EzPickle):
     yaw rate (full surge at 0.5 rad/s settles at 0.72 m/s); turning in place, reverse thrust caps the
     rate at 0.36 rad/s.
 
+    With `action_mode="dwa-residual"` (default `"direct"`) the action is a correction: each env runs
+    the thesis's DWA stack (`baselines/dwa.py`) on what it would observe driving alone, the vehicle is
+    sent the DWA's command plus the action, clipped to [-1, 1], and the observation shows the DWA's
+    command under `assist=Box(-1, 1, (2,))` (residual policy learning, `sparus_gym.assist`). A zero
+    action drives exactly as the DWA does. It needs a dict `obs_mode`, and costs the DWA's decision
+    (10-25 ms) per step.
+
     ## Observation Space
 
     Selected by `obs_mode`; every field comes from the navigation estimate and the sonar, never the
@@ -146,6 +153,8 @@ class SparusMSISEnv(gym.Env, EzPickle):
 
     ## Version History
 
+    - v0 (sparus-gym 0.11.0): `action_mode="dwa-residual"`, the action added to the DWA's command;
+      with the default `"direct"` every episode of a given seed is 0.10.0's.
     - v0 (sparus-gym 0.10.0): `map_weights` weighs the families that `map="random"` draws from, and
       `reward.progress_metric="geodesic"` measures progress along the true map's shortest path; with
       neither, the maps, rewards and every episode of a given seed are 0.9.0's.
