@@ -52,12 +52,11 @@ from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import numpy as np
+from numba import njit
 from scipy import ndimage
-from scipy.sparse.csgraph import dijkstra
 
-from sparus_gym.maps.paths import grid_graph
 from sparus_gym.navigation import CurrentEstimator
-from sparus_gym.route import plan_passable
+from sparus_gym.route import distance_field, plan_passable
 
 from .base import ScriptedPolicy, parameters
 from .costmap import LETHAL, UNKNOWN, SonarCostmap
@@ -280,17 +279,19 @@ class DWAPolicy(ScriptedPolicy):
             return True
         if self._plan_version == self.costmap.version:  # type: ignore[union-attr]
             return False
-        return bool(self._blocked(self.plan).any())
+        return self._plan_blocked()
 
-    def _blocked(self, points: np.ndarray) -> np.ndarray:
-        """Whether each point lies within the inscribed radius of a lethal cell."""
+    def _plan_blocked(self) -> bool:
+        """Whether a cell of the plan has a lethal cell within the inscribed radius of its centre."""
         costmap = self.costmap
         assert costmap is not None
-        lethal = costmap.lethal_points()
-        if len(lethal) == 0 or len(points) == 0:
-            return np.zeros(len(points), dtype=bool)
-        d2 = ((points[:, None, :] - lethal[None, :, :]) ** 2).sum(axis=2)
-        return d2.min(axis=1) < self.params.inscribed_radius**2
+        res, radius = costmap.resolution, self.params.inscribed_radius
+        span = math.ceil(radius / res)
+        di, dj = np.mgrid[-span : span + 1, -span : span + 1]
+        near = (di**2 + dj**2) * res**2 < radius**2
+        rows, cols, _ = costmap.cell(self.plan)  # the plan runs through cell centres
+        lethal = np.pad(costmap.state == LETHAL, span)
+        return bool(lethal[rows[:, None] + span + di[near], cols[:, None] + span + dj[near]].any())
 
     def _replan(self, x: float, y: float, goal: np.ndarray) -> None:
         p = self.params
@@ -396,11 +397,8 @@ class DWAPolicy(ScriptedPolicy):
             lethal = lethal[np.hypot(lethal[:, 0] - x, lethal[:, 1] - y) <= reach]
         if len(lethal) == 0:
             return edge
-        cx, cy = np.cos(heading)[..., None], np.sin(heading)[..., None]
-        dx, dy = lethal[:, 0] - px[..., None], lethal[:, 1] - py[..., None]  # (samples, steps, points)
-        along = np.clip(dx * cx + dy * cy, -p.hull_half_length, p.hull_half_length)
-        gap = np.hypot(dx - along * cx, dy - along * cy)
-        return np.minimum(gap.min(axis=2), edge)
+        gap = _axis_gap(px, py, np.cos(heading), np.sin(heading), lethal, p.hull_half_length)
+        return np.minimum(gap, edge)
 
     def _distance_fields(self, x: float, y: float, local_goal: np.ndarray, path: np.ndarray) -> tuple[Any, Any]:
         """base_local_planner's MapGrid: distances from the plan and from the local goal over the cells
@@ -425,7 +423,6 @@ class DWAPolicy(ScriptedPolicy):
         free = clear[r0 - q0 : r1 - q0, c0 - k0 : c1 - k0]
         if r0 <= row < r1 and c0 <= col < c1:
             free[row - r0, col - c0] = True  # the vehicle is where it is
-        graph = grid_graph(free, p.resolution)
 
         def nodes(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
             r, c, ok = costmap.cell(points)
@@ -437,7 +434,8 @@ class DWAPolicy(ScriptedPolicy):
             index, ok = nodes(sources)
             if not ok.any():  # the plan leaves the window at once: fall back to straight-line distances
                 return lambda points: _nearest(points, sources)
-            dist = dijkstra(graph, directed=False, indices=np.unique(index[ok]), min_only=True)
+            rows, cols = np.divmod(np.unique(index[ok]), c1 - c0)
+            dist = distance_field(free, rows, cols, p.resolution).ravel()
 
             def lookup(points: np.ndarray) -> np.ndarray:
                 index, ok = nodes(points)
@@ -573,6 +571,23 @@ class DWAPolicy(ScriptedPolicy):
         if abs(v) <= p.min_vel_trans and abs(w) >= p.min_vel_theta:
             self._osc_flag = -int(np.sign(w))  # forbid the opposite turn direction
             self._osc_pose = np.array([x, y])
+
+
+@njit(cache=True)
+def _axis_gap(px, py, cos, sin, points, half_length):  # pragma: no cover - compiled
+    """Distance from the hull axis (the segment of ``half_length`` either side of each pose, along its
+    heading) to the nearest of ``points``, per pose: one pass over the points, where numpy's broadcast
+    would hold every (pose, point) pair."""
+    gap = np.full(px.shape, np.inf)
+    for i in range(px.shape[0]):
+        for j in range(px.shape[1]):
+            c, s, best = cos[i, j], sin[i, j], np.inf
+            for k in range(len(points)):
+                dx, dy = points[k, 0] - px[i, j], points[k, 1] - py[i, j]
+                along = min(max(dx * c + dy * s, -half_length), half_length)
+                best = min(best, math.hypot(dx - along * c, dy - along * s))
+            gap[i, j] = best
+    return gap
 
 
 def _nearest(points: np.ndarray, path: np.ndarray) -> np.ndarray:

@@ -4,8 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from sparus_gym.maps.paths import cheapest_path, grid_graph
-from sparus_gym.route import navfn_weight
+from sparus_gym.route import cheapest_cells, navfn_weight
 
 __all__ = ["grid_path"]
 
@@ -18,7 +17,4 @@ def grid_path(cost: np.ndarray, start: tuple[int, int], goal: tuple[int, int], p
     """
     if not (passable[start] and passable[goal]):
         return np.zeros((0, 2), dtype=int)
-    graph = grid_graph(passable, weight=navfn_weight(cost))
-    cols = cost.shape[1]
-    _, cells = cheapest_path(graph, start[0] * cols + start[1], np.array([goal[0] * cols + goal[1]]))
-    return np.stack(np.divmod(cells, cols), axis=1)
+    return cheapest_cells(np.where(passable, navfn_weight(cost), np.inf), start, goal)

@@ -19,7 +19,7 @@ from numba import njit
 
 from .maps import Map
 from .maps.grid import blocked_cells
-from .route import _search
+from .route import distance_field
 
 __all__ = ["GEODESIC_RESOLUTION", "GoalDistance", "geodesic_field"]
 
@@ -34,14 +34,10 @@ def geodesic_field(m: Map, hull_radius: float, resolution: float = GEODESIC_RESO
     goal's cell is open whatever lies beside it. Rows are y, columns x, as the map's grids.
     """
     free = ~blocked_cells(m, hull_radius, resolution, hull_radius)
-    weight = np.where(free, 1.0, np.inf)
     ny, nx = free.shape
     gi = min(max(math.floor(m.goal.y / resolution), 0), ny - 1)
     gj = min(max(math.floor(m.goal.x / resolution), 0), nx - 1)
-    weight[gi, gj] = 1.0
-    field = np.empty((ny, nx))
-    _search(weight, gi, gj, resolution, field)
-    return field
+    return distance_field(free, np.array([gi]), np.array([gj]), resolution)
 
 
 class GoalDistance:

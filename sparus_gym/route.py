@@ -26,7 +26,8 @@ from numba import njit, vectorize
 from .config import ObservationConfig
 from .memory import OCCUPIED, UNKNOWN, OccupancyGrid
 
-__all__ = ["ROUTE_FIELDS", "RoutePlanner", "inflation_cost", "navfn_weight", "plan_passable"]
+__all__ = ["ROUTE_FIELDS", "RoutePlanner", "cheapest_cells", "distance_field", "inflation_cost", "navfn_weight",
+           "plan_passable"]
 
 #: What :meth:`RoutePlanner.guide` gives per env, all in [-1, 1].
 ROUTE_FIELDS = (
@@ -118,6 +119,68 @@ class RoutePlanner:
         self.plan_stamp[rows] = grid.changes[rows]
 
 
+def distance_field(passable: np.ndarray, rows: np.ndarray, cols: np.ndarray, resolution: float) -> np.ndarray:
+    """Length [m] of the shortest 8-connected path from each cell centre to the nearest of the source
+    cells ``(rows, cols)`` over the ``passable`` cells (inf where none can be reached); a source cell
+    counts as passable. The lengths are those of scipy's Dijkstra on the same grid graph, bit for bit
+    (:func:`_search`), some twenty times faster on a DWA's local window.
+    """
+    weight = np.where(passable, 1.0, np.inf)
+    weight[rows, cols] = 1.0
+    field = np.empty(passable.shape)
+    _search(weight, np.asarray(rows, dtype=np.int64), np.asarray(cols, dtype=np.int64), resolution, field)
+    return field
+
+
+def cheapest_cells(weight: np.ndarray, start: tuple[int, int], goal: tuple[int, int]) -> np.ndarray:
+    """Cells (n, 2: rows, cols) of the cheapest 8-connected path from ``start`` to ``goal`` over the cells
+    of finite ``weight``, a step costing its length in cells times the mean weight of its two cells;
+    empty when ``goal`` cannot be reached.
+
+    The costs are those of scipy's Dijkstra on the same grid graph
+    (:func:`~sparus_gym.maps.paths.grid_graph`) bit for bit (:func:`_search`), and so is the path
+    wherever it is unique: of the neighbours a cell's cost came through, the cheapest to reach is its
+    predecessor, as the first a heap settles is. Where two such neighbours cost exactly the same, the
+    first of them in row-major order is taken, where a heap takes whichever its ties settle first: an
+    equally cheap path.
+    """
+    field = np.empty(weight.shape)
+    _search(weight, np.array([start[0]]), np.array([start[1]]), 1.0, field)
+    if not math.isfinite(field[goal]):
+        return np.zeros((0, 2), dtype=np.int64)
+    return _backtrack(weight, field, goal[0], goal[1])
+
+
+@njit(cache=True)
+def _backtrack(weight, field, gi, gj):  # pragma: no cover - compiled
+    """The cells from the search's source (cost 0) to (gi, gj), each step back to the cheapest neighbour
+    whose cost plus the step's makes the cell's."""
+    ny, nx = weight.shape
+    diagonal = 1.4142135623730951
+    path = [(gi, gj)]
+    i, j = gi, gj
+    while field[i, j] > 0.0:
+        bi, bj, best = -1, -1, np.inf
+        for di in range(-1, 2):
+            for dj in range(-1, 2):
+                ni, nj = i + di, j + dj
+                if (di == 0 and dj == 0) or ni < 0 or ni >= ny or nj < 0 or nj >= nx:
+                    continue
+                if weight[ni, nj] == np.inf:
+                    continue
+                step = 0.5 * (diagonal if di != 0 and dj != 0 else 1.0) * (weight[ni, nj] + weight[i, j])
+                if field[ni, nj] + step == field[i, j] and field[ni, nj] < best:
+                    bi, bj, best = ni, nj, field[ni, nj]
+        if bi < 0:
+            raise ValueError("no predecessor: the field is not this weight's search")
+        i, j = bi, bj
+        path.append((i, j))
+    out = np.empty((len(path), 2), dtype=np.int64)
+    for k in range(len(path)):
+        out[k, 0], out[k, 1] = path[len(path) - 1 - k]
+    return out
+
+
 @njit(cache=True)
 def _plan(rows, cells, shape, res, goal, params, cost):  # pragma: no cover - compiled
     for e in rows:
@@ -127,7 +190,7 @@ def _plan(rows, cells, shape, res, goal, params, cost):  # pragma: no cover - co
         gj = min(max(math.floor(goal[e, 0] / res), 0), nx - 1)
         if not math.isfinite(weight[gi, gj]):
             weight[gi, gj] = 1.0  # the goal is where the mission ends, whatever lies beside it
-        _search(weight, gi, gj, res, cost[e])
+        _search(weight, np.array([gi]), np.array([gj]), res, cost[e])
 
 
 @njit(cache=True)
@@ -158,9 +221,9 @@ def _weights(cells, res, params):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
-def _search(weight, gi, gj, res, field):  # pragma: no cover - compiled
-    """Dijkstra from cell (gi, gj) over the 8-connected cells of finite ``weight``: the cheapest cost to
-    reach it from every cell, written into ``field`` (inf where it cannot be reached).
+def _search(weight, si, sj, res, field):  # pragma: no cover - compiled
+    """Dijkstra from the cells (si, sj) over the 8-connected cells of finite ``weight``: the cheapest cost
+    to reach the nearest of them from every cell, written into ``field`` (inf where none can be reached).
 
     The queue is Dial's buckets, not a heap: every step costs at least ``res`` (weights are 1 or more),
     so with buckets narrower than that no cell of the lowest bucket can lower another's cost, and all of
@@ -185,12 +248,17 @@ def _search(weight, gi, gj, res, field):  # pragma: no cover - compiled
     ring = math.ceil(diagonal * top / width) + 2
     head = np.full(ring, -1, dtype=np.int64)
     # A cell is queued again whenever its cost drops; stale entries are skipped when taken.
-    size = 8 * ny * nx + 1
+    size = 8 * ny * nx + len(si)
     cells, keys, nexts = np.empty(size, dtype=np.int64), np.empty(size), np.empty(size, dtype=np.int64)
-    start = (gi + 1) * w + gj + 1
-    cost[start] = 0.0
-    cells[0], keys[0], nexts[0], head[0] = start, 0.0, -1, 0
-    used, queued, bucket = 1, 1, 0
+    used = 0
+    for s in range(len(si)):
+        start = (si[s] + 1) * w + sj[s] + 1
+        if cost[start] == 0.0:
+            continue
+        cost[start] = 0.0
+        cells[used], keys[used], nexts[used], head[0] = start, 0.0, head[0], used
+        used += 1
+    queued, bucket = used, 0
     while queued > 0:
         slot = bucket % ring
         while head[slot] >= 0:

@@ -13,9 +13,18 @@ from test_observation import one_ping, paint
 
 from sparus_gym.config import ConfigError, ObservationConfig, make_config
 from sparus_gym.envs.sparus_msis import SparusMSISEnv
+from sparus_gym.maps.paths import cheapest_path, grid_graph
 from sparus_gym.memory import FREE, OCCUPIED, OccupancyGrid
 from sparus_gym.models import obs_mode_of
-from sparus_gym.route import ROUTE_FIELDS, RoutePlanner, inflation_cost, navfn_weight, plan_passable
+from sparus_gym.route import (
+    ROUTE_FIELDS,
+    RoutePlanner,
+    cheapest_cells,
+    distance_field,
+    inflation_cost,
+    navfn_weight,
+    plan_passable,
+)
 
 AREA = (20.0, 10.0)  # 20 x 10 cells of 1 m
 
@@ -219,3 +228,77 @@ def test_a_larger_area_in_one_env_keeps_the_other_envs_routes():
     np.testing.assert_array_equal(p.cost[0, :10, :20], before)
     assert np.isinf(p.cost[0, 10:]).all() and np.isinf(p.cost[0, :, 20:]).all()
     assert p.cost[1, 25, 35] == 0.0 and np.isfinite(p.cost[1, 5, 5])
+
+
+def random_passable(rng: np.random.Generator, shape=(30, 40), blocked=0.25) -> np.ndarray:
+    return rng.random(shape) >= blocked
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_distance_field_from_several_sources_is_scipys_dijkstra_bit_for_bit(seed):
+    rng = np.random.default_rng(seed)
+    passable = random_passable(rng)
+    rows, cols = np.nonzero(passable)
+    pick = rng.choice(len(rows), 5, replace=False)
+    field = distance_field(passable, rows[pick], cols[pick], 0.25)
+    nx = passable.shape[1]
+    expected = dijkstra(grid_graph(passable, 0.25), directed=False, indices=rows[pick] * nx + cols[pick],
+                        min_only=True).reshape(passable.shape)
+    assert np.isfinite(expected).sum() > 200 and np.isinf(expected).any()
+    np.testing.assert_array_equal(field, expected)
+
+
+def test_distance_field_on_an_open_grid_is_the_octile_distance():
+    field = distance_field(np.ones((5, 7), dtype=bool), np.array([2]), np.array([1]), 0.5)
+    # Cell (4, 6) is 2 rows and 5 columns away: 2 diagonal steps and 3 straight ones of 0.5 m.
+    assert field[4, 6] == pytest.approx(0.5 * (2 * math.sqrt(2) + 3))
+    assert field[2, 1] == 0.0
+
+
+@pytest.mark.parametrize("seed", range(6))
+@pytest.mark.parametrize("weights", ["navfn", "uniform"])
+def test_cheapest_cells_is_scipys_cheapest_path_with_its_predecessors(seed, weights):
+    rng = np.random.default_rng(seed)
+    passable = random_passable(rng, blocked=0.2)
+    # Costs as the DWA's costmap makes them: integer inflation costs, most cells far from anything (0).
+    cost = np.where(rng.random(passable.shape) < 0.3, rng.integers(0, 253, passable.shape), 0)
+    weight = navfn_weight(cost.astype(float)) if weights == "navfn" else np.ones(passable.shape)
+    rows, cols = np.nonzero(passable)
+    a, b = rng.choice(len(rows), 2, replace=False)
+    start, goal = (int(rows[a]), int(cols[a])), (int(rows[b]), int(cols[b]))
+    cells = cheapest_cells(np.where(passable, weight, np.inf), start, goal)
+    nx = passable.shape[1]
+    length, nodes = cheapest_path(grid_graph(passable, weight=weight), start[0] * nx + start[1],
+                                  np.array([goal[0] * nx + goal[1]]))
+    if not math.isfinite(length):
+        assert cells.shape == (0, 2)
+        return
+    assert tuple(cells[0]) == start and tuple(cells[-1]) == goal
+    steps = np.diff(cells, axis=0)
+    assert np.all(np.abs(steps).max(axis=1) == 1) and passable[cells[:, 0], cells[:, 1]].all()
+    w = weight[cells[:, 0], cells[:, 1]]
+    cost = np.sum(np.hypot(*steps.T) * 0.5 * (w[1:] + w[:-1]))
+    assert cost == pytest.approx(length, rel=1e-12)
+    # It is scipy's path cell for cell back from the goal, up to a cell where two predecessors tie
+    # exactly (equal costs to reach them and through them), which scipy's heap breaks its own way.
+    scipy_cells = np.stack(np.divmod(nodes, nx), axis=1)
+    dist = dijkstra(grid_graph(passable, weight=weight), directed=False, indices=start[0] * nx + start[1])
+    dist = dist.reshape(passable.shape)
+    mine, theirs = cells[::-1], scipy_cells[::-1]
+    same = 0
+    while same < min(len(mine), len(theirs)) and tuple(mine[same]) == tuple(theirs[same]):
+        same += 1
+    if same < len(mine) or len(mine) != len(theirs):
+        a, b = tuple(mine[same]), tuple(theirs[same])
+        assert dist[a] == dist[b], f"the paths part at {a} and {b}, which are not a tie"
+
+
+def test_cheapest_cells_goes_round_a_wall_and_finds_no_way_through_a_closed_one():
+    passable = np.ones((5, 5), dtype=bool)
+    passable[:4, 2] = False  # a wall with a gap at the bottom row
+    cells = cheapest_cells(np.where(passable, 1.0, np.inf), (0, 0), (0, 4))
+    assert tuple(cells[0]) == (0, 0) and tuple(cells[-1]) == (0, 4)
+    assert (cells[:, 0] == 4).any()  # through the gap
+    assert np.all(np.abs(np.diff(cells, axis=0)).max(axis=1) == 1)  # 8-connected steps
+    passable[4, 2] = False
+    assert cheapest_cells(np.where(passable, 1.0, np.inf), (0, 0), (0, 4)).shape == (0, 2)

@@ -148,7 +148,7 @@ def _draw_rocks(rng: np.random.Generator, cfg: RocksParams, route: _Route,
     """Rocks across the band, ``line_fraction`` of them near the route's lines (``y`` of ``x``; the
     straight start→goal line if none), taken in turn."""
     start, goal = route.start, route.goal
-    lines = lines or [functools.partial(_line_y, start, goal)]
+    ys_of: Sequence[Callable[[np.ndarray], np.ndarray]] = lines or [functools.partial(_line_y, start, goal)]
     h = cfg.size[1]
     b0, b1 = cfg.band
     n = max(1, round(cfg.density * (b1 - b0) * h / 1000.0))
@@ -156,8 +156,8 @@ def _draw_rocks(rng: np.random.Generator, cfg: RocksParams, route: _Route,
     xs = rng.uniform(b0, b1, n)
     ys = rng.uniform(0.0, h, n)
     on_line = np.empty(n_line)
-    for k, line in enumerate(lines):
-        on_line[k :: len(lines)] = line(xs[:n_line][k :: len(lines)])
+    for k, line in enumerate(ys_of):
+        on_line[k :: len(ys_of)] = line(xs[:n_line][k :: len(ys_of)])
     ys[:n_line] = on_line + rng.uniform(-cfg.line_width, cfg.line_width, n_line)
     centres = np.round(np.column_stack([xs, np.clip(ys, 0.0, h)]), _DECIMALS)
     sizes = rng.uniform(*cfg.rock_size, n)
