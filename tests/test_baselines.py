@@ -192,3 +192,28 @@ def test_dwa_backs_out_of_a_dead_end_too_narrow_to_turn_in_and_goes_round():
     poses = result.trace["pose"]
     turn = next(k for k, (_, _, yaw) in enumerate(poses) if abs(math.remainder(yaw, math.tau)) > 0.3)
     assert poses[turn][0] < 20.5  # it backed out to the mouth before it turned
+
+
+def test_dwa_hull_clearance_is_the_distance_from_the_hull_axis_and_the_plan_check_its_inscribed_disc():
+    policy = make_baseline("dwa")
+    policy._start(np.array([40.0, 20.0]), 5.0, 5.0)
+    assert policy.params.hull_half_length == 0.685 and policy.params.inscribed_radius == 0.45
+    costmap = policy.costmap
+    # Two lethal cells (0.25 m, centres at odd multiples of 0.125 m): one 2.125 m ahead of a pose at
+    # (10, 10) and 1.125 m to port, the other 0.125 m ahead and 0.375 m to starboard.
+    for x, y in [(12.125, 11.125), (10.125, 9.625)]:
+        r, c, _ = costmap.cell(np.array([[x, y]]))
+        costmap.state[r, c] = LETHAL
+    px, py, heading = np.array([[10.0, 10.0]]), np.array([[10.0, 10.0]]), np.array([[0.0, math.pi / 2]])
+    gap = policy._clearance(px, py, heading, 10.0, 10.0)
+    # Heading +x the near cell is 0.375 m from the axis (its foot 0.125 m ahead, inside the segment);
+    # the far one beyond the bow's end: hypot(2.125 - 0.685, 1.125) = 1.83 m. Heading +y the axis runs
+    # through y = 10 ± 0.685 and the near cell lies 0.125 m beside it.
+    assert gap[0, 0] == pytest.approx(0.375)
+    assert gap[0, 1] == pytest.approx(0.125)
+    # The plan check: a plan cell whose centre is 0.5 m from a lethal cell's is clear of the 0.45 m
+    # inscribed radius, one 0.25 m from it is not.
+    policy.plan = np.array([[10.125, 10.125]])
+    assert not policy._plan_blocked()
+    policy.plan = np.array([[5.125, 5.125], [10.125, 9.875]])
+    assert policy._plan_blocked()
