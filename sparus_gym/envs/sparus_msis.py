@@ -50,7 +50,7 @@ class SparusMSISEnv(gym.Env, EzPickle):
     sent the DWA's command plus the action, clipped to [-1, 1], and the observation shows the DWA's
     command under `assist=Box(-1, 1, (2,))` (residual policy learning, `sparus_gym.assist`). A zero
     action drives exactly as the DWA does. It needs a dict `obs_mode`, and costs the DWA's decision
-    (9-22 ms on average, by map) per step.
+    (3.3 ms on average over the six families' validation maps) per step.
 
     ## Observation Space
 
