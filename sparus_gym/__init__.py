@@ -11,7 +11,7 @@ from gymnasium.envs.registration import register, registry
 
 from .jit import drop_stale_kernels
 
-__version__ = "0.11.0"
+__version__ = "0.12.0"
 __all__ = ["MAX_EPISODE_STEPS", "__version__"]
 
 #: Time limit of ``SparusMSIS-v0``: 1200 steps of 0.5 s = 10 minutes.

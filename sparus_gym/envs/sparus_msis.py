@@ -153,6 +153,10 @@ class SparusMSISEnv(gym.Env, EzPickle):
 
     ## Version History
 
+    - v0 (sparus-gym 0.12.0): the DWA that `action_mode="dwa-residual"` runs decides 3.7× faster (its
+      searches compiled); where its global plan meets two exactly equal predecessors it may take the
+      other, equally cheap path, so a rare episode of a given seed differs from 0.11.0's (4 of the
+      DWA's 600 benchmark episodes, by 2–4 steps). With the default `"direct"` every episode is 0.11.0's.
     - v0 (sparus-gym 0.11.0): `action_mode="dwa-residual"`, the action added to the DWA's command;
       with the default `"direct"` every episode of a given seed is 0.10.0's.
     - v0 (sparus-gym 0.10.0): `map_weights` weighs the families that `map="random"` draws from, and
