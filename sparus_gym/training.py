@@ -30,6 +30,7 @@ import json
 import math
 import os
 import re
+import shlex
 import shutil
 import signal
 import sys
@@ -731,7 +732,9 @@ def _train(cfg: TrainConfig, run: Path, extra_callbacks: Sequence[Any], resume_f
         run.mkdir(parents=True, exist_ok=True)
         (run / "config.yaml").write_text(yaml.safe_dump(cfg.to_dict(), sort_keys=False))
         with open(run / "command.txt", "a") as f:
-            f.write(" ".join(sys.argv) + "\n")
+            # Quoted and named as the console script (python -m sparus_gym is the same program), so that the
+            # line can be pasted back into a shell wherever the package is installed.
+            f.write(shlex.join(["sparus-gym", *sys.argv[1:]]) + "\n")
         checkpoints = CheckpointCallback(max(cfg.checkpoint_freq // cfg.n_envs, 1), str(run / "checkpoints"),
                                          save_vecnormalize=True)
         t0 = time.time()
