@@ -385,7 +385,8 @@ class DWAPolicy(ScriptedPolicy):
         """Distance from the hull axis (a segment) at each rollout pose to the nearest lethal cell or
         to the operating area's edge (leaving the area ends the mission like a collision)."""
         p = self.params
-        hx, hy = p.hull_half_length * np.cos(heading), p.hull_half_length * np.sin(heading)
+        cos, sin = np.cos(heading), np.sin(heading)
+        hx, hy = p.hull_half_length * cos, p.hull_half_length * sin
         # The distance to a straight edge is linear along the axis: one of its ends is nearest.
         ends_x, ends_y = np.stack([px + hx, px - hx]), np.stack([py + hy, py - hy])
         edge = np.minimum(np.minimum(ends_x, self.area[0] - ends_x), np.minimum(ends_y, self.area[1] - ends_y))
@@ -397,7 +398,7 @@ class DWAPolicy(ScriptedPolicy):
             lethal = lethal[np.hypot(lethal[:, 0] - x, lethal[:, 1] - y) <= reach]
         if len(lethal) == 0:
             return edge
-        gap = _axis_gap(px, py, np.cos(heading), np.sin(heading), lethal, p.hull_half_length)
+        gap = _axis_gap(px, py, cos, sin, lethal, p.hull_half_length)
         return np.minimum(gap, edge)
 
     def _distance_fields(self, x: float, y: float, local_goal: np.ndarray, path: np.ndarray) -> tuple[Any, Any]:
