@@ -204,28 +204,37 @@ def cmd_play(args: argparse.Namespace) -> int:
 
 def cmd_show(args: argparse.Namespace) -> int:
     """Draw a map file, a shipped map or the first maps of a suite, optionally with one sonar sweep."""
+    import math
+
     from .envs.sparus_msis import SparusMSISEnv
     from .evaluation import Target, _reset_options
-    from .maps import load_benchmark, resolve_map
+    from .maps import load_benchmark, load_suite, resolve_map
     from .plots import plot_map
 
     env_config = _env_config(args.env_config)
     is_suite = _is_suite(args.target)
     if is_suite and load_benchmark(args.target) is not None:
         raise ValueError(f"{args.target} is a benchmark of several suites: show one of them")
+    if is_suite and args.maps > len(suite := load_suite(args.target)):
+        raise ValueError(f"suite {suite.name} has {len(suite)} maps; --maps {args.maps} asks for more")
     target = Target("suite", args.target) if is_suite else Target("map", args.target, resolve_map(args.target))
     out = Path(args.out) if args.out else Path(f"{Path(args.target).stem}.png")
     count = args.maps if is_suite else 1
     env = SparusMSISEnv(config=env_config, obs_mode="dict", **target.env_kwargs())
+    hull_radius = env.config.vehicle.hull_radius
+    blocked = 0
     for k in range(count):
         env.reset(seed=k, options=_reset_options(target, k))
         world_map = env.map
         assert world_map is not None
         file = out if count == 1 else out.with_name(f"{out.stem}-{k}{out.suffix or '.png'}")
-        plot_map(world_map, file, env.config.vehicle.hull_radius, _one_sweep(env) if args.sonar else None)
-        print(f"wrote {file}")
+        length = plot_map(world_map, file, hull_radius, _one_sweep(env) if args.sonar else None)
+        verdict = (f"feasible: shortest path {length:.1f} m" if math.isfinite(length) else
+                   f"NOT feasible: no route from start to goal clears the hull (radius {hull_radius:g} m)")
+        blocked += not math.isfinite(length)
+        print(f"{world_map.name}: {verdict}; wrote {file}")
     env.close()
-    return 0
+    return 1 if blocked else 0
 
 
 def _is_suite(spec: str) -> bool:
@@ -365,7 +374,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     sh = sub.add_parser("show", help="draw a map or the first maps of a suite, and whether the hull can pass",
                         description="Collidable obstacles filled, low ones (below the keel) hatched; start, goal, "
-                        "current and the hull's shortest path. A malformed map file prints what is wrong with it.")
+                        "current and the hull's shortest path. Prints whether the hull can reach the goal; exits "
+                        "1 when it cannot on a map drawn (its PNG is still written). A malformed map file prints "
+                        "what is wrong with it.")
     sh.add_argument("target", metavar="MAP|SUITE", help="map YAML path, shipped map name or shipped suite name")
     sh.add_argument("--out", help="PNG file (default: NAME.png here; a suite's maps get -0, -1... suffixes)")
     sh.add_argument("--maps", type=int, default=3, help="how many of a suite's first maps to draw (default: 3)")

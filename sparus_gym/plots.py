@@ -236,11 +236,11 @@ def plot_validation(curves: dict[str, Path], path: Path, reference: dict[str, di
 
 
 def plot_map(world_map: Map, path: Path, hull_radius: float = HULL_RADIUS, sweep: dict[str, np.ndarray] | None = None
-             ) -> None:
+             ) -> float:
     """A map as the env will meet it: collidable obstacles filled, low ones (below the keel) hatched,
     start and goal, the current, and the hull's shortest path (or that there is none). ``sweep``
     (``beams``: (n, 4) sonar x, y, bearing, free range; ``detections``: (m, 2) x, y) overlays one
-    sweep of the sonar."""
+    sweep of the sonar. Returns the length of that path [m] (inf: the hull cannot reach the goal)."""
     from .maps import shortest_path, shortest_path_length
 
     plt = _pyplot()
@@ -266,6 +266,8 @@ def plot_map(world_map: Map, path: Path, hull_radius: float = HULL_RADIUS, sweep
             ax.plot(*sweep["detections"].T, ".", color="#c62828", ms=3, label="detections of one sweep", zorder=6)
     feasible = "feasible" if np.isfinite(length) else "NOT feasible: no path clears the hull"
     ax.set_title(f"{world_map.name}: {len(world_map.obstacles)} obstacles, {feasible}", fontsize=10)
-    ax.legend(loc="lower right", fontsize=8)
+    if ax.get_legend_handles_labels()[0]:  # an unpassable map without a sweep has nothing to label
+        ax.legend(loc="lower right", fontsize=8)
     fig.savefig(path, dpi=110)
     plt.close(fig)
+    return float(length)

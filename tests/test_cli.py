@@ -194,3 +194,45 @@ def test_a_usage_error_exits_2_and_an_error_1(capsys):
     assert main(["evaluate", "--policy", "nope", "--map", "breakwater", "--episodes", "1"]) == 1
     err = capsys.readouterr().err
     assert "unknown policy 'nope'" in err and "pickle" not in err
+
+
+def _walled_map(tmp_path, gap: float) -> str:
+    """A 40 x 20 m map crossed by a wall at x = 20 with an opening of ``gap`` m at its top."""
+    wall = [[19.5, 0.0], [20.5, 0.0], [20.5, 20.0 - gap], [19.5, 20.0 - gap]]
+    file = tmp_path / f"wall-{gap:g}.yaml"
+    file.write_text(f"name: wall\nsize: [40, 20]\naltitude: 3\nstart: {{x: 5, y: 10, heading: 0}}\n"
+                    f"goal: {{x: 35, y: 10, radius: 1}}\nobstacles:\n"
+                    f"  - {{shape: polygon, points: {wall}, height: 10}}\n")
+    return str(file)
+
+
+def test_show_refuses_more_maps_than_the_suite_has_before_writing_any(tmp_path, capsys):
+    import shutil
+
+    from sparus_gym.resources import shipped_file
+
+    for name in ("breakwater", "stone-field"):
+        shutil.copyfile(str(shipped_file("maps", name)), tmp_path / f"{name}.yaml")
+    (tmp_path / "harbour.yaml").write_text("name: harbour\nmaps: [breakwater.yaml, stone-field.yaml]\n")
+    assert main(["show", str(tmp_path / "harbour.yaml"), "--maps", "3", "--out", str(tmp_path / "h.png")]) == 1
+    assert "harbour has 2 maps; --maps 3 asks for more" in capsys.readouterr().err
+    assert not list(tmp_path.glob("*.png"))
+
+
+def test_show_prints_the_verdict_and_exits_1_on_a_map_the_hull_cannot_cross(tmp_path, capsys):
+    import warnings
+
+    from sparus_gym.config import VehicleConfig
+
+    hull = VehicleConfig().hull_radius
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # matplotlib's "No artists with labels found" among them
+        assert main(["show", _walled_map(tmp_path, 0.0), "--out", str(tmp_path / "closed.png")]) == 1
+        out = capsys.readouterr().out
+        assert f"NOT feasible: no route from start to goal clears the hull (radius {hull:g} m)" in out
+        assert (tmp_path / "closed.png").is_file()  # the picture still shows why
+        assert main(["show", _walled_map(tmp_path, 6.0), "--out", str(tmp_path / "open.png")]) == 0
+    length = float(re.search(r"feasible: shortest path (\d+(\.\d+)?) m", capsys.readouterr().out).group(1))
+    # Over the wall's top corner into the goal's circle: at least 2 x hypot(15, 4) - 1 = 30.05 m, and
+    # up to 8 % more on the 8-connected grid.
+    assert 30.05 < length < 1.09 * 31.05
