@@ -12,7 +12,7 @@ import argparse
 import csv
 import json
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -24,8 +24,8 @@ __all__ = ["EPILOG", "main"]
 
 #: What ``--help`` says after the subcommands, in plain text.
 EPILOG = ("exit status: 0 done; 1 an error, named in one line (a bad file, config or value; a training run "
-          "stopped by an env fault); 2 a usage error (unknown option, missing argument); 130 interrupted (Ctrl-C, "
-          "or SIGTERM while training)")
+          "stopped by an env fault; show: a map the hull cannot cross); 2 a usage error (unknown option, missing "
+          "argument, a count out of range); 130 interrupted (Ctrl-C, or SIGTERM while training)")
 
 
 def _print_table(rows: list[dict[str, Any]], columns: Sequence[str]) -> None:
@@ -60,8 +60,6 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     benchmarks = [(spec, load_benchmark(spec)) for spec in args.suite or []]
     suites = [name for spec, b in benchmarks for name in (b.suites if b else [spec])]
     targets = [Target("suite", s) for s in dict.fromkeys(suites)] + [Target("map", m) for m in args.map or []]
-    if not targets:
-        raise ValueError("give at least one --suite or --map")
     from .agents import agent_names
     from .baselines import BASELINES
 
@@ -90,7 +88,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
                                record_dir=out, progress=_progress,
                                vecnormalize=False if args.no_vecnormalize else args.vecnormalize,
                                backend=args.backend, address=args.address)
-            summaries.append(summarize(results))
+            summaries.append(summarize(results) | _suite_version(target))
             episodes.extend(results)
     _print_table(
         [_rounded(s) | {"suite": _short(s["suite"])} for s in summaries],
@@ -108,7 +106,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     config = make_config(env_config)
     resolved = config_to_dict(config)
     (out / "results.json").write_text(json.dumps(
-        {"command": sys.argv, "env_config": resolved, "warnings": warnings, "results": summaries,
+        {"command": sys.argv, "version": _version(), "env_config": resolved, "warnings": warnings, "results": summaries,
          "benchmarks": overall}, indent=2))
     rows = [e.row() for e in episodes]
     with open(out / "episodes.csv", "w", newline="") as f:
@@ -283,6 +281,19 @@ def cmd_list(args: argparse.Namespace) -> int:
     return 0
 
 
+def _version() -> str:
+    from . import __version__
+
+    return __version__
+
+
+def _suite_version(target: Any) -> dict[str, int]:
+    """The version of a suite target's maps, which its scores hold for (nothing for a map)."""
+    from .maps import load_suite
+
+    return {"suite_version": load_suite(target.name).version} if target.kind == "suite" else {}
+
+
 def _short(target: str) -> str:
     """A suite or map file as its figures name it (the file's stem); shipped names as they are."""
     return Path(target).stem if target.endswith((".yaml", ".yml")) else target
@@ -312,15 +323,15 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--suite", action="append",
                    help="shipped suite (<family>-eval, <family>-val, or benchmark: every eval suite) or suite YAML")
     e.add_argument("--map", action="append", help="map YAML path or shipped map name (repeatable)")
-    e.add_argument("--episodes", type=int, default=100, help="episodes per (policy, suite or map) (default: 100)")
-    e.add_argument("--seed", type=int, default=0, help="episode i is reset with seed + i (default: 0)")
-    e.add_argument("--workers", type=int, default=1, help="parallel processes of the local backend (default: 1)")
+    e.add_argument("--episodes", type=_count(1), default=100, help="episodes per (policy, suite or map) (default: 100)")
+    e.add_argument("--seed", type=_count(0), default=0, help="episode i is reset with seed + i (default: 0)")
+    e.add_argument("--workers", type=_count(1), default=1, help="parallel processes of the local backend (default: 1)")
     e.add_argument("--backend", choices=BACKENDS, default="local",
                    help="local: this process or --workers processes; ray: Ray tasks, on a local Ray with this "
                         "machine's CPUs or the cluster at --address (default: local)")
     e.add_argument("--address", help="Ray cluster to run on with --backend ray (auto, HOST:PORT or ray://HOST:10001)")
     e.add_argument("--env-config", help="YAML file (or shipped name) of env config overrides")
-    e.add_argument("--plot", type=int, default=0, help="draw figures of the first N episodes (default: 0)")
+    e.add_argument("--plot", type=_count(0), default=0, help="draw figures of the first N episodes (default: 0)")
     e.add_argument("--compare", action="store_true",
                    help="also draw the policies' trajectories of each of those episodes on one map (compare-*.png) "
                         "and, with --record, their GIFs side by side (compare-*.gif)")
@@ -330,10 +341,10 @@ def build_parser() -> argparse.ArgumentParser:
                             "X_vecnormalize.pkl or rl_zoo3's */vecnormalize.pkl; none found is an error)")
     stats.add_argument("--no-vecnormalize", action="store_true",
                        help="the model zips were trained without VecNormalize: score them without statistics")
-    e.add_argument("--record", type=int, nargs="?", const=1, default=0, metavar="N",
+    e.add_argument("--record", type=_count(1), nargs="?", const=1, default=0, metavar="N",
                    help="write a GIF of the first N episodes of each policy and target (--record alone: 1)")
     e.add_argument("--out", default="results", help="output folder (default: results)")
-    e.set_defaults(func=cmd_evaluate)
+    e.set_defaults(func=cmd_evaluate, usage_error=e.error)
 
     t = sub.add_parser("train", help="train an agent from a YAML config (rl-zoo style), or resume a run",
                        description="Overrides apply in this order: the config file, then --env-kwargs and "
@@ -345,9 +356,9 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--hyperparams", nargs="+", metavar="KEY=VALUE", help="algorithm hyperparameter overrides")
     t.add_argument("--eval", nargs="+", metavar="KEY=VALUE",
                    help="validation overrides: suites=[rocks-val], episodes=10, freq=50000")
-    t.add_argument("--total-timesteps", type=_number, help="env steps to train for, e.g. 2e6")
-    t.add_argument("--n-envs", type=_number, help="parallel envs")
-    t.add_argument("--seed", type=_number, help="seed of the run (default: the config's)")
+    t.add_argument("--total-timesteps", type=_count(1), help="env steps to train for, e.g. 2e6")
+    t.add_argument("--n-envs", type=_count(1), help="parallel envs")
+    t.add_argument("--seed", type=_count(0), help="seed of the run (default: the config's)")
     t.add_argument("--out", default="runs", help="folder for run folders (default: runs)")
     t.add_argument("--name", help="run folder name (default: ALGO-CONFIG-SEED)")
     t.set_defaults(func=cmd_train)
@@ -368,7 +379,7 @@ def build_parser() -> argparse.ArgumentParser:
     pl.add_argument("--env-config", help="YAML file (or shipped name) of env config overrides")
     pl.add_argument("--obs-mode", choices=OBS_MODES,
                     help="observation mode (the picture is the same)")
-    pl.add_argument("--seed", type=int, help="seed of the first episode")
+    pl.add_argument("--seed", type=_count(0), help="seed of the first episode")
     pl.add_argument("--record", metavar="OUT.gif", help="write the drive as a GIF")
     pl.set_defaults(func=cmd_play)
 
@@ -379,7 +390,7 @@ def build_parser() -> argparse.ArgumentParser:
                         "what is wrong with it.")
     sh.add_argument("target", metavar="MAP|SUITE", help="map YAML path, shipped map name or shipped suite name")
     sh.add_argument("--out", help="PNG file (default: NAME.png here; a suite's maps get -0, -1... suffixes)")
-    sh.add_argument("--maps", type=int, default=3, help="how many of a suite's first maps to draw (default: 3)")
+    sh.add_argument("--maps", type=_count(1), default=3, help="how many of a suite's first maps to draw (default: 3)")
     sh.add_argument("--sonar", action="store_true", help="overlay one full sweep of the sonar from the start pose")
     sh.add_argument("--env-config", help="YAML file (or shipped name) of env config overrides (sonar, vehicle...)")
     sh.set_defaults(func=cmd_show)
@@ -392,20 +403,29 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _number(text: str) -> int:
-    """An integer count that may be written 2e6."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not value.is_integer():
-        raise argparse.ArgumentTypeError(f"not a whole number: {text!r}")
-    return int(value)
+def _count(minimum: int) -> Callable[[str], int]:
+    """The argparse type of a whole number >= ``minimum``, which may be written 2e6: out of range is a
+    usage error naming the option, before anything runs."""
+
+    def parse(text: str) -> int:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+        if not value.is_integer():
+            raise argparse.ArgumentTypeError(f"not a whole number: {text!r}")
+        if value < minimum:
+            raise argparse.ArgumentTypeError(f"must be {minimum} or more, got {text}")
+        return int(value)
+
+    return parse
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``sparus-gym`` console script."""
     args = build_parser().parse_args(argv)
+    if args.command == "evaluate" and not (args.suite or args.map):
+        args.usage_error("give at least one --suite or --map")
     try:
         return int(args.func(args))
     except (ConfigError, ValueError, FileNotFoundError, ImportError) as exc:

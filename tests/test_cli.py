@@ -236,3 +236,35 @@ def test_show_prints_the_verdict_and_exits_1_on_a_map_the_hull_cannot_cross(tmp_
     # Over the wall's top corner into the goal's circle: at least 2 x hypot(15, 4) - 1 = 30.05 m, and
     # up to 8 % more on the 8-connected grid.
     assert 30.05 < length < 1.09 * 31.05
+
+
+_EVALUATE = ["evaluate", "--policy", "straight", "--map", "breakwater", "--episodes", "1"]
+
+
+@pytest.mark.parametrize(("argv", "option"), [
+    ([*_EVALUATE, "--workers", "0"], "--workers"),
+    ([*_EVALUATE, "--plot", "-1"], "--plot"),
+    ([*_EVALUATE, "--record", "0"], "--record"),
+    ([*_EVALUATE[:-1], "0"], "--episodes"),
+    ([*_EVALUATE, "--seed", "-1"], "--seed"),
+    ([*_EVALUATE, "--workers", "1.5"], "--workers"),
+    (["show", "traps-val", "--maps", "0"], "--maps"),
+    (["train", "--config", "rocks", "--n-envs", "0"], "--n-envs"),
+    (["train", "--config", "rocks", "--total-timesteps", "0"], "--total-timesteps"),
+    (["train", "--config", "rocks", "--seed", "-3"], "--seed"),
+])
+def test_a_count_out_of_range_is_a_usage_error_naming_the_option(argv, option, tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(SystemExit) as usage:
+        main(argv)
+    assert usage.value.code == 2
+    assert f"argument {option}" in capsys.readouterr().err
+    assert not list(tmp_path.iterdir())  # nothing ran, nothing was written
+
+
+def test_evaluate_without_a_suite_or_map_is_a_usage_error(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(SystemExit) as usage:
+        main(["evaluate", "--policy", "straight", "--episodes", "1"])
+    assert usage.value.code == 2
+    assert "give at least one --suite or --map" in capsys.readouterr().err
