@@ -12,7 +12,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-__all__ = ["AgentChecksumError", "agent_env_kwargs", "agent_files", "agent_names", "sha256"]
+__all__ = ["AgentChecksumError", "agent_env_kwargs", "agent_files", "agent_names", "agent_scores", "sha256"]
 
 _MANIFEST = "manifest.json"
 
@@ -50,6 +50,20 @@ def agent_env_kwargs(name: str, root: Path | None = None) -> dict[str, Any] | No
     if kwargs is not None and not isinstance(kwargs, dict):
         raise ValueError(f"{_root(root) / _MANIFEST}: env_kwargs of {name!r} must be a mapping, got {kwargs!r}")
     return kwargs
+
+
+def agent_scores(name: str, root: Path | None = None) -> dict[str, Any] | None:
+    """The benchmark scores of shipped agent ``name`` recorded in its manifest entry (written by
+    ``scripts/agent_scores.py`` from a ``sparus-gym evaluate`` results file), or None if it has none:
+    ``{"version": the package version they were measured with, "command": ..., "suites": {suite:
+    {"suite_version", "episodes", "success_rate", "collision_rate"}}}``."""
+    manifest = _manifest(root)
+    if name not in manifest:
+        raise ValueError(f"no shipped agent {name!r}; shipped: {', '.join(sorted(manifest)) or 'none'}")
+    scores = manifest[name].get("scores")
+    if scores is not None and not (isinstance(scores, dict) and isinstance(scores.get("suites"), dict)):
+        raise ValueError(f"{_root(root) / _MANIFEST}: scores of {name!r} must be a mapping with 'suites'")
+    return scores
 
 
 def sha256(path: Path) -> str:

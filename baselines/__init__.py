@@ -10,10 +10,11 @@ from typing import Any
 
 import yaml
 
+from sparus_gym.config import EnvConfig
 from sparus_gym.resources import shipped_file
 
 from .apf import APFPolicy
-from .base import ScriptedPolicy
+from .base import Platform, ScriptedPolicy
 from .bug2 import Bug2Policy
 from .dwa import DWAOraclePolicy, DWAParams, DWAPolicy
 from .reactive import ReactivePolicy
@@ -27,6 +28,7 @@ __all__ = [
     "DWAOraclePolicy",
     "DWAParams",
     "DWAPolicy",
+    "Platform",
     "RandomPolicy",
     "ReactivePolicy",
     "ScriptedPolicy",
@@ -63,8 +65,9 @@ def baseline_params(name: str) -> dict[str, Any]:
     return data
 
 
-def make_baseline(name: str, **overrides: Any) -> ScriptedPolicy:
-    """The scripted policy called ``name``, with its shipped parameters and ``overrides`` on top."""
+def make_baseline(name: str, env_config: EnvConfig | dict[str, Any] | None = None, **overrides: Any) -> ScriptedPolicy:
+    """The scripted policy called ``name`` for the env ``env_config`` (an :class:`EnvConfig` or its
+    overrides; None: the default env), with its shipped parameters and ``overrides`` on top."""
     if name not in BASELINES:
         raise ValueError(f"unknown baseline {name!r}; available: {sorted(BASELINES)}")
-    return BASELINES[name](**{**baseline_params(name), **overrides})
+    return BASELINES[name](env_config, **{**baseline_params(name), **overrides})

@@ -15,6 +15,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from sparus_gym.config import EnvConfig
 from sparus_gym.observation import NAV_FIELDS
 
 from .base import ScriptedPolicy, parameters
@@ -56,7 +57,8 @@ class APFPolicy(ScriptedPolicy):
 
     obs_mode = "dict"
 
-    def __init__(self, **params: Any) -> None:
+    def __init__(self, env_config: EnvConfig | dict[str, Any] | None = None, **params: Any) -> None:
+        super().__init__(env_config)
         self.params = parameters(APFParams, "apf", params)
 
     def force(self, obs: dict[str, np.ndarray]) -> np.ndarray:

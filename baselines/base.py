@@ -4,13 +4,15 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from dataclasses import dataclass
 from typing import Any, TypeVar, get_type_hints
 
 import numpy as np
 
+from sparus_gym.config import EnvConfig, make_config
 from sparus_gym.validation import check_keys, check_type
 
-__all__ = ["ScriptedPolicy", "parameters"]
+__all__ = ["Platform", "ScriptedPolicy", "parameters"]
 
 P = TypeVar("P")
 
@@ -31,12 +33,51 @@ def parameters(cls: type[P], name: str, values: dict[str, Any]) -> P:
     return cls(**typed)
 
 
+@dataclass(frozen=True)
+class Platform:
+    """What a scripted policy knows of the env it drives in, all read from the env's config: the
+    sonar's geometry, the vehicle's hull and set-point limits, the agent period and the scales the
+    observation is normalised by. A policy holds none of these of its own, so it cannot disagree with
+    the env (a planner with a 50 m sonar in a 30 m env marks every beam that saw nothing as a hit)."""
+
+    sonar_range: float  # [m]; a beam whose free range reaches it saw nothing
+    max_surge: float  # surge set-point of action +1 [m/s]
+    max_reverse: float  # astern set-point of action -1 [m/s]
+    max_yaw_rate: float  # yaw-rate set-point of action ±1 [rad/s]
+    hull_radius: float  # [m]
+    hull_half_length: float  # half the distance between the hull's end-cap centres [m]
+    control_period: float  # time between decisions [s]
+    sectors: int  # bearing sectors of the ``sectors`` observation
+    goal_scale: float  # the observation's goal distance is divided by this [m]
+
+    @classmethod
+    def of(cls, config: EnvConfig | dict[str, Any] | None = None) -> Platform:
+        """The platform of the env ``config`` (an :class:`EnvConfig` or its overrides; None: the defaults)."""
+        c = config if isinstance(config, EnvConfig) else make_config(config)
+        v = c.vehicle
+        return cls(
+            sonar_range=c.sonar.range,
+            max_surge=v.max_surge,
+            max_reverse=v.max_reverse,
+            max_yaw_rate=v.max_yaw_rate,
+            hull_radius=v.hull_radius,
+            hull_half_length=(v.length - v.diameter) / 2,
+            control_period=c.control_period,
+            sectors=c.observation.sectors,
+            goal_scale=c.observation.goal_scale,
+        )
+
+
 class ScriptedPolicy:
     """A policy written by hand, usable wherever SB3 expects ``model.predict``.
 
     Subclasses implement :meth:`act` for one observation; :meth:`predict` accepts one observation or
     a batch (a leading env axis, as a ``VecEnv`` gives) and returns actions shaped to match. The
     ``state`` is passed through untouched; ``episode_start`` resets per-env memory via :meth:`reset`.
+
+    Args:
+        env_config: The config of the env the policy drives in (an :class:`EnvConfig` or its
+            overrides; None: the default env), whose :class:`Platform` the policy reads.
     """
 
     #: The ``obs_mode`` the policy reads.
@@ -45,6 +86,9 @@ class ScriptedPolicy:
     action_mode = "direct"
     #: Set by a policy that has given up on reaching the goal; the evaluation then ends the episode.
     gave_up = False
+
+    def __init__(self, env_config: EnvConfig | dict[str, Any] | None = None) -> None:
+        self.platform = Platform.of(env_config)
 
     def reset(self, index: int = 0) -> None:
         """Forget what was learnt during the episode of env ``index`` (stateless policies: nothing)."""

@@ -17,6 +17,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from sparus_gym.config import EnvConfig
 from sparus_gym.observation import NAV_FIELDS
 
 from .base import ScriptedPolicy, parameters
@@ -67,7 +68,8 @@ class Bug2Policy(ScriptedPolicy):
 
     obs_mode = "dict"
 
-    def __init__(self, **params: Any) -> None:
+    def __init__(self, env_config: EnvConfig | dict[str, Any] | None = None, **params: Any) -> None:
+        super().__init__(env_config)
         self.params = parameters(Bug2Params, "bug2", params)
         self.reset()
 

@@ -55,6 +55,7 @@ import numpy as np
 from numba import njit
 from scipy import ndimage
 
+from sparus_gym.config import EnvConfig
 from sparus_gym.navigation import CurrentEstimator
 from sparus_gym.route import distance_field, plan_passable
 
@@ -72,20 +73,16 @@ class DWAParams:
     #: Sane ranges: zeros that divide, and values that would size a grid beyond memory, are refused.
     BOUNDS: ClassVar[dict[str, tuple[float, float]]] = {
         "resolution": (0.05, 2.0),
-        "hull_half_length": (0.0, 5.0),
-        "inscribed_radius": (0.0, 5.0),
+        "footprint_padding": (0.0, 5.0),
         "inflation_radius": (0.0, 20.0),
         "area_margin": (0.0, 10.0),
         "cost_scaling_factor": (0.0, 100.0),
         "unknown_obstacle_distance": (0.0, 20.0),
-        "max_vel_x": (0.01, 5.0),
         "min_vel_x": (0.0, 5.0),
-        "max_vel_theta": (0.01, 5.0),
         "acc_lim_x": (0.001, 10.0),
         "acc_lim_theta": (0.001, 10.0),
         "min_vel_trans": (0.0, 5.0),
         "min_vel_theta": (0.0, 5.0),
-        "control_period": (0.01, 10.0),
         "vx_samples": (2, 100),
         "vth_samples": (2, 200),
         "sim_time": (0.1, 60.0),
@@ -104,31 +101,25 @@ class DWAParams:
         "conservative_reset_dist": (0.0, 200.0),
         "aggressive_reset_dist": (0.0, 200.0),
         "backout_distance": (0.0, 100.0),
-        "backout_speed": (0.01, 5.0),
         "dead_end_radius": (0.0, 100.0),
         "surge_time_constant": (0.0, 100.0),
         "yaw_time_constant": (0.0, 100.0),
         "drift_time_constant": (0.1, 10000.0),
         "sway_time_constant": (0.1, 1000.0),
-        "sonar_range": (1.0, 500.0),
     }
 
     resolution: float  # costmap cell [m]
-    hull_half_length: float  # half the distance between the hull's end-cap centres [m]
-    inscribed_radius: float  # hull radius 0.115 + padding 0.185 (covers the cell rounding) [m]
+    footprint_padding: float  # the inscribed radius is the hull's plus this (cell rounding, sideslip) [m]
     inflation_radius: float  # [m]
     area_margin: float  # the hull keeps this much more from the area's edge than from obstacles (drift) [m]
     cost_scaling_factor: float  # Nav2's k in 252 exp(-k (d - r_inscribed))
     unknown: str  # "free" (track_unknown_space false) or "forbidden" (only discovered cells)
     unknown_obstacle_distance: float  # with "free": unknown cells this close to a lethal cell plan as blocked [m]
-    max_vel_x: float  # [m/s] (the env's full-ahead set-point)
     min_vel_x: float  # no reversing, as move_base's default
-    max_vel_theta: float  # [rad/s] (the env's full yaw set-point)
     acc_lim_x: float  # surge acceleration the Sparus II reaches within a control period [m/s²]
     acc_lim_theta: float  # [rad/s²]
     min_vel_trans: float  # no "creep" sample slower than this unless it turns
     min_vel_theta: float  # [rad/s]
-    control_period: float  # the env's agent period: the dynamic window spans this [s]
     window_from: str  # centre the dynamic window on the "measured" velocity or the last "command"
     vx_samples: int
     vth_samples: int
@@ -148,13 +139,11 @@ class DWAParams:
     conservative_reset_dist: float  # [m]
     aggressive_reset_dist: float  # [m]
     backout_distance: float  # a back-out reverses along the stern until the hull can pivot, this far at most [m]
-    backout_speed: float  # [m/s] (the env's full-astern set-point)
     dead_end_radius: float  # cells this close to where a recovery began cost the most to plan through [m]
     drift_time_constant: float  # the current's estimate forgets readings this old [s]
     surge_time_constant: float  # in the rollouts the surge nears its set-point with this lag (0: at once) [s]
     yaw_time_constant: float  # and the yaw rate its set-point with this one [s]
     sway_time_constant: float  # sideslip through the water decays this fast in the rollouts [s]
-    sonar_range: float  # [m]
 
     def __post_init__(self) -> None:
         if self.window_from not in ("measured", "command"):
@@ -162,6 +151,17 @@ class DWAParams:
         if self.unknown not in ("free", "forbidden"):
             raise ValueError(f"dwa.unknown must be 'free' or 'forbidden', got {self.unknown!r}")
 
+
+#: Parameters of earlier releases that are the env's, and where the planner reads them now.
+FROM_ENV = {
+    "sonar_range": "sonar.range",
+    "max_vel_x": "vehicle.max_surge",
+    "max_vel_theta": "vehicle.max_yaw_rate",
+    "backout_speed": "vehicle.max_reverse",
+    "control_period": "control_period",
+    "hull_half_length": "vehicle.length and vehicle.diameter",
+    "inscribed_radius": "vehicle.diameter (the DWA adds footprint_padding)",
+}
 
 _RECOVERIES = ("back_out", "conservative_reset", "rotate", "aggressive_reset", "rotate")
 #: Planning cost of a dead end's cells: the highest a cell can have and stay passable (costmap_2d's 252).
@@ -172,14 +172,23 @@ class DWAPolicy(ScriptedPolicy):
     """move_base-style navigation on the sonar costmap (``dict`` observations).
 
     Args:
+        env_config: The env it drives in: the sonar's range, the hull and the set-point limits come
+            from it (:class:`~sparus_gym.baselines.base.Platform`).
         params: Every field of :class:`DWAParams` (``make_baseline("dwa")`` reads them from
             ``configs/baselines/dwa.yaml``).
     """
 
     obs_mode = "dict"
 
-    def __init__(self, **params: Any) -> None:
+    def __init__(self, env_config: EnvConfig | dict[str, Any] | None = None, **params: Any) -> None:
+        super().__init__(env_config)
+        moved = sorted(set(params) & set(FROM_ENV))
+        if moved:
+            raise ValueError("dwa: " + ", ".join(f"{k} is the env's {FROM_ENV[k]}" for k in moved)
+                             + ": set it in the env config the planner drives in, not in the planner's parameters")
         self.params = parameters(DWAParams, "dwa", params)
+        #: Cells closer than this to the hull's axis touch it (move_base's inscribed radius).
+        self.inscribed_radius = self.platform.hull_radius + self.params.footprint_padding
         self.oracle: Any = None
         self.reset()
 
@@ -202,7 +211,8 @@ class DWAPolicy(ScriptedPolicy):
         self._backout_from = np.zeros(2)
         self.dead_ends: list[np.ndarray] = []  # where recoveries began, in the navigation frame
         p = self.params
-        self._drift = CurrentEstimator(1, p.control_period, p.drift_time_constant, p.min_vel_theta)
+        lim = self.platform
+        self._drift = CurrentEstimator(1, lim.control_period, p.drift_time_constant, p.min_vel_theta)
         self.current = np.zeros(2)  # estimated world-frame current [m/s]
         self._slip = 0.0  # sway through the water now [m/s]
         self.velocity = (0.0, 0.0)  # surge over ground [m/s] and yaw rate [rad/s] the DVL and gyro read now
@@ -221,25 +231,26 @@ class DWAPolicy(ScriptedPolicy):
     # -- decision -----------------------------------------------------------------------------------
     def act(self, obs: dict[str, np.ndarray], index: int) -> np.ndarray:
         p = self.params
+        lim = self.platform
         x, y, yaw = self._pose(obs)
         goal = obs["goal"][:2].astype(float)
         if p.window_from == "command":  # the last request, which COLA2's controller is tracking
-            u, r = float(obs["nav"][8]) * p.max_vel_x, float(obs["nav"][9]) * p.max_vel_theta
+            u, r = float(obs["nav"][8]) * lim.max_surge, float(obs["nav"][9]) * lim.max_yaw_rate
         else:  # DVL and gyro, as move_base's odometry
-            u, r = float(obs["nav"][3]) * p.max_vel_x, float(obs["nav"][5]) * p.max_vel_theta
+            u, r = float(obs["nav"][3]) * lim.max_surge, float(obs["nav"][5]) * lim.max_yaw_rate
         if self.costmap is None:
             self._start(obs["area"].astype(float), x, y)
         costmap = self.costmap
         assert costmap is not None
         if self.oracle is None:
-            costmap.update(obs["beams"], p.sonar_range)
-            costmap.clear_footprint((x, y), p.hull_half_length)
-        sway = float(obs["nav"][4]) * p.max_vel_x
-        self.velocity = float(obs["nav"][3]) * p.max_vel_x, float(obs["nav"][5]) * p.max_vel_theta
+            costmap.update(obs["beams"], lim.sonar_range)
+            costmap.clear_footprint((x, y), lim.hull_half_length)
+        sway = float(obs["nav"][4]) * lim.max_surge
+        self.velocity = float(obs["nav"][3]) * lim.max_surge, float(obs["nav"][5]) * lim.max_yaw_rate
         self._estimate_current(yaw, sway, r)
         # What the current does not explain is the hull's own sideslip through the water (after a turn).
         self._slip = sway - (-math.sin(yaw) * self.current[0] + math.cos(yaw) * self.current[1])
-        self._time += p.control_period
+        self._time += lim.control_period
         if self._needs_plan(x, y):
             self._replan(x, y, goal)
         command = self._recover(x, y, yaw, goal) if self._rotating > 0 or self._backing > 0 else None
@@ -253,7 +264,7 @@ class DWAPolicy(ScriptedPolicy):
             command = self._stuck_command(x, y, yaw, goal)
         v, w = command
         self._update_oscillation(x, y, v, w)
-        return np.array([v / p.max_vel_x if v >= 0 else -1.0, w / p.max_vel_theta])
+        return np.array([v / lim.max_surge if v >= 0 else -1.0, w / lim.max_yaw_rate])
 
     def _pose(self, obs: dict[str, np.ndarray]) -> tuple[float, float, float]:
         """The pose the stack navigates by: the navigation estimate, in whose frame the costmap is built."""
@@ -285,7 +296,7 @@ class DWAPolicy(ScriptedPolicy):
         """Whether a cell of the plan has a lethal cell within the inscribed radius of its centre."""
         costmap = self.costmap
         assert costmap is not None
-        res, radius = costmap.resolution, self.params.inscribed_radius
+        res, radius = costmap.resolution, self.inscribed_radius
         span = math.ceil(radius / res)
         di, dj = np.mgrid[-span : span + 1, -span : span + 1]
         near = (di**2 + dj**2) * res**2 < radius**2
@@ -298,9 +309,9 @@ class DWAPolicy(ScriptedPolicy):
         costmap = self.costmap
         assert costmap is not None
         distance = costmap.obstacle_distance()  # one distance transform serves the inflation and the unknown rule
-        cost = costmap.inflated_cost(p.inscribed_radius, p.inflation_radius, p.cost_scaling_factor, distance)
+        cost = costmap.inflated_cost(self.inscribed_radius, p.inflation_radius, p.cost_scaling_factor, distance)
         unknown_distance = np.inf if p.unknown == "forbidden" else p.unknown_obstacle_distance
-        passable = plan_passable(distance, costmap.state == UNKNOWN, p.inscribed_radius, unknown_distance)
+        passable = plan_passable(distance, costmap.state == UNKNOWN, self.inscribed_radius, unknown_distance)
         for place in self.dead_ends:
             rows, cols = costmap.disc(place, p.dead_end_radius)
             cost[rows, cols] = np.maximum(cost[rows, cols], _DEAD_END_COST)
@@ -320,11 +331,12 @@ class DWAPolicy(ScriptedPolicy):
     def _dwa(self, x: float, y: float, yaw: float, u: float, r: float, goal: np.ndarray) -> tuple[float, float] | None:
         """The best admissible (surge, yaw rate) of the dynamic window, or None."""
         p = self.params
-        dt = p.control_period
+        lim = self.platform
+        dt = lim.control_period
         # Samples spread evenly over the dynamic window, ends included (velocity_iterator.h).
-        v = np.linspace(max(p.min_vel_x, u - p.acc_lim_x * dt), min(p.max_vel_x, u + p.acc_lim_x * dt), p.vx_samples)
+        v = np.linspace(max(p.min_vel_x, u - p.acc_lim_x * dt), min(lim.max_surge, u + p.acc_lim_x * dt), p.vx_samples)
         w_lo, w_hi = r - p.acc_lim_theta * dt, r + p.acc_lim_theta * dt
-        w = np.linspace(max(-p.max_vel_theta, w_lo), min(p.max_vel_theta, w_hi), p.vth_samples)
+        w = np.linspace(max(-lim.max_yaw_rate, w_lo), min(lim.max_yaw_rate, w_hi), p.vth_samples)
         vv, ww = (a.ravel() for a in np.meshgrid(v, w))
         keep = ~((np.abs(vv) < p.min_vel_trans) & (np.abs(ww) < p.min_vel_theta))
         if self._osc_flag:
@@ -334,12 +346,12 @@ class DWAPolicy(ScriptedPolicy):
             return None
         px, py, heading = self.rollout(x, y, yaw, vv, ww)
         clearance = self._clearance(px, py, heading, x, y)
-        admissible = clearance.min(axis=1) > p.inscribed_radius
+        admissible = clearance.min(axis=1) > self.inscribed_radius
         if not admissible.any():
             return None
         # Obstacle critic: max inflation cost along the rollout.
         occ = np.where(clearance <= p.inflation_radius,
-                       252 * np.exp(-p.cost_scaling_factor * (clearance - p.inscribed_radius)), 0.0).max(axis=1)
+                       252 * np.exp(-p.cost_scaling_factor * (clearance - self.inscribed_radius)), 0.0).max(axis=1)
         end = np.stack([px[:, -1], py[:, -1]], axis=1)
         nose = end + p.forward_point_distance * np.stack([np.cos(heading[:, -1]), np.sin(heading[:, -1])], axis=1)
         local_goal, path = self._local_goal(x, y, goal)
@@ -385,20 +397,21 @@ class DWAPolicy(ScriptedPolicy):
         """Distance from the hull axis (a segment) at each rollout pose to the nearest lethal cell or
         to the operating area's edge (leaving the area ends the mission like a collision)."""
         p = self.params
+        lim = self.platform
         cos, sin = np.cos(heading), np.sin(heading)
-        hx, hy = p.hull_half_length * cos, p.hull_half_length * sin
+        hx, hy = lim.hull_half_length * cos, lim.hull_half_length * sin
         # The distance to a straight edge is linear along the axis: one of its ends is nearest.
         ends_x, ends_y = np.stack([px + hx, px - hx]), np.stack([py + hy, py - hy])
         edge = np.minimum(np.minimum(ends_x, self.area[0] - ends_x), np.minimum(ends_y, self.area[1] - ends_y))
         edge = edge.min(axis=0) - p.area_margin
         lethal = self.costmap.lethal_points()  # type: ignore[union-attr]
-        reach = max(p.max_vel_x, p.backout_speed) * p.sim_time + np.hypot(*self.current) * p.sim_time \
-            + p.hull_half_length + p.inflation_radius
+        reach = max(lim.max_surge, lim.max_reverse) * p.sim_time + np.hypot(*self.current) * p.sim_time \
+            + lim.hull_half_length + p.inflation_radius
         if len(lethal):
             lethal = lethal[np.hypot(lethal[:, 0] - x, lethal[:, 1] - y) <= reach]
         if len(lethal) == 0:
             return edge
-        gap = _axis_gap(px, py, cos, sin, lethal, p.hull_half_length)
+        gap = _axis_gap(px, py, cos, sin, lethal, lim.hull_half_length)
         return np.minimum(gap, edge)
 
     def _distance_fields(self, x: float, y: float, local_goal: np.ndarray, path: np.ndarray) -> tuple[Any, Any]:
@@ -416,10 +429,10 @@ class DWAPolicy(ScriptedPolicy):
         r1, c1 = min(ny, r0 + 2 * half), min(nx, c0 + 2 * half)
         # The hull clears a cell whose centre is beyond the inscribed radius of every lethal cell; lethal
         # cells just outside the window count too.
-        pad = math.ceil(p.inscribed_radius / p.resolution) + 1
+        pad = math.ceil(self.inscribed_radius / p.resolution) + 1
         q0, q1, k0, k1 = max(0, r0 - pad), min(ny, r1 + pad), max(0, c0 - pad), min(nx, c1 + pad)
         lethal = costmap.state[q0:q1, k0:k1] == LETHAL
-        clear = ndimage.distance_transform_edt(~lethal) * p.resolution > p.inscribed_radius if lethal.any() \
+        clear = ndimage.distance_transform_edt(~lethal) * p.resolution > self.inscribed_radius if lethal.any() \
             else np.ones(lethal.shape, dtype=bool)
         free = clear[r0 - q0 : r1 - q0, c0 - k0 : c1 - k0]
         if r0 <= row < r1 and c0 <= col < c1:
@@ -470,7 +483,8 @@ class DWAPolicy(ScriptedPolicy):
 
     def _stuck_command(self, x: float, y: float, yaw: float, goal: np.ndarray) -> tuple[float, float]:
         p = self.params
-        self._stuck += p.control_period
+        lim = self.platform
+        self._stuck += lim.control_period
         if self._stuck < p.controller_patience:  # wait for the next replan to find a way
             return self._hold_off(x, y, yaw)
         return self._start_recovery(x, y, yaw, goal)
@@ -484,10 +498,11 @@ class DWAPolicy(ScriptedPolicy):
         inadmissible.
         """
         p = self.params
+        lim = self.platform
         if self._clear(x, y, yaw, 0.0, 0.0, p.controller_patience):
             return 0.0, 0.0
-        v = np.concatenate([[-p.backout_speed], np.linspace(0.0, p.max_vel_x, p.vx_samples)])
-        w = np.linspace(-p.max_vel_theta, p.max_vel_theta, p.vth_samples)
+        v = np.concatenate([[-lim.max_reverse], np.linspace(0.0, lim.max_surge, p.vx_samples)])
+        w = np.linspace(-lim.max_yaw_rate, lim.max_yaw_rate, p.vth_samples)
         vv, ww = (a.ravel() for a in np.meshgrid(v, w))
         return self._clearest(x, y, yaw, vv, ww)[0]
 
@@ -526,22 +541,23 @@ class DWAPolicy(ScriptedPolicy):
         """The running recovery's command: backing out straight while the stern is clear, or turning
         in place towards the goal side until a full turn is done; None when it has ended."""
         p = self.params
+        lim = self.platform
         if self._backing > 0:
             backed = math.hypot(x - self._backout_from[0], y - self._backout_from[1])
             if backed < self._backing and not self._can_turn(x, y, yaw):
                 # Astern, steering the stern away from the walls: straight back from a crooked hull
                 # would run it into the side of a narrow bay.
-                rates = np.linspace(-p.max_vel_theta, p.max_vel_theta, p.vth_samples)
-                command, clearance = self._clearest(x, y, yaw, np.full(len(rates), -p.backout_speed), rates,
-                                                    4 * p.control_period)
-                if clearance > p.inscribed_radius:
+                rates = np.linspace(-lim.max_yaw_rate, lim.max_yaw_rate, p.vth_samples)
+                command, clearance = self._clearest(x, y, yaw, np.full(len(rates), -lim.max_reverse), rates,
+                                                    4 * lim.control_period)
+                if clearance > self.inscribed_radius:
                     return command
             self._backing = 0.0
             self._recovered(x, y)
             return None
-        self._rotating -= p.max_vel_theta * p.control_period
+        self._rotating -= lim.max_yaw_rate * lim.control_period
         side = math.remainder(math.atan2(goal[1] - y, goal[0] - x) - yaw, math.tau)
-        w = math.copysign(p.max_vel_theta, side if side != 0 else 1.0)
+        w = math.copysign(lim.max_yaw_rate, side if side != 0 else 1.0)
         # As RotateRecovery, stop turning where the turn would touch something.
         if self._rotating <= 0 or not self._clear(x, y, yaw, 0.0, w):
             self._rotating = 0.0
@@ -553,11 +569,11 @@ class DWAPolicy(ScriptedPolicy):
         """Whether holding (v, w) for ``horizon`` (default ``sim_time``) keeps the hull beyond the
         inscribed radius."""
         px, py, heading = self.rollout(x, y, yaw, np.array([v]), np.array([w]), horizon)
-        return bool(self._clearance(px, py, heading, x, y).min() > self.params.inscribed_radius)
+        return bool(self._clearance(px, py, heading, x, y).min() > self.inscribed_radius)
 
     def _can_turn(self, x: float, y: float, yaw: float) -> bool:
         """Whether the hull can pivot here, one way or the other (a back-out goes on until it can)."""
-        w = self.params.max_vel_theta
+        w = self.platform.max_yaw_rate
         return self._clear(x, y, yaw, 0.0, w) or self._clear(x, y, yaw, 0.0, -w)
 
     def _recovered(self, x: float, y: float) -> None:

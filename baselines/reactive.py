@@ -7,9 +7,11 @@ a few lines of geometry, no map, no memory beyond what the observation carries.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
+from sparus_gym.config import EnvConfig
 from sparus_gym.observation import NAV_FIELDS
 
 from .base import ScriptedPolicy
@@ -24,8 +26,8 @@ class ReactivePolicy(ScriptedPolicy):
     """Head for the goal; when obstacles are remembered near the bearing, take the closest free sector.
 
     Args:
-        n_sectors: Sectors of the observation.
-        sonar_range: Range the sector values are normalised by [m].
+        env_config: The env it drives in: its sectors, and the sonar range and goal scale the
+            observation is normalised by.
         safe_distance: A sector is free when its nearest detection is farther than this [m] and its
             two neighbours' are farther than half of it (sectors are only 15° wide).
         slow_distance: Full speed only while the way ahead is clear this far [m].
@@ -36,15 +38,15 @@ class ReactivePolicy(ScriptedPolicy):
 
     def __init__(
         self,
-        n_sectors: int = 24,
-        sonar_range: float = 50.0,
+        env_config: EnvConfig | dict[str, Any] | None = None,
         safe_distance: float = 5.0,
         slow_distance: float = 15.0,
         gain: float = 1.0,
         damping: float = 0.5,
     ) -> None:
-        self.n = n_sectors
-        self.range = sonar_range
+        super().__init__(env_config)
+        self.n = n_sectors = self.platform.sectors
+        self.range = self.platform.sonar_range
         self.safe = safe_distance
         self.slow = slow_distance
         self.gain = gain
@@ -55,7 +57,7 @@ class ReactivePolicy(ScriptedPolicy):
     def act(self, obs: np.ndarray, index: int) -> np.ndarray:
         ranges = obs[: self.n] * self.range
         goal = goal_bearing(obs[self.n :])
-        goal_distance = float(obs[self.n]) * 100.0
+        goal_distance = float(obs[self.n]) * self.platform.goal_scale
         safe = min(self.safe, goal_distance)
         sides = np.minimum(np.roll(ranges, 1), np.roll(ranges, -1))
         clear = np.minimum(ranges, sides)

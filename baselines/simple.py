@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
+from sparus_gym.config import EnvConfig
 from sparus_gym.observation import NAV_FIELDS
 
 from .base import ScriptedPolicy
@@ -24,8 +26,9 @@ def goal_bearing(nav: np.ndarray) -> float:
 class StraightPolicy(ScriptedPolicy):
     """Full speed towards the goal, turning at a rate proportional to the bearing error; blind."""
 
-    def __init__(self, n_sectors: int = 24, gain: float = 2.0) -> None:
-        self.n_sectors = n_sectors
+    def __init__(self, env_config: EnvConfig | dict[str, Any] | None = None, gain: float = 2.0) -> None:
+        super().__init__(env_config)
+        self.n_sectors = self.platform.sectors
         self.gain = gain
 
     def act(self, obs: np.ndarray, index: int) -> np.ndarray:
@@ -36,7 +39,8 @@ class StraightPolicy(ScriptedPolicy):
 class RandomPolicy(ScriptedPolicy):
     """Uniform random actions from its own seeded generator."""
 
-    def __init__(self, seed: int = 0) -> None:
+    def __init__(self, env_config: EnvConfig | dict[str, Any] | None = None, seed: int = 0) -> None:
+        super().__init__(env_config)
         self.rng = np.random.default_rng(seed)
 
     def act(self, obs: np.ndarray, index: int) -> np.ndarray:

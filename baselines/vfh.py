@@ -18,6 +18,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from sparus_gym.config import EnvConfig
 from sparus_gym.observation import NAV_FIELDS
 
 from .base import ScriptedPolicy, parameters
@@ -38,7 +39,6 @@ class VFHParams:
         "cell": (0.05, 10.0),
         "certainty_max": (1.0, 1000.0),
         "window": (1.0, 100.0),
-        "robot_radius": (0.0, 10.0),
         "safety_distance": (0.0, 10.0),
         "threshold_low": (0.0, 1000000.0),
         "threshold_high": (0.0, 1000000.0),
@@ -48,8 +48,6 @@ class VFHParams:
         "mu_previous": (0.0, 1000.0),
         "max_surge": (0.0, 1.0),
         "narrow_surge": (0.0, 1.0),
-        "max_yaw_rate": (0.001, 10.0),
-        "max_speed": (0.001, 10.0),
         "heading_gain": (0.0, 100.0),
         "damping": (0.0, 10.0),
     }
@@ -58,7 +56,6 @@ class VFHParams:
     cell: float  # certainty-grid cell [m]
     certainty_max: float  # a cell's certainty is its detection count, capped here
     window: float  # active window radius [m]
-    robot_radius: float  # [m]
     safety_distance: float  # [m]
     threshold_low: float  # hysteresis: below this a sector is free
     threshold_high: float  # above this a sector is blocked
@@ -68,8 +65,6 @@ class VFHParams:
     mu_previous: float
     max_surge: float  # surge command through a wide valley (fraction of full)
     narrow_surge: float  # surge command through a narrow valley
-    max_yaw_rate: float  # [rad/s], for the turning circles
-    max_speed: float  # [m/s] of a full surge command, for the turning circles
     heading_gain: float  # yaw-rate command per radian of heading error
     damping: float  # yaw-rate command removed per unit of normalised measured yaw rate
 
@@ -83,9 +78,12 @@ class VFHPolicy(ScriptedPolicy):
 
     obs_mode = "dict"
 
-    def __init__(self, **params: Any) -> None:
+    def __init__(self, env_config: EnvConfig | dict[str, Any] | None = None, **params: Any) -> None:
+        super().__init__(env_config)
         self.params = parameters(VFHParams, "vfh", params)
         p = self.params
+        #: The hull may point anywhere: its enlarged cells use the farthest point of the hull from its centre.
+        self.robot_radius = self.platform.hull_half_length + self.platform.hull_radius
         self.alpha = 2 * math.pi / p.sectors
         self.centres = np.arange(p.sectors) * self.alpha  # CCW from dead ahead
         # a - b d² = 1 at the window's edge and (c_max² (a - b d²)) weighs cells; take a = 1 + b w².
@@ -113,7 +111,7 @@ class VFHPolicy(ScriptedPolicy):
         xy, d, c = xy[keep], d[keep], np.minimum(counts[keep], p.certainty_max)
         magnitude = c**2 * (1.0 + self.b * p.window**2 - self.b * d**2)
         beta = np.arctan2(xy[:, 1], xy[:, 0])
-        gamma = np.arcsin(np.minimum((p.robot_radius + p.safety_distance) / d, 1.0))
+        gamma = np.arcsin(np.minimum((self.robot_radius + p.safety_distance) / d, 1.0))
         # Each cell covers the sectors whose centre lies within ±gamma of its direction.
         off = np.abs(np.remainder(self.centres[None, :] - beta[:, None] + math.pi, 2 * math.pi) - math.pi)
         return ((off <= gamma[:, None] + 0.5 * self.alpha) * magnitude[:, None]).sum(axis=0)
@@ -142,13 +140,13 @@ class VFHPolicy(ScriptedPolicy):
         p = self.params
         mask = np.zeros(p.sectors, dtype=bool)
         n = int(obs["detections_count"][0])
-        speed = max(float(obs["nav"][_SURGE]) * p.max_speed, 0.0)
+        speed = max(float(obs["nav"][_SURGE]) * self.platform.max_surge, 0.0)
         if n == 0 or speed <= 0:
             return mask
-        radius = speed / max(p.max_yaw_rate, 1e-6)
+        radius = speed / max(self.platform.max_yaw_rate, 1e-6)
         xy = obs["detections"][:n, :2].astype(float)
         xy = xy[np.hypot(xy[:, 0], xy[:, 1]) < p.window]
-        reach = radius + p.robot_radius + p.safety_distance
+        reach = radius + self.robot_radius + p.safety_distance
         bearing = np.remainder(np.arctan2(xy[:, 1], xy[:, 0]), 2 * math.pi)  # [0, 2π), CCW from ahead
         left = np.hypot(xy[:, 0], xy[:, 1] - radius) < reach  # circle centred to port
         right = np.hypot(xy[:, 0], xy[:, 1] + radius) < reach

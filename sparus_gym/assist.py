@@ -42,7 +42,7 @@ class Assist:
         from .baselines import make_baseline  # the baselines import modules that import this one's package
 
         name = ACTION_BASES[config.action_mode]
-        self.planners = [make_baseline(name) for _ in range(n)]
+        self.planners = [make_baseline(name, config) for _ in range(n)]
         self.view = make_observation(dataclasses.replace(config, obs_mode=self.planners[0].obs_mode), max_beams)
         self.command = np.zeros((n, 2), dtype=np.float32)
         self._fresh = np.zeros(n, dtype=np.bool_)  # the command is that of the env's current state

@@ -21,13 +21,13 @@ import numpy as np
 
 from .config import MAP_KEYS, ConfigError, config_differences, make_config
 from .jit import warm_up
-from .maps import Map, Suite, load_suite, resolve_map, shortest_path_length
+from .maps import Map, Suite, load_map, load_suite, resolve_map, shortest_path_length
 from .metrics import OUTCOMES, classify, spl, wilson_interval
 from .video import Recorder
 from .workers import starting_workers, worker_init
 
-__all__ = ["BACKENDS", "BATCH", "EpisodeResult", "Target", "env_mismatch", "evaluate", "make_policy", "modes_of",
-           "run_batched", "run_episode", "summarize", "trained_env"]
+__all__ = ["BACKENDS", "BATCH", "EpisodeResult", "Target", "check_scorable", "env_mismatch", "evaluate", "make_policy",
+           "modes_of", "run_batched", "run_episode", "summarize", "trained_env"]
 
 
 @dataclass(frozen=True)
@@ -97,11 +97,13 @@ class EpisodeResult:
         return d
 
 
-def make_policy(spec: str, vecnormalize: str | bool | None = None) -> tuple[Any, dict[str, str]]:
+def make_policy(spec: str, vecnormalize: str | bool | None = None, env_config: dict[str, Any] | None = None
+                ) -> tuple[Any, dict[str, str]]:
     """The policy ``spec`` names and the env keywords of its interface: the ``obs_mode`` it reads and
     the ``action_mode`` its actions are meant for.
 
-    ``spec`` is a scripted baseline (``sparus_gym.baselines.BASELINES``), a shipped agent (checked
+    ``spec`` is a scripted baseline (``sparus_gym.baselines.BASELINES``), made for the env
+    ``env_config`` (its sensor, vehicle and observation scales), a shipped agent (checked
     against its SHA-256 first, ``sparus_gym.agents``) or the path of a model zip, whose statistics
     ``vecnormalize`` gives (see :func:`~sparus_gym.models.load_policy`).
     """
@@ -109,7 +111,7 @@ def make_policy(spec: str, vecnormalize: str | bool | None = None) -> tuple[Any,
     from .baselines import BASELINES, make_baseline
 
     if spec in BASELINES:
-        policy: Any = make_baseline(spec)
+        policy: Any = make_baseline(spec, env_config)
         return policy, modes_of(policy)
     # A folder is meant as a model too (a training run's): loading it says which models the run holds.
     if spec in agent_names() or spec.endswith(".zip") or Path(spec).exists():
@@ -359,7 +361,7 @@ def _job(args: tuple[str, Target, int, int, dict[str, Any], bool, str | None, st
     policy_name, target, episode, seed, env_config, keep_trace, record_dir, vecnormalize = args
     import sparus_gym  # noqa: F401 (registers the env in worker processes)
 
-    policy, modes = make_policy(policy_name, vecnormalize)
+    policy, modes = make_policy(policy_name, vecnormalize, env_config)
     kwargs: dict[str, Any] = {**modes, **target.env_kwargs()}
     env = gym.make("SparusMSIS-v0", render_mode="rgb_array" if record_dir else None, config=env_config, **kwargs)
     recorder = Recorder() if record_dir else None
@@ -377,8 +379,21 @@ def _batch_job(args: tuple[str, Target, list[int], int, dict[str, Any], set[int]
     policy_name, target, episodes, seed, env_config, traced, vecnormalize = args
     import sparus_gym  # noqa: F401 (registers the env in worker processes)
 
-    policy, _ = make_policy(policy_name, vecnormalize)
+    policy, _ = make_policy(policy_name, vecnormalize, env_config)
     return run_batched(policy, policy_name, target, episodes, seed, env_config, BATCH, traced)
+
+
+def check_scorable(world: Map, hull_radius: float, where: str) -> None:
+    """Refuse a map that no route from start to goal crosses with the hull: its shortest path, and so
+    SPL, is undefined, and its episodes would be scored as the policy's failures. Generated maps are
+    feasible by construction; a map file or a suite's map file is checked here.
+
+    Raises:
+        ValueError: Naming ``where`` (the map, or the suite and its map) and the hull's radius.
+    """
+    if not math.isfinite(shortest_path_length(world, clearance=hull_radius, hull_radius=hull_radius)):
+        raise ValueError(f"{where}: no route from start to goal clears the hull (radius {hull_radius:g} m): "
+                         "the map cannot be scored (SPL is undefined); open a way through")
 
 
 def evaluate(
@@ -414,17 +429,17 @@ def evaluate(
     if episodes < 1:
         raise ValueError(f"episodes must be at least 1, got {episodes}")
     config = make_config(env_config)  # bad configs fail here, before any worker starts
+    hull = config.vehicle.hull_radius
     if target.kind == "suite":
         target.map_seed(episodes - 1)
+        suite = _suite(target.name)
+        for file in suite.files[:episodes]:
+            check_scorable(load_map(file), hull, f"suite {suite.name!r} ({target.name}): map {file}")
     else:
         world = target.world or resolve_map(target.name)
         if world is None:
             raise ValueError(f"--map needs a map file or a shipped map name, got {target.name!r}")
-        # A map no route crosses cannot be scored: its shortest path, and so SPL, is undefined.
-        hull = config.vehicle.hull_radius
-        if not math.isfinite(shortest_path_length(world, clearance=hull, hull_radius=hull)):
-            raise ValueError(f"{target.name}: no route from start to goal clears the hull (radius {hull:g} m): "
-                             "the map cannot be scored (SPL is undefined); open a way through")
+        check_scorable(world, hull, target.name)
     traced, recorded = trace_episodes or set(), record_episodes or set()
     if recorded and record_dir is None:
         raise ValueError("recording episodes needs a record_dir")

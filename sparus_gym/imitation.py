@@ -72,7 +72,7 @@ def collect(job: CollectJob) -> dict[str, np.ndarray]:
     n = job.n_envs
     venv = SparusMSISVectorEnv(n, max_episode_steps=MAX_EPISODE_STEPS, **job.env_kwargs)
     sim = venv.sim
-    experts = [make_baseline(job.expert) for _ in range(n)]
+    experts = [make_baseline(job.expert, venv.config) for _ in range(n)]
     view = make_observation(dataclasses.replace(venv.config, obs_mode=experts[0].obs_mode), sim.max_beams)
     oracle = hasattr(experts[0], "use_true_map")  # dwa-oracle plans on the true map and pose
     learner = None if job.beta >= 1 else load_policy(job.learner or "", vecnormalize=job.stats or False)

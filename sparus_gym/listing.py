@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import re
 from collections.abc import Callable
+from typing import Any
 
 from .resources import shipped_file, shipped_names
 
@@ -45,18 +46,44 @@ def _first_line(doc: str | None) -> str:
 def _agents() -> list[tuple[str, str]]:
     from importlib import resources
 
-    from .agents import agent_names
+    from .agents import agent_names, agent_scores
 
     folder = resources.files("sparus_gym.agents")
     out = []
     for name in agent_names():
         card = (folder / f"{name}.md").read_text()
         summary = _sentence(next((line for line in card.splitlines()[1:] if line.strip()), "").rstrip(","))
-        # Headline: the agent's success rate on each test suite of its card's scores table.
-        scores = re.findall(rf"^\| ([\w-]+-eval) \| {re.escape(name)} \| \d+ \| ([\d.]+)", card, re.MULTILINE)
-        headline = ", ".join(f"{suite} {rate}" for suite, rate in scores)
-        out.append((name, f"{summary} — success {headline}" if headline else summary))
+        out.append((name, f"{summary} — {_headline(agent_scores(name))}"))
     return out
+
+
+def _headline(scores: dict[str, Any] | None) -> str:
+    """An agent's success rate on each suite it was scored on, where the suite's maps are still those
+    it was scored on; a suite whose maps have changed since is named as not scored."""
+    from .maps import load_suite
+
+    if not scores:
+        return "not scored on the current suites"
+    current, stale = [], []
+    for suite, s in scores["suites"].items():
+        try:
+            version = load_suite(suite).version
+        except ValueError:  # a suite that no longer ships
+            version = None
+        if version == s.get("suite_version"):
+            current.append(f"{suite} {s['success_rate']:.2f}")
+        else:
+            stale.append(suite)
+    parts = [f"success ({scores['version']}, {_episodes(scores)} episodes each): {', '.join(current)}"] if current \
+        else []
+    if stale:
+        parts.append(f"not scored on the current maps of {', '.join(stale)}")
+    return "; ".join(parts)
+
+
+def _episodes(scores: dict[str, Any]) -> str:
+    counts = sorted({s["episodes"] for s in scores["suites"].values()})
+    return "/".join(map(str, counts))
 
 
 def _files(kind: str) -> Callable[[], list[tuple[str, str]]]:
@@ -66,7 +93,7 @@ def _files(kind: str) -> Callable[[], list[tuple[str, str]]]:
 #: Kind → (heading, its items as (name, description)).
 KINDS: dict[str, tuple[str, Callable[[], list[tuple[str, str]]]]] = {
     "baselines": ("scripted policies (--policy NAME)", _baselines),
-    "agents": ("trained agents (--policy NAME; scores from their model cards)", _agents),
+    "agents": ("trained agents (--policy NAME; benchmark success as measured on the current suites)", _agents),
     "maps": ("maps (--map NAME)", _files("maps")),
     "suites": ("evaluation and validation suites (--suite NAME)", _files("suites")),
     "env-configs": ("env configs (--env-config NAME)", _files("env")),

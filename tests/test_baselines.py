@@ -12,6 +12,7 @@ from sparus_gym.baselines.costmap import FREE, LETHAL, UNKNOWN, SonarCostmap
 
 from sparus_gym.evaluation import Target, run_episode
 from sparus_gym.maps import Circle, Current, Goal, Map, Polygon, Start, make_polygon
+from sparus_gym.observation import NAV_FIELDS
 
 
 @pytest.mark.parametrize("name", sorted(BASELINES))
@@ -138,7 +139,7 @@ def test_dwa_rollout_predicts_the_drift_of_a_cross_current():
     env, policy = drifting(0.4, 90.0), make_baseline("dwa")
     obs, _ = env.reset(seed=0, options={"map": open_map()})
     for _ in range(60):  # 30 s straight ahead at 0.6 m/s, the estimator reading the DVL
-        policy._estimate_current(float(obs["pose"][2]), float(obs["nav"][4]) * policy.params.max_vel_x, 0.0)
+        policy._estimate_current(float(obs["pose"][2]), float(obs["nav"][4]) * policy.platform.max_surge, 0.0)
         obs, *_ = env.step(np.array([0.6, 0.0]))
     assert policy.current == pytest.approx([0.0, 0.4], abs=0.03)
     x, y, yaw = (float(v) for v in obs["pose"])
@@ -197,7 +198,7 @@ def test_dwa_backs_out_of_a_dead_end_too_narrow_to_turn_in_and_goes_round():
 def test_dwa_hull_clearance_is_the_distance_from_the_hull_axis_and_the_plan_check_its_inscribed_disc():
     policy = make_baseline("dwa")
     policy._start(np.array([40.0, 20.0]), 5.0, 5.0)
-    assert policy.params.hull_half_length == 0.685 and policy.params.inscribed_radius == 0.45
+    assert policy.platform.hull_half_length == 0.685 and policy.inscribed_radius == 0.45
     costmap = policy.costmap
     # Two lethal cells (0.25 m, centres at odd multiples of 0.125 m): one 2.125 m ahead of a pose at
     # (10, 10) and 1.125 m to port, the other 0.125 m ahead and 0.375 m to starboard.
@@ -217,3 +218,61 @@ def test_dwa_hull_clearance_is_the_distance_from_the_hull_axis_and_the_plan_chec
     assert not policy._plan_blocked()
     policy.plan = np.array([[5.125, 5.125], [10.125, 9.875]])
     assert policy._plan_blocked()
+
+
+SHORT_SONAR = {"sonar": {"range": 30.0, "bins": 60}}
+
+
+def lethal_cells(policy) -> int:
+    return int((policy.costmap.state == LETHAL).sum())
+
+
+def test_dwa_reads_the_sonar_range_of_the_env_it_drives_in():
+    # On an empty map every beam of a 30 m sonar runs out at 30 m having seen nothing: a planner that
+    # took its range for 50 m would mark each beam's end as a hit.
+    world = open_map(current=0.0)
+    env = gym.make("SparusMSIS-v0", obs_mode="dict", config=SHORT_SONAR)
+    policy = make_baseline("dwa", env_config=SHORT_SONAR)
+    assert policy.platform.sonar_range == 30.0
+    obs, _ = env.reset(seed=0, options={"map": world})
+    for step in range(20):
+        action, _ = policy.predict(obs, episode_start=np.array([step == 0]), deterministic=True)
+        obs, *_ = env.step(action)
+    assert (policy.costmap.state == FREE).sum() > 1000  # the beams cleared the water they crossed
+    assert lethal_cells(policy) == 0
+
+
+def test_the_residual_mode_s_dwa_reads_the_env_s_sonar_range():
+    env = gym.make("SparusMSIS-v0", obs_mode="dict", action_mode="dwa-residual", config=SHORT_SONAR)
+    env.reset(seed=0, options={"map": open_map(current=0.0)})
+    for _ in range(20):
+        env.step(np.zeros(2, dtype=np.float32))
+    (planner,) = env.unwrapped.sim.assist.planners
+    assert planner.platform.sonar_range == 30.0
+    assert lethal_cells(planner) == 0
+
+
+def test_scripted_policies_take_the_vehicle_and_the_observation_scales_from_the_env():
+    config = {"vehicle": {"max_surge": 1.2, "max_yaw_rate": 0.25, "length": 2.0, "diameter": 0.3},
+              "observation": {"sectors": 12, "goal_scale": 50.0}, "control_period": 1.0}
+    dwa = make_baseline("dwa", env_config=config)
+    # The hull's end caps are 0.3 m wide discs: their centres lie (2.0 - 0.3) / 2 either side of the centre.
+    assert dwa.platform.hull_half_length == pytest.approx(0.85)
+    assert dwa.inscribed_radius == pytest.approx(0.15 + 0.335)
+    assert (dwa.platform.max_surge, dwa.platform.max_yaw_rate, dwa.platform.control_period) == (1.2, 0.25, 1.0)
+    assert make_baseline("vfh", env_config=config).robot_radius == pytest.approx(1.0)  # half the hull's length
+    # The reactive policy reads 12 sectors, then the navigation vector: with the goal dead ahead on an
+    # open map it goes straight for it.
+    reactive = make_baseline("reactive", env_config=config)
+    env = gym.make("SparusMSIS-v0", config=config)
+    obs, _ = env.reset(seed=0, options={"map": open_map(current=0.0)})
+    assert obs.shape[0] == 12 + len(NAV_FIELDS)
+    surge, yaw = reactive.predict(obs, deterministic=True)[0]
+    assert surge > 0.5 and abs(yaw) < 0.05
+
+
+def test_a_planner_parameter_that_is_the_env_s_is_refused_naming_where_it_lives():
+    with pytest.raises(ValueError, match=r"sonar_range is the env's sonar\.range"):
+        make_baseline("dwa", sonar_range=30.0)
+    with pytest.raises(ValueError, match=r"max_vel_x is the env's vehicle\.max_surge"):
+        make_baseline("dwa", max_vel_x=1.0)

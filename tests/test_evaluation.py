@@ -36,3 +36,40 @@ def test_evaluate_splits_learned_episodes_over_batches_and_workers_with_the_same
     spread = evaluate("ppo-mixed", Target("map", "breakwater"), 3, seed=7, workers=2)
     assert [r.row() for r in one] == [r.row() | {"decision_ms_median": a.decision_ms_median}
                                       for r, a in zip(spread, one, strict=True)]
+
+
+WALL = """name: wall
+size: [100.0, 60.0]
+altitude: 4.0
+start: {x: 5.0, y: 30.0, heading: 0.0}
+goal: {x: 95.0, y: 30.0, radius: 2.5}
+current: {speed: 0.0, direction: 0.0}
+obstacles:
+- {shape: polygon, points: [[48, -1], [52, -1], [52, 61], [48, 61]], height: 10.0}
+"""
+
+
+def test_a_suite_listing_a_map_the_hull_cannot_cross_is_refused_naming_the_suite_and_the_map(tmp_path, capsys):
+    import shutil
+
+    import pytest
+
+    from sparus_gym.cli import main
+    from sparus_gym.resources import shipped_file
+
+    shutil.copyfile(str(shipped_file("maps", "breakwater")), tmp_path / "breakwater.yaml")
+    (tmp_path / "wall.yaml").write_text(WALL)
+    (tmp_path / "mysuite.yaml").write_text("name: mysuite\nmaps: [breakwater.yaml, wall.yaml]\n")
+    suite = str(tmp_path / "mysuite.yaml")
+    with pytest.raises(ValueError, match=r"suite 'mysuite' .*wall\.yaml: no route from start to goal clears the hull"):
+        evaluate("straight", Target("suite", suite), 2)
+    # The same check as a map given alone, and the CLI says it in one line, exit status 1, writing nothing.
+    with pytest.raises(ValueError, match=r"wall\.yaml: no route from start to goal clears the hull"):
+        evaluate("straight", Target("map", str(tmp_path / "wall.yaml")), 1)
+    out = tmp_path / "out"
+    assert main(["evaluate", "--policy", "dwa", "--suite", suite, "--episodes", "2", "--out", str(out)]) == 1
+    assert "mysuite" in capsys.readouterr().err
+    assert not (out / "results.json").exists()
+    # Only the maps the episodes use are checked: the first episode's map is passable.
+    (result,) = evaluate("straight", Target("suite", suite), 1)
+    assert result.map_name == "breakwater"

@@ -58,6 +58,7 @@ from sparus_gym.maps import (
 )
 from sparus_gym.maps.grid import _grid_shape, blocked_cells
 from sparus_gym.maps.paths import _route_cells, cheapest_path, connected, grid_graph, line_blocked
+from sparus_gym.resources import shipped_names
 
 SEEDS = range(10)
 
@@ -410,6 +411,29 @@ def test_generated_maps_are_unchanged(pinned: str) -> None:
     for family, seed, params in PINNED[pinned]:
         digest.update(repr(generate_map(family, seed, **params)).encode())
     assert digest.hexdigest()[:16] == pinned
+
+
+#: The first two maps of each shipped suite at each of its versions. A change to a suite's maps fails
+#: here until its version goes up (and a line is added): scores of the old maps then stop showing under
+#: its name (``sparus-gym list agents``).
+SUITE_DIGESTS = {
+    ("clutter-eval", 1): "da2a096b54f6d88a", ("clutter-val", 1): "aac49cf3e641760b",
+    ("columns-eval", 1): "510a627359d9872b", ("columns-val", 1): "219a19bb3f933257",
+    ("currents-eval", 1): "2d45db72db6bab14", ("currents-val", 1): "9523770a81ed6ecb",
+    ("decoys-eval", 1): "0e2ec88767cf01ce", ("decoys-val", 1): "b80596f75ef556d9",
+    ("rocks-eval", 1): "d50a2a9257def367", ("rocks-val", 1): "c52ed8b6c081e68f",
+    ("traps-eval", 1): "fa6d2f73dbbf0660", ("traps-val", 1): "c951aa3bc65f94c7",
+}
+
+
+@pytest.mark.parametrize("name", [n for n in shipped_names("suites") if load_benchmark(n) is None])
+def test_a_shipped_suite_s_maps_are_those_of_its_version(name: str) -> None:
+    suite = load_suite(name)
+    digest = hashlib.sha256()
+    for m in itertools.islice(suite.maps(), 2):
+        digest.update(repr(m).encode())
+    assert SUITE_DIGESTS.get((name, suite.version)) == digest.hexdigest()[:16], (
+        f"{name} v{suite.version}: its maps changed; raise its version and pin the new digest")
 
 
 def test_generation_is_reproducible_without_the_cache() -> None:

@@ -213,8 +213,10 @@ def test_a_model_is_not_scored_without_its_normalisation_statistics(tmp_path, ca
     assert main(args) == 1 and "no VecNormalize statistics found" in capsys.readouterr().err
     assert main([*args, "--no-vecnormalize"]) == 0  # stated trained without: scored as it is
     # Statistics where rl_zoo3 keeps them, <run>/<env id>/vecnormalize.pkl, are found; so is a given path.
-    shipped = agent_files("ppo-rocks")  # a sectors agent, as the tiny model
-    stats = next(p for k, p in shipped.items() if k != "model")
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+    stats = tmp_path / "stats.pkl"  # statistics of the tiny model's sectors observation
+    VecNormalize(DummyVecEnv([lambda: gym.make("SparusMSIS-v0")])).save(stats)
     (tmp_path / "SparusMSIS-v0").mkdir()
     shutil.copy(stats, tmp_path / "SparusMSIS-v0" / "vecnormalize.pkl")
     assert load_policy(model).normalizer is not None
@@ -243,12 +245,12 @@ def test_a_model_scored_on_another_env_than_its_own_is_flagged(tmp_path, capsys)
     assert json.loads((out / "results.json").read_text())["warnings"] == [warning]
     # Scored on the env it was trained on: nothing to say.
     same = write(tmp_path, {"sonar": {"range": 30.0}}, "env.yaml")
-    assert main([*args, "--env-config", str(same)]) == 0
+    assert main([*args, "--env-config", str(same), "--overwrite"]) == 0
     assert "trained on another env config" not in capsys.readouterr().err
     assert json.loads((out / "results.json").read_text())["warnings"] == []
     # A shipped agent's manifest says what it was trained on.
     assert agent_env_kwargs("ppo-mixed") == {"obs_mode": "sectors-route-arcs"}
-    assert agent_env_kwargs("ppo-rocks") == {"map": "rocks"}
+    assert agent_env_kwargs("ppo-dwa-residual")["action_mode"] == "dwa-residual"
     (run / "config.yaml").write_text(yaml.safe_dump({"algo": "ppo", "env_kwargs": ["sonar"]}))
     assert main(args) == 1
     assert f"{run / 'config.yaml'}: env_kwargs must be a mapping, got ['sonar']" in capsys.readouterr().err

@@ -1,22 +1,19 @@
 # DWA baseline (move_base style) — the parameters of sparus_gym.baselines.dwa.DWAParams.
 # Names follow move_base where it has them; values are tuned for the Sparus II (see the comments).
-# Every key is required; `sparus-gym evaluate --policy dwa` reads this file.
+# Every key is required; `sparus-gym evaluate --policy dwa` reads this file. What is the env's (the sonar's
+# range, the hull, the set-point limits, the control period) the planner reads from the env config it drives in.
 resolution: 0.25  # costmap cell [m]
-hull_half_length: 0.685  # half the distance between the hull's end-cap centres [m]
-inscribed_radius: 0.45  # hull radius 0.115 + padding 0.335: the cell rounding (0.18) and 0.15 m for sideslip [m]
+footprint_padding: 0.335  # inscribed radius = the hull's radius (0.115 m) + this: the cell rounding (0.18) and 0.15 m for sideslip [m]
 inflation_radius: 2.5  # [m]
 area_margin: 1.0  # the hull keeps this much more from the area's edge than from obstacles (drift) [m]
 cost_scaling_factor: 3.0  # Nav2's k in 252 exp(-k (d - r_inscribed))
 unknown: free  # "free" (track_unknown_space false) or "forbidden" (only discovered cells)
 unknown_obstacle_distance: 1.5  # with "free": unknown cells this close to a lethal cell plan as blocked [m]
-max_vel_x: 1.0  # [m/s] (the env's full-ahead set-point)
 min_vel_x: 0.0  # no reversing, as move_base's default
-max_vel_theta: 0.5  # [rad/s] (the env's full yaw set-point)
 acc_lim_x: 0.3  # surge acceleration the Sparus II reaches within a control period [m/s²]
 acc_lim_theta: 0.4  # [rad/s²]
 min_vel_trans: 0.1  # no "creep" sample slower than this unless it turns
 min_vel_theta: 0.1  # [rad/s]
-control_period: 0.5  # the env's agent period: the dynamic window spans this [s]
 window_from: measured  # centre the dynamic window on the "measured" velocity or the last "command"
 vx_samples: 6
 vth_samples: 15
@@ -36,10 +33,8 @@ oscillation_distance: 2.0  # [m]
 conservative_reset_dist: 3.0  # [m]
 aggressive_reset_dist: 1.6  # [m]
 backout_distance: 12.0  # a back-out reverses along the stern until the hull can pivot, this far at most [m]
-backout_speed: 0.2  # [m/s] (the env's full-astern set-point)
 dead_end_radius: 6.0  # cells this close to where a recovery began cost the most to plan through [m]
 drift_time_constant: 30.0  # the current's estimate forgets readings this old [s]
 surge_time_constant: 1.0  # the env's surge steps 0.5 -> 1.0 m/s reach 64 % in 1 s (first-order fit) [s]
 yaw_time_constant: 0.75  # the env's yaw-rate steps, fitted likewise over 6 s rollouts [s]
 sway_time_constant: 3.0  # sideslip decays in m_v / (Y_v + Y_vv |v|) = 122.4 / (15 + 96 * 0.3) ≈ 3 s [s]
-sonar_range: 50.0  # [m]

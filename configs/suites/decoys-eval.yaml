@@ -1,6 +1,7 @@
 # Evaluation suite: 100 generated rock fields where 70 % of the rocks lie below the keel, with the default parameters.
 # Seeds lie in the evaluation range [2e9, 2.1e9); training draws map seeds below 1e9.
 name: decoys-eval
+version: 1  # of its maps: goes up whenever they change (scores of older versions are not shown under this name)
 family: decoys
 seeds: {start: 2000000000, count: 100}
 params: {}

@@ -55,6 +55,9 @@ class Suite:
         seeds: Map seeds, in order.
         params: Generator parameters.
         files: Map files, in order (resolved paths), for a suite of map files.
+        version: The suite's maps' version: a score holds for the version it was measured on. A
+            shipped suite's version goes up whenever its maps change (a generator redrawn, seeds or
+            parameters changed), so that no score of the old maps is shown under its name.
     """
 
     name: str
@@ -62,6 +65,7 @@ class Suite:
     seeds: tuple[int, ...]
     params: dict[str, Any]
     files: tuple[str, ...] = ()
+    version: int = 1
 
     def __len__(self) -> int:
         return len(self.files) or len(self.seeds)
@@ -90,7 +94,7 @@ def _parse_suite(d: dict[str, Any], folder: Path) -> Suite:
         raise MapError("a benchmark (a list of suites), not a suite: evaluate its suites (load_benchmark)")
     if "maps" in d:
         return _file_suite(d, folder)
-    check_mapping(d, "", ("name", "family", "seeds"), ("params",))
+    check_mapping(d, "", ("name", "family", "seeds"), ("params", "version"))
     name, family, params = d["name"], d["family"], d.get("params") or {}
     if not isinstance(name, str) or not name.strip():
         raise MapError(f"'name' must be a non-empty string, got {show(name)}")
@@ -104,12 +108,12 @@ def _parse_suite(d: dict[str, Any], folder: Path) -> Suite:
         map_params(family, params)
     except ValueError as exc:
         raise MapError(f"params: {exc}") from None
-    return Suite(name, family, tuple(range(start, start + count)), dict(params))
+    return Suite(name, family, tuple(range(start, start + count)), dict(params), version=_version(d))
 
 
 def _file_suite(d: dict[str, Any], folder: Path) -> Suite:
     """A suite of map files: ``{name, maps: [paths, relative to the suite file's folder]}``."""
-    check_mapping(d, "", ("name", "maps"))
+    check_mapping(d, "", ("name", "maps"), ("version",))
     name, maps = d["name"], d["maps"]
     if not isinstance(name, str) or not name.strip():
         raise MapError(f"'name' must be a non-empty string, got {show(name)}")
@@ -118,7 +122,11 @@ def _file_suite(d: dict[str, Any], folder: Path) -> Suite:
     files = tuple(str(folder / m) for m in maps)
     for file in files:
         load_map(file)  # a bad map fails now, named, not in the middle of an evaluation
-    return Suite(name, "", (), {}, files)
+    return Suite(name, "", (), {}, files, _version(d))
+
+
+def _version(d: dict[str, Any]) -> int:
+    return _integer(d, "version", "", 1) if "version" in d else 1
 
 
 def _suite_file(name_or_path: str | os.PathLike[str]) -> dict[str, Any]:

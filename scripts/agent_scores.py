@@ -1,0 +1,57 @@
+"""Record a shipped agent's benchmark scores in agents/manifest.json from a `sparus-gym evaluate` results file.
+
+    python scripts/agent_scores.py ppo-mixed docs/results/ppo-mixed-100/results.json
+
+`sparus-gym list agents` shows these scores only for the suites whose maps are still the version they
+were measured on. Results files written before 0.13.0 record neither the package version nor the
+suites' versions: `--legacy-version 0.12.0` states the package version, and the suites' version is then
+1 (every shipped suite had one version until 0.13.0).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shlex
+from pathlib import Path
+from typing import Any
+
+MANIFEST = Path(__file__).resolve().parent.parent / "agents" / "manifest.json"
+
+
+def scores(agent: str, results: dict[str, Any], legacy_version: str | None) -> dict[str, Any]:
+    """The manifest's ``scores`` entry of ``agent`` from a results file's content."""
+    version = results.get("version") or legacy_version
+    if version is None:
+        raise SystemExit("the results file records no package version: give --legacy-version")
+    rows = [r for r in results["results"] if r["policy"] == agent and r["suite"].endswith("-eval")]
+    if not rows:
+        raise SystemExit(f"the results file has no evaluation suite scored for {agent!r}")
+    suites = {}
+    for r in rows:
+        suite_version = r.get("suite_version", 1 if legacy_version else None)
+        if suite_version is None:
+            raise SystemExit(f"{r['suite']}: the results file records no suite version")
+        suites[r["suite"]] = {"suite_version": suite_version, "episodes": r["episodes"],
+                              "success_rate": r["success_rate"], "collision_rate": r["collision_rate"]}
+    argv = results["command"]
+    command = shlex.join(["sparus-gym", *argv[1:]]) if isinstance(argv, list) else str(argv)
+    return {"version": version, "command": command, "suites": suites}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("agent", help="shipped agent name, as the results file names its policy")
+    parser.add_argument("results", type=Path, help="results.json of `sparus-gym evaluate`")
+    parser.add_argument("--legacy-version", help="package version of a results file that does not record it")
+    args = parser.parse_args()
+    manifest = json.loads(MANIFEST.read_text())
+    if args.agent not in manifest:
+        raise SystemExit(f"no shipped agent {args.agent!r}; shipped: {', '.join(sorted(manifest))}")
+    manifest[args.agent]["scores"] = scores(args.agent, json.loads(args.results.read_text()), args.legacy_version)
+    MANIFEST.write_text(json.dumps(manifest, indent=2) + "\n")
+    print(f"{args.agent}: {len(manifest[args.agent]['scores']['suites'])} suites recorded in {MANIFEST}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,39 @@
+"""``sparus-gym list agents``: scores only where they were measured on the suites' current maps."""
+
+from __future__ import annotations
+
+import dataclasses
+
+from sparus_gym.agents import agent_names, agent_scores
+
+from sparus_gym import listing
+from sparus_gym.maps import load_suite
+
+
+def _line(name: str) -> str:
+    return dict(listing.shipped(["agents"])[0][1])[name]
+
+
+def test_every_shipped_agent_has_scores_on_every_current_eval_suite():
+    for name in agent_names():
+        scores = agent_scores(name)
+        assert scores is not None, name
+        for suite in ("rocks-eval", "columns-eval", "traps-eval", "currents-eval", "clutter-eval", "decoys-eval"):
+            assert scores["suites"][suite]["suite_version"] == load_suite(suite).version, (name, suite)
+        line = _line(name)
+        for suite, s in scores["suites"].items():
+            assert f"{suite} {s['success_rate']:.2f}" in line
+        assert scores["version"] in line
+
+
+def test_a_score_of_a_suite_whose_maps_have_changed_is_not_shown_under_its_name(monkeypatch):
+    def newer(name):
+        suite = load_suite(name)
+        return dataclasses.replace(suite, version=suite.version + 1) if name == "traps-eval" else suite
+
+    monkeypatch.setattr("sparus_gym.maps.load_suite", newer)
+    name = agent_names()[0]
+    line = _line(name)
+    assert "traps-eval 0." not in line and "traps-eval 1." not in line
+    assert "not scored on the current maps of traps-eval" in line
+    assert f"rocks-eval {agent_scores(name)['suites']['rocks-eval']['success_rate']:.2f}" in line
