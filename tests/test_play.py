@@ -61,20 +61,23 @@ def test_the_window_shows_the_rgb_array_frame_of_the_same_state():
 
 def test_a_real_x_window_shows_the_rgb_array_frame(tmp_path):
     """The human window on an X server (Xvfb), read back from the screen by a separate process."""
+    import select
     import shutil
     import subprocess
     import sys
-    import time
 
     import numpy as np
 
     if shutil.which("Xvfb") is None:
         pytest.skip("Xvfb is not installed (.ci/run installs it where it can): the headless-driver test stands in")
-    display = ":97"
-    server = subprocess.Popen(["Xvfb", display, "-screen", "0", "1280x720x24"], stdout=subprocess.DEVNULL,
-                              stderr=subprocess.DEVNULL)
+    # -displayfd: the server picks a free display and writes its number once it accepts clients.
+    server = subprocess.Popen(["Xvfb", "-displayfd", "1", "-screen", "0", "1280x720x24"], stdout=subprocess.PIPE,
+                              stderr=subprocess.DEVNULL, text=True)
     try:
-        time.sleep(1.0)
+        assert server.stdout is not None
+        ready, _, _ = select.select([server.stdout], [], [], 60.0)
+        assert ready, "Xvfb did not report a display within 60 s"
+        display = f":{server.stdout.readline().strip()}"
         script = (
             "import gymnasium as gym, numpy as np, pygame, sparus_gym\n"
             "env = gym.make('SparusMSIS-v0', render_mode='human', map='breakwater')\n"
