@@ -79,8 +79,16 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
 
         Recorder()  # fails here, with the install hint, rather than in a worker
     out = Path(args.out)
+    earlier = _earlier_files(out)
+    if earlier and not args.overwrite:
+        shown = ", ".join(p.name for p in earlier[:4]) + (", ..." if len(earlier) > 4 else "")
+        raise ValueError(f"{out} holds the files of an earlier evaluate ({shown}): give --overwrite to replace "
+                         "them, or another --out")
+    for file in earlier:  # before the episodes: GIFs are recorded into the folder as they run
+        file.unlink()
     out.mkdir(parents=True, exist_ok=True)
-    summaries, episodes = [], []
+    summaries: list[dict[str, Any]] = []
+    episodes: list[Any] = []
     for policy in args.policy:
         for target in targets:
             results = evaluate(policy, target, args.episodes, args.seed, env_config, args.workers,
@@ -105,42 +113,75 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
                      ["policy", "benchmark", "suites", "success_rate", "collision_rate", "spl"])
     config = make_config(env_config)
     resolved = config_to_dict(config)
-    (out / "results.json").write_text(json.dumps(
-        {"command": sys.argv, "version": _version(), "env_config": resolved, "warnings": warnings, "results": summaries,
-         "benchmarks": overall}, indent=2))
     rows = [e.row() for e in episodes]
     with open(out / "episodes.csv", "w", newline="") as f:
         writer = csv.DictWriter(f, fieldnames=list(rows[0]))
         writer.writeheader()
         writer.writerows(rows)
     (out / "env-config.yaml").write_text(yaml.safe_dump(resolved, sort_keys=False))
-    _figures(args, out, summaries, episodes, config.vehicle.hull_radius)
+    figures = _figures(args, out, summaries, episodes, config.vehicle.hull_radius)
+    videos = [Path(e.video) for e in episodes if e.video]
+    files = sorted({p.name for p in [out / "episodes.csv", out / "env-config.yaml", *figures, *videos]
+                    if p.parent.resolve() == out.resolve()})
+    # Last, with the list of what this run wrote: what a later --overwrite removes.
+    (out / "results.json").write_text(json.dumps(
+        {"command": sys.argv, "version": _version(), "env_config": resolved, "warnings": warnings, "results": summaries,
+         "benchmarks": overall, "files": files}, indent=2))
     print(f"wrote {out / 'results.json'}, {out / 'episodes.csv'} and figures in {out}")
     return 0
 
 
+#: The files evaluate writes into its --out folder, as it names them: what an earlier run left there
+#: when its results.json lists none (a run that stopped before writing it).
+_EVALUATE_FILES = ("results.json", "episodes.csv", "env-config.yaml", "rates.png", "episode-*.png", "episode-*.gif",
+                   "compare-*.png", "compare-*.gif")
+
+
+def _earlier_files(out: Path) -> list[Path]:
+    """The files an earlier ``evaluate`` wrote in folder ``out``: those its results.json lists, or else
+    those named as evaluate names them."""
+    if not out.is_dir():
+        return []
+    try:
+        listed = json.loads((out / "results.json").read_text())["files"]
+    except (OSError, ValueError, KeyError, TypeError):
+        listed = None
+    if isinstance(listed, list) and all(isinstance(n, str) for n in listed):
+        # Plain names only: a results.json cannot point the removal outside the folder.
+        files = [out / n for n in [*listed, "results.json"] if n == Path(n).name and n not in ("", "..")]
+    else:
+        files = [p for pattern in _EVALUATE_FILES for p in out.glob(pattern)]
+    return sorted({f for f in files if f.is_file()})
+
+
 def _figures(args: argparse.Namespace, out: Path, summaries: list[dict[str, Any]], episodes: list[Any],
-             hull_radius: float) -> None:
-    """rates.png, the traced episodes' figures and, with --compare, the policies side by side."""
+             hull_radius: float) -> list[Path]:
+    """rates.png, the traced episodes' figures and, with --compare, the policies side by side: the files
+    written."""
     from .plots import plot_comparison, plot_episode, plot_rates
     from .video import side_by_side
 
-    plot_rates(summaries, out / "rates.png")
+    written = [out / "rates.png"]
+    plot_rates(summaries, written[0])
     for e in episodes:
         if e.trace is not None:
-            plot_episode(e, out / f"{e.stem}.png", hull_radius)
+            written.append(out / f"{e.stem}.png")
+            plot_episode(e, written[-1], hull_radius)
         if e.video:
             print(f"recorded {e.video}")
     if not args.compare:
-        return
+        return written
     for name in dict.fromkeys(e.target for e in episodes):
         for i in range(args.plot):
             same = [e for e in episodes if e.target == name and e.episode == i and e.trace is not None]
-            plot_comparison(same, out / f"compare-{Path(name).stem}-{i}.png", hull_radius)
+            written.append(out / f"compare-{Path(name).stem}-{i}.png")
+            plot_comparison(same, written[-1], hull_radius)
         for i in range(args.record):
             gifs = [Path(e.video) for e in episodes if e.target == name and e.episode == i and e.video]
             if len(gifs) > 1:
-                print(f"recorded {side_by_side(gifs, out / f'compare-{Path(name).stem}-{i}.gif')}")
+                written.append(Path(side_by_side(gifs, out / f"compare-{Path(name).stem}-{i}.gif")))
+                print(f"recorded {written[-1]}")
+    return written
 
 
 def cmd_train(args: argparse.Namespace) -> int:
@@ -344,6 +385,9 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--record", type=_count(1), nargs="?", const=1, default=0, metavar="N",
                    help="write a GIF of the first N episodes of each policy and target (--record alone: 1)")
     e.add_argument("--out", default="results", help="output folder (default: results)")
+    e.add_argument("--overwrite", action="store_true",
+                   help="replace the files of an earlier evaluate in --out (those its results.json lists, and "
+                        "nothing else); without it such a folder is refused")
     e.set_defaults(func=cmd_evaluate, usage_error=e.error)
 
     t = sub.add_parser("train", help="train an agent from a YAML config (rl-zoo style), or resume a run",

@@ -268,3 +268,32 @@ def test_evaluate_without_a_suite_or_map_is_a_usage_error(tmp_path, capsys, monk
         main(["evaluate", "--policy", "straight", "--episodes", "1"])
     assert usage.value.code == 2
     assert "give at least one --suite or --map" in capsys.readouterr().err
+
+
+def test_evaluate_refuses_an_earlier_runs_folder_and_overwrite_removes_exactly_its_files(tmp_path, capsys):
+    import json
+
+    out = tmp_path / "results"
+    first = ["evaluate", "--policy", "reactive", "--policy", "straight", "--map", "breakwater", "--episodes", "1",
+             "--plot", "1", "--compare", "--out", str(out)]
+    assert main(first) == 0
+    written = {p.name for p in out.iterdir()}
+    assert {"compare-breakwater-0.png", "episode-reactive-breakwater-0.png", "rates.png"} <= written
+    assert set(json.loads((out / "results.json").read_text())["files"]) == written - {"results.json"}
+    (out / "notes.txt").write_text("mine")
+    capsys.readouterr()
+    again = ["evaluate", "--policy", "straight", "--map", "stone-field", "--episodes", "1", "--out", str(out)]
+    assert main(again) == 1
+    err = capsys.readouterr().err
+    assert f"{out} holds the files of an earlier evaluate" in err and "--overwrite" in err
+    assert {p.name for p in out.iterdir()} == written | {"notes.txt"}  # refused before anything ran
+    assert main([*again, "--overwrite"]) == 0
+    results = json.loads((out / "results.json").read_text())
+    assert [r["policy"] for r in results["results"]] == ["straight"]
+    # The earlier run's figures are gone; the user's own file stays.
+    assert {p.name for p in out.iterdir()} == {"results.json", "episodes.csv", "env-config.yaml", "rates.png",
+                                                "notes.txt"}
+    # A folder with other files but no earlier results is used as it is.
+    (tmp_path / "mixed").mkdir()
+    (tmp_path / "mixed" / "data.csv").write_text("x\n")
+    assert main([*again[:-1], str(tmp_path / "mixed")]) == 0
