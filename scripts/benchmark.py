@@ -30,6 +30,7 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -40,7 +41,7 @@ from sparus_gym.config import OBS_MODES, make_config
 from sparus_gym.simulation import CLEARANCE_CAP, Simulation, _ping_poses
 
 
-def single(env_id: str, seconds: float, seed: int = 0, **kwargs: object) -> tuple[float, int]:
+def single(env_id: str, seconds: float, seed: int = 0, **kwargs: Any) -> tuple[float, int]:
     env = gym.make(env_id, **kwargs)
     env.reset(seed=seed)
     env.action_space.seed(seed)
@@ -59,7 +60,7 @@ def single(env_id: str, seconds: float, seed: int = 0, **kwargs: object) -> tupl
     return n / (time.perf_counter() - start), episodes
 
 
-def vector(num_envs: int, seconds: float, seed: int = 0, **kwargs: object) -> float:
+def vector(num_envs: int, seconds: float, seed: int = 0, **kwargs: Any) -> float:
     envs = gym.make_vec("SparusMSIS-v0", num_envs=num_envs, **kwargs)
     envs.reset(seed=seed)
     envs.action_space.seed(seed)
@@ -102,7 +103,7 @@ def floor(seconds: float, num_envs: int = 64, seed: int = 0) -> tuple[float, flo
         for i in np.flatnonzero(collided | outside | (sim.ticks > 2400)).tolist():
             sim.reset(i, rngs[i])
     rate = n * num_envs / (time.perf_counter() - start)
-    pymunk, free = sim.world.steps
+    pymunk, free = (int(v) for v in sim.world.steps)
     return rate, pymunk / max(pymunk + free, 1)
 
 

@@ -8,6 +8,7 @@ from __future__ import annotations
 import sys
 
 import gymnasium as gym
+import numpy as np
 from PIL import Image
 from sparus_gym.baselines import make_baseline
 
@@ -20,7 +21,9 @@ def main(path: str, steps: int = 150) -> None:
     obs, _ = env.reset(seed=0)
     for _ in range(steps):
         obs, *_ = env.step(policy.predict(obs)[0])
-    Image.fromarray(env.render()).save(path)
+    frame = env.render()
+    assert isinstance(frame, np.ndarray)
+    Image.fromarray(frame).save(path)
 
 
 if __name__ == "__main__":

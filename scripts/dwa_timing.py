@@ -39,7 +39,7 @@ def main() -> None:
         digest.update(np.asarray(action, dtype=np.float64).tobytes())
         return action, state
 
-    policy.predict = recorded  # type: ignore[method-assign]
+    policy.predict = recorded
     decisions: list[float] = []
     for suite in args.suite or SUITES:
         target = Target("suite", suite)

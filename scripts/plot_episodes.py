@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
+from typing import Any
 
 import gymnasium as gym
 
@@ -27,7 +28,7 @@ def main() -> None:
     args = parser.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
     target = Target("suite", args.suite)
-    policies = [(spec, *make_policy(spec)) for spec in args.policy]
+    policies: list[tuple[str, Any, dict[str, Any]]] = [(spec, *make_policy(spec)) for spec in args.policy]
     for episode in args.episode:
         results = []
         for spec, policy, modes in policies:

@@ -25,6 +25,7 @@ def main() -> None:
     parser.add_argument("--seconds", type=float, default=10.0, help="profiled time (default 10)")
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
+    env: gym.Env | gym.vector.VectorEnv
     if args.num_envs:
         env = gym.make_vec("SparusMSIS-v0", num_envs=args.num_envs)
     else:

@@ -35,7 +35,7 @@ def _summary(run: Path) -> dict[str, Any]:
     """The run's summary.json or, for a run killed before it could write one, the same figures from its
     TensorBoard event files (one per training session; wall time from the first to the last event)."""
     if (run / "summary.json").is_file():
-        return json.loads((run / "summary.json").read_text())  # type: ignore[no-any-return]
+        return json.loads((run / "summary.json").read_text())
     from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
     sessions = []

@@ -27,6 +27,7 @@ import numpy as np
 
 import sparus_gym
 from sparus_gym.config import OBS_MODES
+from sparus_gym.envs.sparus_msis import reward_terms
 from sparus_gym.observation import NAV_FIELDS
 
 _SIN, _COS = NAV_FIELDS.index("goal_sin"), NAV_FIELDS.index("goal_cos")
@@ -98,15 +99,15 @@ class _Check:
 def soak_single(mode: str, steps: int, seed: int) -> _Check:
     check = _Check(f"single, {mode}")
     env = gym.make("SparusMSIS-v0", obs_mode=mode)
-    limit = env.spec.max_episode_steps if env.spec else sys.maxsize
-    n_sectors = env.unwrapped.config.observation.sectors
+    limit = env.spec.max_episode_steps if env.spec and env.spec.max_episode_steps else sys.maxsize
+    n_sectors = env.unwrapped.config.observation.sectors  # type: ignore[attr-defined]
     rng = np.random.default_rng(seed)
     obs, _ = env.reset(seed=seed)
     seeking, length = np.array([False]), 0
     while check.steps < steps:
         obs, reward, terminated, truncated, info = env.step(_actions(obs, seeking, rng, n_sectors)[0])
         length += 1
-        check.step(env.observation_space, obs, float(reward), info["rewards"], length, limit)
+        check.step(env.observation_space, obs, float(reward), reward_terms(info), length, limit)
         if terminated or truncated:
             check.episodes += 1
             seeking[:] = check.episodes % 2 == 1
@@ -133,7 +134,7 @@ def soak_vector(mode: str, steps: int, num_envs: int, seed: int) -> _Check:
         length = np.where(ended, 0, length + 1)
         for i in range(num_envs):
             one = {k: v[i] for k, v in obs.items()} if isinstance(obs, dict) else obs[i]
-            terms = {} if ended[i] else {k: float(v[i]) for k, v in info["rewards"].items() if not k.startswith("_")}
+            terms = {} if ended[i] else {k: float(v[i]) for k, v in reward_terms(info).items()}
             check.step(space, one, float(reward[i]), terms, int(length[i]), limit)
         ended = terminated | truncated
         check.episodes += int(ended.sum())
