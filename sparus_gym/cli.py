@@ -12,7 +12,7 @@ import argparse
 import csv
 import json
 import sys
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -39,14 +39,25 @@ def _env_config(path: str | None) -> dict[str, Any]:
     return config_to_dict(load_config(path)) if path else {}
 
 
-def _progress(results: Any, total: int) -> Any:
-    if not sys.stderr.isatty():  # a log file would get every redraw of the bar
-        return results
-    try:
-        from tqdm import tqdm
-    except ImportError:  # tqdm comes with the train extra; without it, no bar
-        return results
-    return tqdm(results, total=total, unit="episode", leave=False)
+def _progress(label: str) -> Callable[[Iterator[Any], int], Iterator[Any]]:
+    """How evaluate shows ``label``'s episodes coming in: a bar on a terminal, a line now and then in a log
+    (which would get every redraw of the bar)."""
+    from .ticker import Ticker, on_terminal
+
+    def lines(results: Iterator[Any], total: int) -> Iterator[Any]:
+        ticker = Ticker(label, total, "episodes")
+        for done, result in enumerate(results, 1):
+            ticker.update(done)
+            yield result
+
+    def bar(results: Iterator[Any], total: int) -> Iterator[Any]:
+        try:
+            from tqdm import tqdm
+        except ImportError:  # tqdm comes with the train extra; without it, lines
+            return lines(results, total)
+        return iter(tqdm(results, total=total, unit="episode", desc=label, leave=False))
+
+    return bar if on_terminal() else lines
 
 
 def cmd_evaluate(args: argparse.Namespace) -> int:
@@ -93,7 +104,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
         for target in targets:
             results = evaluate(policy, target, args.episodes, args.seed, env_config, args.workers,
                                trace_episodes=set(range(args.plot)), record_episodes=set(range(args.record)),
-                               record_dir=out, progress=_progress,
+                               record_dir=out, progress=_progress(f"evaluate {policy} {_short(target.name)}"),
                                vecnormalize=False if args.no_vecnormalize else args.vecnormalize,
                                backend=args.backend, address=args.address)
             summaries.append(summarize(results) | _suite_version(target))
@@ -249,6 +260,7 @@ def cmd_show(args: argparse.Namespace) -> int:
     from .evaluation import Target, _reset_options
     from .maps import load_benchmark, load_suite, resolve_map
     from .plots import plot_map
+    from .ticker import Ticker, on_terminal
 
     env_config = _env_config(args.env_config)
     is_suite = _is_suite(args.target)
@@ -262,6 +274,7 @@ def cmd_show(args: argparse.Namespace) -> int:
     env = SparusMSISEnv(config=env_config, obs_mode="dict", **target.env_kwargs())
     hull_radius = env.config.vehicle.hull_radius
     blocked = 0
+    ticker = None if on_terminal() or not is_suite else Ticker(f"show {_short(args.target)}", count, "maps")
     for k in range(count):
         env.reset(seed=k, options=_reset_options(target, k))
         world_map = env.map
@@ -272,6 +285,8 @@ def cmd_show(args: argparse.Namespace) -> int:
                    f"NOT feasible: no route from start to goal clears the hull (radius {hull_radius:g} m)")
         blocked += not math.isfinite(length)
         print(f"{world_map.name}: {verdict}; wrote {file}")
+        if ticker is not None:
+            ticker.update(k + 1)
     env.close()
     return 1 if blocked else 0
 

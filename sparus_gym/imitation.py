@@ -289,7 +289,9 @@ def pretrain(model: Any, settings: Any, env_kwargs: dict[str, Any], seed: int, f
     ``training.PretrainSettings``) says, into ``folder``; ``validate(model)`` gives a row of validation
     rates for ``pretrain.csv``. Complete rounds found in ``folder`` are loaded, not redone."""
     from .models import save_model
+    from .ticker import Ticker
     from .training import append_csv, validation_score
+
     folder.mkdir(parents=True, exist_ok=True)
     normalizer = model.get_vec_normalize_env()
     final = folder / "pretrained.zip"
@@ -303,6 +305,7 @@ def pretrain(model: Any, settings: Any, env_kwargs: dict[str, Any], seed: int, f
         _load(model, rounds.model(complete - 1))
     data = [dict(np.load(rounds.data(k))) for k in range(complete)]
     betas = (1.0, *settings.beta)
+    ticker = Ticker("pretraining", len(betas), "rounds", start=complete, write=log)
     for k in range(complete, len(betas)):
         tick = time.time()
         steps = settings.steps if k == 0 else settings.round_steps
@@ -322,6 +325,7 @@ def pretrain(model: Any, settings: Any, env_kwargs: dict[str, Any], seed: int, f
         row["wall_s"] = round(time.time() - tick, 1)
         append_csv(folder / "pretrain.csv", row)
         log("pretraining " + ", ".join(f"{key} {value}" for key, value in row.items()))
+        ticker.update(k + 1, force=True)
     # DAgger's guarantee is for the best policy of the sequence, not the last: PPO starts from the round
     # that validated best (the latest of equals, fitted to the most labels).
     with open(folder / "pretrain.csv") as f:

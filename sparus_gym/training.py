@@ -582,6 +582,7 @@ def _eval_callback(cfg: TrainConfig, run: Path, clock: Callable[[], float],
             self.file = run / "evaluations.csv"
             self.best = _best_so_far(self.file)
             self.last = 0
+            self.latest: dict[str, Any] | None = None  # the last validation's row
 
         def _init_callback(self) -> None:
             self.last = self.model.num_timesteps  # a resumed run does not evaluate on its first step
@@ -609,11 +610,32 @@ def _eval_callback(cfg: TrainConfig, run: Path, clock: Callable[[], float],
                 self.best = score
                 save_model(self.model, run / "best_model.zip")
             append_csv(self.file, row)
+            self.latest = row
             if report is not None:
                 report(row)
             return row
 
     return SuiteEvalCallback()
+
+
+def _progress_lines(label: str, total: int, evaluations: Any) -> Any:
+    """A callback printing ``label``'s steps, steps/s, ETA and latest validation success rate now and
+    then (see :mod:`sparus_gym.ticker`): the progress of a run whose output goes to a log."""
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    from .ticker import Ticker
+
+    class ProgressLines(BaseCallback):
+        def _on_training_start(self) -> None:
+            self.ticker = Ticker(label, total, "steps", start=self.model.num_timesteps)
+
+        def _on_step(self) -> bool:
+            latest = evaluations.latest
+            self.ticker.update(self.num_timesteps,
+                               f"latest validation success {latest['success_rate']}" if latest else "")
+            return True
+
+    return ProgressLines()
 
 
 def validate(model: Any, cfg: TrainConfig) -> dict[str, Any]:
@@ -747,9 +769,13 @@ def _train(cfg: TrainConfig, run: Path, extra_callbacks: Sequence[Any], resume_f
             if cfg.pretrain.anchor > 0:
                 anchor.append(expert_anchor(run / "pretrain", cfg.pretrain.anchor, cfg.pretrain.anchor_steps,
                                             cfg.pretrain.batch_size, cfg.seed + start_steps))
-        callbacks = CallbackList([checkpoints, evaluations, *anchor, *extra_callbacks])
+        bar = _has_progress_bar()
+        # A sweep's trials leave their progress to the sweep's own lines.
+        lines = [] if bar or report is not None else [_progress_lines(f"train {run.name}", cfg.total_timesteps,
+                                                                      evaluations)]
+        callbacks = CallbackList([checkpoints, evaluations, *anchor, *extra_callbacks, *lines])
         model.learn(cfg.total_timesteps - start_steps, callback=callbacks, tb_log_name="ppo",
-                    reset_num_timesteps=resume_from is None, progress_bar=_has_progress_bar())
+                    reset_num_timesteps=resume_from is None, progress_bar=bar)
     except KeyboardInterrupt:
         interrupted = True
     except EnvWorkerError as exc:

@@ -16,12 +16,15 @@ import csv
 import dataclasses
 import math
 import shutil
+import time
 import typing
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from .resources import shipped_file, shipped_names
+from .ticker import on_terminal
 from .training import TrainingError, as_numbers, load_train_config, nest, resume, train
 from .validation import check_keys, check_type, yaml_mapping
 
@@ -201,6 +204,42 @@ def _trial(params: dict[str, Any], sweep: SweepConfig, runs: str) -> None:
         raise RuntimeError(f"trial {run.name} stopped with status {code}; its run folder: {run}")
 
 
+def _trial_count(sweep: SweepConfig) -> int:
+    """How many trials the sweep runs: its samples, times every grid point, times its seeds."""
+    grid = math.prod(len(arg) for dist in sweep.space.values() for name, arg in dist.items() if name == "grid")
+    return sweep.num_samples * grid * (len(sweep.seeds) if len(sweep.seeds) > 1 else 1)
+
+
+def _progress_callback(label: str, total: int, clock: Callable[[], float] = time.monotonic,
+                       write: Callable[[str], None] | None = None) -> Any:
+    """A Tune callback printing ``label``'s finished trials, the time each takes, ETA, how many run and
+    how many failed: on every trial's end, and at most every 30 s between (see :mod:`sparus_gym.ticker`)."""
+    from ray.tune import Callback
+
+    from .ticker import Ticker
+
+    class ProgressLines(Callback):
+        def __init__(self) -> None:
+            self.ticker = Ticker(label, total, "trials", clock=clock, write=write)
+
+        def _update(self, trials: list[Any], force: bool) -> None:
+            status = [t.status for t in trials]
+            failed = status.count("ERROR")
+            note = f"{status.count('RUNNING')} running" + (f", {failed} failed" if failed else "")
+            self.ticker.update(status.count("TERMINATED") + failed, note, force)
+
+        def on_step_end(self, iteration: int, trials: list[Any], **info: Any) -> None:
+            self._update(trials, force=False)
+
+        def on_trial_complete(self, iteration: int, trials: list[Any], trial: Any, **info: Any) -> None:
+            self._update(trials, force=True)
+
+        def on_trial_error(self, iteration: int, trials: list[Any], trial: Any, **info: Any) -> None:
+            self._update(trials, force=True)
+
+    return ProgressLines()
+
+
 def run_sweep(spec: str | Path, out: Path, address: str | None = None, name: str | None = None) -> Path:
     """Run the sweep in file ``spec`` into ``out/<name>`` (default: the file's stem); the sweep folder."""
     sweep, source = load_sweep(spec)
@@ -223,6 +262,8 @@ def run_sweep(spec: str | Path, out: Path, address: str | None = None, name: str
         from ray.tune.search.optuna import OptunaSearch
 
         searcher = OptunaSearch(seed=sweep.seeds[0])
+    # On a terminal Tune's own status table is enough; a log gets a line per finished trial and every 30 s.
+    callbacks = [] if on_terminal() else [_progress_callback(f"tune {folder.name}", _trial_count(sweep))]
     trainable = tune.with_resources(tune.with_parameters(_trial, sweep=sweep, runs=str(runs)),
                                     {"cpu": sweep.cpus_per_trial})
     tuner = tune.Tuner(
@@ -232,7 +273,7 @@ def run_sweep(spec: str | Path, out: Path, address: str | None = None, name: str
                                     scheduler=scheduler, search_alg=searcher,
                                     max_concurrent_trials=sweep.max_concurrent,
                                     trial_dirname_creator=lambda trial: trial.trial_id),
-        run_config=tune.RunConfig(name="tune", storage_path=str(folder), verbose=1),
+        run_config=tune.RunConfig(name="tune", storage_path=str(folder), verbose=1, callbacks=callbacks),
     )
     grid = tuner.fit()
     _write_results(grid, sweep, folder, runs)

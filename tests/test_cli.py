@@ -151,7 +151,7 @@ def test_a_suite_of_map_files_evaluates_each_map_in_turn(tmp_path, capsys):
     with open(out / "episodes.csv") as f:
         assert [r["map_name"] for r in csv.DictReader(f)] == ["breakwater", "stone-field"]
     assert main(["evaluate", "--policy", "straight", "--suite", str(tmp_path / "harbour.yaml"), "--episodes", "3",
-                 "--out", str(out)]) == 1
+                 "--out", str(out), "--overwrite"]) == 1
     assert "has 2 maps; episode 2 asked for" in capsys.readouterr().err
     (tmp_path / "bad.yaml").write_text("name: bad\nmaps: [breakwater.yaml, nowhere.yaml]\n")
     with pytest.raises(MapError, match=r"nowhere\.yaml"):
