@@ -16,11 +16,18 @@ from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
-import yaml
+__all__ = ["BACKEND_NAMES", "BASELINE_NAMES", "EPILOG", "LIST_KINDS", "OBS_MODE_NAMES", "main"]
 
-from .config import OBS_MODES, ConfigError, config_to_dict, load_config, make_config
-
-__all__ = ["EPILOG", "main"]
+# What the parser offers, written out: importing the modules that define them would cost --help and
+# --version seconds (numpy, scipy, numba, torch). A test checks them against those modules.
+#: The scripted baselines (``sparus_gym.baselines.BASELINES``).
+BASELINE_NAMES = ("dwa", "dwa-oracle", "apf", "vfh", "bug2", "reactive", "straight", "random")
+#: Evaluation backends (``sparus_gym.evaluation.BACKENDS``).
+BACKEND_NAMES = ("local", "ray")
+#: Observation modes (``sparus_gym.config.OBS_MODES``).
+OBS_MODE_NAMES = ("sectors", "image", "dict", "costmap", "costmap-drift", "sectors-route", "sectors-route-arcs")
+#: What ``list`` lists (``sparus_gym.listing.KINDS``).
+LIST_KINDS = ("baselines", "agents", "maps", "suites", "env-configs", "training-configs", "sweeps")
 
 #: What ``--help`` says after the subcommands, in plain text.
 EPILOG = ("exit status: 0 done; 1 an error, named in one line (a bad file, config or value; a training run "
@@ -36,6 +43,8 @@ def _print_table(rows: list[dict[str, Any]], columns: Sequence[str]) -> None:
 
 
 def _env_config(path: str | None) -> dict[str, Any]:
+    from .config import config_to_dict, load_config
+
     return config_to_dict(load_config(path)) if path else {}
 
 
@@ -122,6 +131,10 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
         print()
         _print_table([_rounded(o) | {"suites": len(o["suites"])} for o in overall],
                      ["policy", "benchmark", "suites", "success_rate", "collision_rate", "spl"])
+    import yaml
+
+    from .config import config_to_dict, make_config
+
     config = make_config(env_config)
     resolved = config_to_dict(config)
     rows = [e.row() for e in episodes]
@@ -363,9 +376,6 @@ def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``sparus-gym``."""
 
     from . import __version__
-    from .baselines import BASELINES
-    from .evaluation import BACKENDS
-    from .listing import KINDS
 
     parser = argparse.ArgumentParser(
         prog="sparus-gym", epilog=EPILOG,
@@ -375,14 +385,14 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     e = sub.add_parser("evaluate", help="evaluate policies on suites and maps")
     e.add_argument("--policy", action="append", required=True,
-                   help=f"baseline ({', '.join(BASELINES)}), shipped agent or model .zip (repeatable)")
+                   help=f"baseline ({', '.join(BASELINE_NAMES)}), shipped agent or model .zip (repeatable)")
     e.add_argument("--suite", action="append",
                    help="shipped suite (<family>-eval, <family>-val, or benchmark: every eval suite) or suite YAML")
     e.add_argument("--map", action="append", help="map YAML path or shipped map name (repeatable)")
     e.add_argument("--episodes", type=_count(1), default=100, help="episodes per (policy, suite or map) (default: 100)")
     e.add_argument("--seed", type=_count(0), default=0, help="episode i is reset with seed + i (default: 0)")
     e.add_argument("--workers", type=_count(1), default=1, help="parallel processes of the local backend (default: 1)")
-    e.add_argument("--backend", choices=BACKENDS, default="local",
+    e.add_argument("--backend", choices=BACKEND_NAMES, default="local",
                    help="local: this process or --workers processes; ray: Ray tasks, on a local Ray with this "
                         "machine's CPUs or the cluster at --address (default: local)")
     e.add_argument("--address", help="Ray cluster to run on with --backend ray (auto, HOST:PORT or ray://HOST:10001)")
@@ -436,7 +446,7 @@ def build_parser() -> argparse.ArgumentParser:
                         "space: pause; r: new episode; q or esc: quit. The window is render_mode='human'.")
     pl.add_argument("--map", help="map family, shipped map name or map YAML (default: a family drawn per episode)")
     pl.add_argument("--env-config", help="YAML file (or shipped name) of env config overrides")
-    pl.add_argument("--obs-mode", choices=OBS_MODES,
+    pl.add_argument("--obs-mode", choices=OBS_MODE_NAMES,
                     help="observation mode (the picture is the same)")
     pl.add_argument("--seed", type=_count(0), help="seed of the first episode")
     pl.add_argument("--record", metavar="OUT.gif", help="write the drive as a GIF")
@@ -457,7 +467,7 @@ def build_parser() -> argparse.ArgumentParser:
     ls = sub.add_parser("list", help="what ships: baselines, agents, maps, suites, configs",
                         description="One line per shipped item, with a short description (agents: their success "
                         "rates on the test suites of their model cards).")
-    ls.add_argument("kinds", nargs="*", metavar="KIND", help=f"any of {', '.join(KINDS)} (default: all)")
+    ls.add_argument("kinds", nargs="*", metavar="KIND", help=f"any of {', '.join(LIST_KINDS)} (default: all)")
     ls.set_defaults(func=cmd_list)
     return parser
 
@@ -487,7 +497,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         args.usage_error("give at least one --suite or --map")
     try:
         return int(args.func(args))
-    except (ConfigError, ValueError, FileNotFoundError, ImportError) as exc:
+    except (ValueError, FileNotFoundError, ImportError) as exc:  # a ConfigError is a ValueError
         print(f"sparus-gym: error: {exc}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:  # the shell's status for a command stopped by Ctrl-C

@@ -4,9 +4,9 @@ numba checks a cached kernel only against the file that defines it (its content 
 its modification time before), yet the step kernels of :mod:`sparus_gym.simulation` compile in
 functions of :mod:`~sparus_gym.vehicle`, :mod:`~sparus_gym.world`, :mod:`~sparus_gym.current`…: an
 edit to one of those, or an upgrade that changes one of them, would leave a stale kernel in the cache
-that still runs the old physics. :func:`drop_stale_kernels`, run when the package is imported and
-before any kernel is, deletes every cached kernel of these modules when any of them differs from what
-the cache was built from.
+that still runs the old physics. :func:`drop_stale_kernels`, run as numba is imported in a process
+that imported the package (or with the package, if numba came first), before any kernel is loaded,
+deletes every cached kernel of these modules when any of them differs from what the cache was built from.
 """
 
 from __future__ import annotations

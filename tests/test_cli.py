@@ -297,3 +297,43 @@ def test_evaluate_refuses_an_earlier_runs_folder_and_overwrite_removes_exactly_i
     (tmp_path / "mixed").mkdir()
     (tmp_path / "mixed" / "data.csv").write_text("x\n")
     assert main([*again[:-1], str(tmp_path / "mixed")]) == 0
+
+
+def test_building_the_parser_imports_nothing_heavy():
+    # --help and --version must answer at once: no numpy, scipy, numba, torch or gymnasium behind them.
+    code = ("import sys, sparus_gym.cli as cli; cli.build_parser(); "
+            "print(' '.join(m for m in ('numpy', 'scipy', 'numba', 'torch', 'gymnasium', 'matplotlib', 'yaml') "
+            "if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.split() == []
+    help_text = subprocess.run([sys.executable, "-m", "sparus_gym", "--help"], capture_output=True, text=True,
+                               check=True).stdout
+    assert "evaluate" in help_text and "exit status" in help_text
+
+
+def test_the_parsers_choices_are_the_packages():
+    from sparus_gym import cli
+    from sparus_gym.evaluation import BACKENDS
+    from sparus_gym.listing import KINDS
+
+    assert cli.BASELINE_NAMES == tuple(BASELINES)
+    assert cli.BACKEND_NAMES == BACKENDS
+    assert cli.OBS_MODE_NAMES == OBS_MODES
+    assert cli.LIST_KINDS == tuple(KINDS)
+
+
+def test_importing_the_package_registers_the_env_and_checks_the_kernel_cache_whatever_comes_first():
+    # Both wait for the import of gymnasium and numba, so that the package's own import costs neither.
+    check = ("import sys, sparus_gym, sparus_gym.jit as jit; calls = []; "
+             "jit.drop_stale_kernels = lambda: calls.append(1); "
+             "assert 'numba' not in sys.modules and not calls; import numba; assert calls == [1], calls")
+    first = ("import numba, sys, types; calls = []; jit = types.ModuleType('sparus_gym.jit'); "
+             "jit.drop_stale_kernels = lambda: calls.append(1); sys.modules['sparus_gym.jit'] = jit; "
+             "import sparus_gym; assert calls == [1], calls")
+    for code in (check, first,
+                 "import sparus_gym, gymnasium as gym; gym.make('SparusMSIS-v0')",
+                 "import gymnasium as gym, sparus_gym; gym.make('SparusMSIS-v0')",
+                 "import sparus_gym; from gymnasium.envs.registration import registry; "
+                 "assert 'SparusMSIS-v0' in registry",
+                 "import gymnasium as gym; gym.make('sparus_gym:SparusMSIS-v0')"):
+        subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
