@@ -380,7 +380,7 @@ class ObservationConfig:
 
 @dataclass(frozen=True)
 class RewardConfig:
-    """Reward terms; each is reported in ``info["rewards"]``."""
+    """Reward terms; each is reported in ``info["reward_<term>"]``."""
 
     progress: float = 1.0  # per metre of true distance gained towards the goal
     progress_metric: str = "straight"  # that distance: "straight" to the goal, or "geodesic" through the true map

@@ -44,7 +44,7 @@ from stable_baselines3.common.vec_env.base_vec_env import (
 )
 
 from . import MAX_EPISODE_STEPS
-from .envs.sparus_msis import check_actions, row_of, step_infos
+from .envs.sparus_msis import SparusMSISEnv, check_actions, row_of, step_infos
 from .envs.vector import SparusMSISVectorEnv
 from .jit import warm_up
 from .workers import ignore_ctrl_c, starting_workers
@@ -148,6 +148,7 @@ class BatchedVecEnv(VecEnv):
                                         autoreset_mode=AutoresetMode.DISABLED, **env_kwargs)
         self.sim = self.venv.sim
         super().__init__(num_envs, self.venv.single_observation_space, self.venv.single_action_space)
+        self.metadata = _metadata()
         self._actions: np.ndarray | None = None
 
     def reset(self) -> VecEnvObs:
@@ -294,6 +295,7 @@ class BatchedSubprocVecEnv(VecEnv):
             raise
         self.closed = False
         super().__init__(num_envs, obs_space, act_space)
+        self.metadata = _metadata()
 
     def _shares(self) -> list[slice]:
         return [slice(int(a), int(b)) for a, b in zip(self.bounds[:-1], self.bounds[1:], strict=True)]
@@ -447,6 +449,13 @@ class InProcessFaults(VecEnvWrapper):
     def _fault(self, exc: Exception) -> EnvWorkerError:
         fault = _Fault.of(exc)
         return EnvWorkerError(f"the envs in the training process raised {fault.error}", fault.details)
+
+
+def _metadata() -> dict[str, Any]:
+    """The single env's metadata, as DummyVecEnv passes it on: ``VecEnv.__init__`` keeps only
+    ``render_modes``, and video recorders without ``render_fps`` write 30 fps."""
+    metadata = SparusMSISEnv.metadata
+    return {**metadata, "render_modes": list(metadata["render_modes"])}
 
 
 def _concat(parts: list[Any]) -> Any:

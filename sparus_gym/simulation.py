@@ -39,7 +39,7 @@ __all__ = ["CLEARANCE_CAP", "RESET_OPTIONS", "REWARD_TERMS", "RenderState", "Sim
 
 #: True clearance is measured up to this distance [m]; farther obstacles read as this value.
 CLEARANCE_CAP = 10.0
-#: Terms of the reward, in ``info["rewards"]``.
+#: Terms of the reward, in ``info["reward_<term>"]``.
 REWARD_TERMS = ("progress", "success", "collision", "out_of_bounds", "time", "proximity", "action_change")
 #: What ``RenderState.status`` says of each code of ``Simulation._status``.
 _STATUS = ("under way", "goal reached", "collision", "out of bounds")

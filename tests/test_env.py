@@ -21,6 +21,7 @@ from trajectories import equal
 
 import sparus_gym
 from sparus_gym.config import OBS_MODES, ConfigError
+from sparus_gym.envs.sparus_msis import reward_terms
 
 MODES = OBS_MODES
 
@@ -212,31 +213,32 @@ def test_info_carries_the_documented_fields():
     # breakwater: under way, within centimetres of the start pose (the thrusters lag 0.8 s and the
     # 0.1 m/s current acts at once), far from the columns.
     assert set(info) == {"is_success", "collision", "out_of_bounds", "distance_to_goal", "clearance", "cost",
-                         "rewards", "pose", "pose_est", "time", "map_name"}
+                         "reward_progress", "reward_success", "reward_collision", "reward_out_of_bounds",
+                         "reward_time", "reward_proximity", "reward_action_change", "pose", "pose_est", "time"}
     assert not (info["is_success"] or info["collision"] or info["out_of_bounds"])
     m = env.unwrapped.map
     x, y, yaw = info["pose"]
     assert math.hypot(x - m.start.x, y - m.start.y) < 0.2 and abs(yaw - m.start.heading) < 0.1
     assert info["distance_to_goal"] == pytest.approx(math.hypot(m.goal.x - x, m.goal.y - y))
     assert info["pose_est"] == pytest.approx(info["pose"], abs=0.05)  # dead reckoning, 1 % drift
-    assert info["time"] == 0.5 and info["map_name"] == "breakwater"
+    assert info["time"] == 0.5 and m.name == "breakwater"
     assert 5.0 < info["clearance"] <= 10.0 and info["cost"] == 0.0  # the columns stand 50 m away
-    assert set(info["rewards"]) == {"progress", "success", "collision", "out_of_bounds", "time", "proximity",
-                                    "action_change"}
-    assert reward == pytest.approx(sum(info["rewards"].values()))
-    assert info["rewards"]["time"] == pytest.approx(-0.05)
-    assert info["rewards"]["action_change"] == 0.0  # off by default
+    assert set(reward_terms(info)) == {"progress", "success", "collision", "out_of_bounds", "time", "proximity",
+                                       "action_change"}
+    assert reward == pytest.approx(sum(reward_terms(info).values()))
+    assert info["reward_time"] == pytest.approx(-0.05)
+    assert info["reward_action_change"] == 0.0  # off by default
 
 
 def test_action_change_penalty_is_the_squared_change_of_the_action():
     env = gym.make("SparusMSIS-v0", map="breakwater", reward={"action_change": -0.5})
     env.reset(seed=0)  # the previous action starts at zero
     _, _, _, _, info = env.step(np.array([1.0, 0.0]))
-    assert info["rewards"]["action_change"] == pytest.approx(-0.5 * 1.0)
+    assert info["reward_action_change"] == pytest.approx(-0.5 * 1.0)
     _, _, _, _, info = env.step(np.array([0.5, -1.0]))
-    assert info["rewards"]["action_change"] == pytest.approx(-0.5 * (0.25 + 1.0))
+    assert info["reward_action_change"] == pytest.approx(-0.5 * (0.25 + 1.0))
     _, _, _, _, info = env.step(np.array([0.5, -3.0]))  # clipped to -1: no change
-    assert info["rewards"]["action_change"] == 0.0
+    assert info["reward_action_change"] == 0.0
 
 
 def test_reaching_the_goal_terminates_with_success():
@@ -252,7 +254,7 @@ def test_reaching_the_goal_terminates_with_success():
         if terminated:
             break
     assert info["is_success"] and not info["collision"]
-    assert info["rewards"]["success"] == 50.0
+    assert info["reward_success"] == 50.0
     # Progress adds up to the distance covered: 20 m start-to-goal minus the 2 m radius, about.
     assert 17.0 < total - 50.0 + 0.05 * (step + 1) < 19.5
 
@@ -275,13 +277,13 @@ def test_leaving_the_map_ends_the_episode_as_a_failure():
     reward, info = drive_off_the_edge()
     assert info["out_of_bounds"] and not (info["is_success"] or info["collision"])
     # Paid as leaving the area, not as a collision: each term says what happened.
-    assert info["rewards"]["out_of_bounds"] == -50.0 and info["rewards"]["collision"] == 0.0
-    assert reward == pytest.approx(sum(info["rewards"].values()))
+    assert info["reward_out_of_bounds"] == -50.0 and info["reward_collision"] == 0.0
+    assert reward == pytest.approx(sum(reward_terms(info).values()))
 
 
 def test_the_out_of_bounds_penalty_has_its_own_weight():
     _, info = drive_off_the_edge(reward={"out_of_bounds": -7.0, "collision": -100.0})
-    assert info["out_of_bounds"] and info["rewards"]["out_of_bounds"] == -7.0 and info["rewards"]["collision"] == 0.0
+    assert info["out_of_bounds"] and info["reward_out_of_bounds"] == -7.0 and info["reward_collision"] == 0.0
     with pytest.raises(ConfigError, match=r"reward\.out_of_bounds must be a finite number"):
         gym.make("SparusMSIS-v0", reward={"out_of_bounds": float("nan")})
 

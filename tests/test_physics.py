@@ -136,7 +136,7 @@ def test_full_speed_into_a_thin_column_collides_and_never_passes_through():
         if terminated:
             break
     assert info["collision"] and not info["is_success"]
-    assert info["rewards"]["collision"] == -50.0 and info["rewards"]["out_of_bounds"] == 0.0
+    assert info["reward_collision"] == -50.0 and info["reward_out_of_bounds"] == 0.0
 
 
 def test_low_rock_is_not_collidable():

@@ -76,7 +76,7 @@ def _drive_at_the_wall(metric: str) -> tuple[float, float, float, dict]:
     total = 0.0
     for _ in range(24):  # 12 s at full surge along y = 10, towards the wall
         _, _, terminated, _, info = env.step(np.array([1.0, 0.0], dtype=np.float32))
-        total += info["rewards"]["progress"]
+        total += info["reward_progress"]
         assert not terminated
     return first, total, float(sim.progress_left[0]), info
 
@@ -88,7 +88,7 @@ def test_geodesic_progress_pays_the_distance_made_good_along_the_path():
     assert first == pytest.approx(field[i : i + 2, j : j + 2].mean(), rel=1e-12)
     assert total == pytest.approx(first - last, abs=1e-9)  # a potential's differences sum up
     straight_first, straight_total, straight_last, straight_info = _drive_at_the_wall("straight")
-    assert straight_info["pose"] == info["pose"]  # the reward changes nothing else
+    assert np.array_equal(straight_info["pose"], info["pose"])  # the reward changes nothing else
     assert straight_first == pytest.approx(30.0) and straight_total == pytest.approx(30.0 - straight_last)
     x = info["pose"][0]
     assert 14.0 < x < 17.0

@@ -31,12 +31,7 @@ def _info_row(infos: dict, i: int) -> dict:
     for key, value in infos.items():
         if key.startswith("_") or key in ("final_obs", "final_info"):
             continue
-        if isinstance(value, dict):
-            out[key] = _info_row(value, i)
-        elif key in ("pose", "pose_est"):
-            out[key] = tuple(value[i].tolist())
-        else:
-            out[key] = value[i].item() if hasattr(value[i], "item") else value[i]
+        out[key] = value[i] if value.ndim == 2 else value[i].item()  # the poses stay arrays
     return out
 
 
@@ -52,7 +47,7 @@ def test_batch_rows_follow_single_envs_exactly_across_resets_next_step(mode):
     obs, infos = venv.reset(seed=7)
     singles = _singles(mode, [7 + i for i in range(N)])
     for i, (_, (o, info)) in enumerate(singles):
-        assert equal(row_of(obs, i), o) and _info_row(infos, i) == info
+        assert equal(row_of(obs, i), o) and equal(_info_row(infos, i), info)
     rng = np.random.default_rng(0)
     pending = [False] * N  # the single env ended: the vector env resets it on this step
     ends = 0
@@ -70,9 +65,7 @@ def test_batch_rows_follow_single_envs_exactly_across_resets_next_step(mode):
                 ends += te or tr
             assert equal(row_of(obs, i), o)
             assert (reward[i], terminated[i], truncated[i]) == (r, te, tr)
-            row = _info_row(infos, i)
-            assert row == {**info, "rewards": row["rewards"]}
-            assert not info["rewards"] or row["rewards"] == info["rewards"]
+            assert equal(_info_row(infos, i), info)  # a reset row's reward terms are 0.0, as after reset()
     assert ends >= 2 * N
 
 
@@ -94,10 +87,10 @@ def test_batch_rows_follow_single_envs_exactly_same_step(mode):
             if te or tr:
                 ends += 1
                 assert infos["_final_obs"][i] and equal(infos["final_obs"][i], o)
-                assert _info_row(infos["final_info"], i)["pose"] == info["pose"]
+                assert equal(_info_row(infos["final_info"], i), info)
                 o, info = env.reset()
             assert equal(row_of(obs, i), o)
-            assert _info_row(infos, i)["pose"] == info["pose"]
+            assert equal(_info_row(infos, i), info)
     assert ends >= 2 * N
 
 
@@ -130,11 +123,11 @@ def test_spaces_info_masks_and_metadata():
     assert venv.observation_space.contains(obs)
     obs, reward, terminated, truncated, infos = venv.step(venv.action_space.sample())
     assert venv.observation_space.contains(obs) and reward.shape == terminated.shape == truncated.shape == (4,)
-    for key in ("is_success", "collision", "out_of_bounds", "distance_to_goal", "clearance", "cost", "rewards",
-                "pose", "pose_est", "time", "map_name"):
+    _, info = single.reset(seed=0)
+    assert {key for key in infos if not key.startswith("_")} == set(info)
+    for key in info:
         assert infos[f"_{key}"].tolist() == [True] * 4, key
-    assert set(infos["rewards"]) >= {"progress", "_progress", "proximity", "_proximity"}
-    assert infos["pose"].shape == (4, 3)
+    assert infos["pose"].shape == infos["pose_est"].shape == (4, 3)
 
 
 def test_make_vec_takes_every_make_keyword_and_rejects_bad_ones():
@@ -143,8 +136,8 @@ def test_make_vec_takes_every_make_keyword_and_rejects_bad_ones():
                         config={"navigation": {"drift": 0.0}})
     assert venv.config.sonar.range == 30.0 and venv.config.navigation.drift == 0.0
     assert venv.sim.max_episode_steps == sparus_gym.MAX_EPISODE_STEPS
-    _, infos = venv.reset(seed=0)
-    assert infos["map_name"].tolist() == ["breakwater", "breakwater"]
+    venv.reset(seed=0)
+    assert [m.name for m in venv.sim.maps] == ["breakwater", "breakwater"]
     with pytest.raises(ConfigError, match="unknown config key 'rnage'"):
         gym.make_vec("SparusMSIS-v0", num_envs=2, sonar={"rnage": 30.0})
     with pytest.raises(ValueError, match="shape"):
@@ -209,13 +202,14 @@ def test_sb3_adapter_ends_episodes_as_sb3_does():
         for i, (env, _) in enumerate(singles):
             o, r, te, tr, info = env.step(actions[i])
             assert rewards[i] == np.float32(r) and dones[i] == (te or tr)
-            assert infos[i]["pose"] == info["pose"]  # an ended env's info is its last step's, as in SB3
+            row = {k: v for k, v in infos[i].items() if k not in ("TimeLimit.truncated", "terminal_observation")}
+            assert equal(row, info)  # an ended env's info is its last step's, as in SB3
             if te or tr:
                 ends += 1
                 assert equal(infos[i]["terminal_observation"], o)
                 assert infos[i]["TimeLimit.truncated"] == (tr and not te)
                 o, info = env.reset()
-                assert venv.reset_infos[i]["pose"] == info["pose"]
+                assert equal(venv.reset_infos[i], info)
             assert equal(row_of(obs, i), o)
     assert ends >= N
     assert venv.get_attr("render_mode") == [None] * N
@@ -240,6 +234,8 @@ def test_sb3_adapter_split_over_workers_gives_the_same_batch():
             a, b = one.step(actions), split.step(actions)
             assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1]) and np.array_equal(a[2], b[2])
         assert [m.name for m in split.get_attr("map")] == [m.name for m in one.get_attr("map")]
+        # VecEnv.__init__ keeps only render_modes; video recorders read render_fps (30 fps without it).
+        assert split.metadata == one.metadata == gym.make("SparusMSIS-v0").metadata
     finally:
         one.close()
         split.close()

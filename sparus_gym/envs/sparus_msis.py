@@ -15,7 +15,11 @@ from ..config import EnvConfig, make_config
 from ..maps import Map
 from ..simulation import CLEARANCE_CAP, REWARD_TERMS, Simulation, StepResult
 
-__all__ = ["CLEARANCE_CAP", "SparusMSISEnv", "check_actions", "row_of", "step_infos"]
+__all__ = ["CLEARANCE_CAP", "REWARD_KEYS", "SparusMSISEnv", "check_actions", "info_columns", "reward_terms", "row_of",
+           "step_infos"]
+
+#: The info keys of the reward's terms, in the order of ``REWARD_TERMS``.
+REWARD_KEYS = tuple(f"reward_{term}" for term in REWARD_TERMS)
 
 
 class SparusMSISEnv(gym.Env, EzPickle):
@@ -100,7 +104,7 @@ class SparusMSISEnv(gym.Env, EzPickle):
 
     ## Rewards
 
-    Per step, each term also reported in `info["rewards"]`: `progress` +1 per metre of true
+    Per step, each term also reported as `info["reward_<term>"]`: `progress` +1 per metre of true
     distance gained towards the goal (straight to its centre; with `reward.progress_metric="geodesic"`,
     along the shortest path the hull can take through the true map, on 0.25 m cells, so that a detour
     to an opening pays: training-time shaping, `sparus_gym.progress`); `success` +50 on arrival;
@@ -139,11 +143,17 @@ class SparusMSISEnv(gym.Env, EzPickle):
     `reset(options={"map_seed": s})` fixes the generated map (the evaluation suites use seeds from 2e9
     upwards; training draws below 1e9). See `sparus_gym.config` for every field.
 
-    `info` carries `is_success`, `collision`, `out_of_bounds`, `distance_to_goal` (true),
+    `info` has the same keys after `reset` as after every step, each a number (a Python bool or
+    float) or a pose, so that vector envs (Gymnasium's, TorchRL's `GymEnv(..., num_envs=N)`) batch
+    them into plain arrays: `is_success`, `collision`, `out_of_bounds`, `distance_to_goal` (true),
     `clearance` (true distance from the hull to the nearest collidable obstacle, capped at 10 m),
-    `cost` (1 when the clearance is under the 1 m safety distance), `rewards` (the reward's terms),
-    `pose` (true x, y [m] and yaw [rad], counter-clockwise from +x; map files give headings in
-    degrees), `pose_est` (the navigation estimate, same units), `time` [s] and `map_name`.
+    `cost` (1 when the clearance is under the 1 m safety distance), `reward_progress`,
+    `reward_success`, `reward_collision`, `reward_out_of_bounds`, `reward_time`, `reward_proximity`,
+    `reward_action_change` (the reward's terms, summing to it; 0.0 after a reset;
+    `sparus_gym.envs.sparus_msis.reward_terms(info)` gathers them by term name), `pose` (true x, y [m]
+    and yaw [rad], counter-clockwise from +x, a float64 array of shape (3,); map files give headings
+    in degrees), `pose_est` (the navigation estimate, the same units and type) and `time` [s]. The
+    episode's map is `env.unwrapped.map` (its name `.name`).
 
     ## Vector env
 
@@ -153,6 +163,10 @@ class SparusMSISEnv(gym.Env, EzPickle):
 
     ## Version History
 
+    - v0 (after sparus-gym 0.12.0): `info` holds numbers and poses only, the same keys at reset as at
+      every step: the reward's terms as `reward_<term>` (they were a nested `rewards` dict, empty
+      after a reset), `pose` and `pose_est` as float64 arrays (they were tuples), and no `map_name`
+      (a string; TorchRL cannot batch one). The episodes are unchanged.
     - v0 (sparus-gym 0.12.0): the DWA that `action_mode="dwa-residual"` runs decides 3.7× faster (its
       searches compiled); where its global plan meets two exactly equal predecessors it may take the
       other, equally cheap path, so a rare episode of a given seed differs from 0.11.0's (4 of the
@@ -287,39 +301,48 @@ def row_of(obs: Any, i: int) -> Any:
     return obs[i]
 
 
+def info_columns(sim: Simulation, result: StepResult | None) -> dict[str, np.ndarray]:
+    """Every info key as an array over the envs, after a reset when ``result`` is None; some are the
+    simulation's own arrays, so copy them (or convert them, as :func:`step_infos` does) before they leave.
+
+    The one schema of the single env, the native vector env and the SB3 adapters: numbers and (3,)
+    float64 poses only, the same keys at reset as at every step, which is what Gymnasium's and
+    TorchRL's vector envs need to batch them into plain arrays (strings and nested dicts defeat TorchRL).
+    """
+    if result is None:
+        no = np.zeros(sim.n, dtype=np.bool_)
+        flags = (no, no, no)
+        terms = np.zeros((sim.n, len(REWARD_TERMS)))
+    else:
+        flags = (result.success, result.collision, result.out_of_bounds)
+        terms = result.terms
+    clearance = sim.clearance
+    info = dict(zip(("is_success", "collision", "out_of_bounds"), flags, strict=True))
+    info["distance_to_goal"] = sim.goal_distance
+    info["clearance"] = clearance
+    info["cost"] = (clearance < sim.config.reward.safety_distance).astype(np.float64)
+    info.update(zip(REWARD_KEYS, terms.T, strict=True))
+    info["pose"] = pose = np.empty((sim.n, 3))  # filled column by column: np.stack costs more than the rest
+    pose[:, 0], pose[:, 1], pose[:, 2] = sim.world.x, sim.world.y, sim.world.yaw
+    info["pose_est"] = sim.nav.estimate
+    info["time"] = sim.time
+    return info
+
+
 def step_infos(sim: Simulation, result: StepResult | None, rows: list[int] | None = None) -> list[dict[str, Any]]:
-    """The info dicts of envs ``rows`` (all if None), after a reset when ``result`` is None.
+    """The info dicts of envs ``rows`` (all if None), after a reset when ``result`` is None: Python
+    bools and floats, and the poses as float64 arrays of shape (3,).
 
     Built from whole arrays at once: a batch of 64 envs asks for 64 of them every step.
     """
-    def values(array: np.ndarray) -> list[Any]:
-        return (array if rows is None else array[rows]).tolist()
-
-    safety = sim.config.reward.safety_distance
-    clearance = values(sim.clearance)
-    columns = [values(sim.goal_distance), clearance, [float(c < safety) for c in clearance], values(sim.world.x),
-               values(sim.world.y), values(sim.world.yaw), values(sim.nav.x), values(sim.nav.y), values(sim.nav.yaw),
-               values(sim.time)]
-    if result is None:
-        flags: list[Any] = [[False] * len(clearance)] * 3
-        terms: list[dict[str, float]] = [{} for _ in clearance]
+    arrays = info_columns(sim, result)
+    if rows is None:
+        columns = [list(v.copy()) if v.ndim == 2 else v.tolist() for v in arrays.values()]
     else:
-        flags = [values(result.success), values(result.collision), values(result.out_of_bounds)]
-        terms = [dict(zip(REWARD_TERMS, t, strict=True)) for t in values(result.terms)]
-    return [
-        {
-            "is_success": success,
-            "collision": collision,
-            "out_of_bounds": outside,
-            "distance_to_goal": goal,
-            "clearance": clear,
-            "cost": cost,
-            "rewards": rewards,
-            "pose": (x, y, yaw),
-            "pose_est": (x_est, y_est, yaw_est),
-            "time": t,
-            "map_name": sim.maps[i].name,
-        }
-        for i, success, collision, outside, rewards, goal, clear, cost, x, y, yaw, x_est, y_est, yaw_est, t
-        in zip(range(sim.n) if rows is None else rows, *flags, terms, *columns, strict=True)
-    ]
+        columns = [list(v[rows]) if v.ndim == 2 else v[rows].tolist() for v in arrays.values()]
+    return [dict(zip(arrays, values, strict=True)) for values in zip(*columns, strict=True)]
+
+
+def reward_terms(info: dict[str, Any]) -> dict[str, Any]:
+    """The reward's terms out of an info (a single env's, or a vector env's arrays), by term name."""
+    return {term: info[key] for term, key in zip(REWARD_TERMS, REWARD_KEYS, strict=True)}

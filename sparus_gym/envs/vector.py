@@ -13,7 +13,7 @@ from gymnasium.vector.utils import batch_space
 
 from ..config import EnvConfig, make_config
 from ..simulation import Simulation, StepResult
-from .sparus_msis import check_actions, row_of
+from .sparus_msis import check_actions, info_columns, row_of
 
 __all__ = ["SparusMSISVectorEnv", "reset_seeds"]
 
@@ -39,8 +39,9 @@ class SparusMSISVectorEnv(VectorEnv):
             with ``reset(options={"reset_mask": mask})``).
 
     ``reset(options=...)`` takes ``map`` and ``map_seed`` (one value for all envs or a list with one
-    per env) and ``reset_mask``. Infos are dicts of arrays with ``_key`` masks; every env reports
-    every key of the single env's info at every step.
+    per env) and ``reset_mask``. Infos are dicts of arrays with ``_key`` masks (``pose`` of shape
+    ``(num_envs, 3)``); every env reports every key of the single env's info at every step. The
+    episodes' maps are ``sim.maps``.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10, "autoreset_mode": AutoresetMode.NEXT_STEP}
@@ -128,29 +129,10 @@ class SparusMSISVectorEnv(VectorEnv):
 
     def _infos(self, result: StepResult | None) -> dict[str, Any]:
         """The single env's info, key by key as arrays over the envs (after a reset if ``result`` is None)."""
-        sim, n = self.sim, self.num_envs
-        every = np.ones(n, dtype=np.bool_)
-        zeros = np.zeros(n, dtype=np.bool_)
-        flags = (zeros, zeros, zeros) if result is None else (result.success, result.collision, result.out_of_bounds)
+        every = np.ones(self.num_envs, dtype=np.bool_)
         info: dict[str, Any] = {}
-
-        def add(key: str, value: np.ndarray) -> None:
-            info[key], info[f"_{key}"] = value, every
-
-        for key, value in zip(("is_success", "collision", "out_of_bounds"), flags, strict=True):
-            add(key, value.copy())
-        add("distance_to_goal", sim.goal_distance.copy())
-        add("clearance", sim.clearance.copy())
-        add("cost", (sim.clearance < sim.config.reward.safety_distance).astype(np.float64))
-        terms = {} if result is None else {k: v.astype(np.float64) for k, v in result.rewards.items()}
-        rewards: dict[str, Any] = {}
-        for k, v in terms.items():
-            rewards[k], rewards[f"_{k}"] = v, every
-        info["rewards"], info["_rewards"] = rewards, every if terms else zeros
-        add("pose", np.stack([sim.world.x, sim.world.y, sim.world.yaw], axis=1))
-        add("pose_est", sim.nav.estimate.copy())
-        add("time", sim.time.astype(np.float64))
-        add("map_name", np.array([m.name for m in sim.maps], dtype=object))  # type: ignore[union-attr]
+        for key, value in info_columns(self.sim, result).items():
+            info[key], info[f"_{key}"] = value.copy(), every
         return info
 
     def render(self) -> np.ndarray | None:  # type: ignore[override]
@@ -171,17 +153,13 @@ class SparusMSISVectorEnv(VectorEnv):
 
 
 def _merge_rows(step: dict[str, Any], reset: dict[str, Any], rows: np.ndarray) -> dict[str, Any]:
-    """``step`` infos with the ``rows`` taken from ``reset`` (whose reward terms are absent)."""
+    """``step`` infos with the ``rows`` taken from ``reset``."""
     out: dict[str, Any] = {}
     for key, value in step.items():
-        if isinstance(value, dict):
-            out[key] = value  # the reward terms of the step: no reset values, masked below
-        elif key.startswith("_"):
+        if key.startswith("_"):
             out[key] = value
         else:
-            other = reset[key]
-            out[key] = np.where(rows.reshape(-1, *([1] * (value.ndim - 1))), other, value)
-    out["_rewards"] = step["_rewards"] & ~rows
+            out[key] = np.where(rows.reshape(-1, *([1] * (value.ndim - 1))), reset[key], value)
     return out
 
 
