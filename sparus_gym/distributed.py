@@ -2,17 +2,24 @@
 
 Every task runs a function of this package on a Ray worker, which imports the package installed on
 its own node: a cluster's nodes need the same version of sparus-gym, and :func:`connect` checks that
-before any work is sent. Results come back to the driver through Ray's object store.
+on every node before any work is sent. Results come back to the driver through Ray's object store.
 """
 
 from __future__ import annotations
 
+import socket
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
 from . import __version__
 
-__all__ = ["connect", "ray_imap"]
+__all__ = ["ClusterError", "connect", "node_versions", "ray_imap"]
+
+
+class ClusterError(ConnectionError, ValueError):
+    """A Ray cluster that cannot be reached or joined, with the address and the reason.
+
+    A ValueError too, so that the command line reports it in one line, as other bad arguments."""
 
 
 def _ray() -> Any:
@@ -29,23 +36,58 @@ def _node_version() -> str:
     return version
 
 
+def _check_reachable(address: str) -> None:
+    """Fail at once where nothing listens at ``HOST:PORT``: Ray itself retries for minutes."""
+    host, sep, port = address.removeprefix("ray://").rpartition(":")
+    if not sep or not port.isdigit():
+        return  # auto, or a form Ray resolves itself
+    try:
+        socket.create_connection((host.strip("[]"), int(port)), timeout=10).close()
+    except OSError as exc:
+        raise ClusterError(f"no Ray cluster at {address}: cannot connect to {host}:{port} "
+                           f"({exc.strerror or exc})") from exc
+
+
+def node_versions(ray: Any) -> dict[str, str]:
+    """The sparus-gym version the workers of each alive node import, by node id.
+
+    One probe pinned to every node: an unpinned one lands on a single node and says nothing of the others.
+    """
+    from ray.util.scheduling_strategies import NodeAffinitySchedulingStrategy
+
+    probe = ray.remote(num_cpus=0)(_node_version)
+    nodes = [n["NodeID"] for n in ray.nodes() if n["Alive"]]
+    refs = [probe.options(scheduling_strategy=NodeAffinitySchedulingStrategy(node, soft=False)).remote()
+            for node in nodes]
+    return dict(zip(nodes, ray.get(refs), strict=True))
+
+
 def connect(address: str | None = None) -> Any:
     """Start a local Ray with this machine's CPUs (``address`` None) or connect to the cluster at
     ``address`` (``auto``, ``HOST:PORT`` or ``ray://HOST:10001``); the ``ray`` module.
 
-    A worker whose node has another version of sparus-gym (or none) is an error naming both.
+    An address nobody answers at, or a cluster that refuses this process (Ray's token authentication
+    without the token here), is a :class:`ClusterError`; a node whose workers import another version
+    of sparus-gym (or none) is an ImportError naming the node and both versions.
     """
     ray = _ray()
     if not ray.is_initialized():
-        ray.init(address=address, include_dashboard=False, log_to_driver=False, configure_logging=False)
+        if address is not None:
+            _check_reachable(address)
+        try:
+            ray.init(address=address, include_dashboard=False, log_to_driver=False, configure_logging=False)
+        except ConnectionError as exc:  # ray.exceptions.AuthenticationError is one
+            raise ClusterError(f"cannot join the Ray cluster at {address or 'this machine'}: {exc}") from exc
     try:
-        theirs = ray.get(ray.remote(num_cpus=0)(_node_version).remote())
+        versions = node_versions(ray)
     except ray.exceptions.RayTaskError as exc:
         raise ImportError(f"the Ray workers cannot import sparus_gym: install sparus-gym {__version__} on every "
                           f"node ({exc.cause!r})") from exc
-    if theirs != __version__:
-        raise ImportError(f"the Ray workers run sparus-gym {theirs}, this process {__version__}: install the same "
-                          "version on every node")
+    wrong = {node: v for node, v in versions.items() if v != __version__}
+    if wrong:
+        nodes = ", ".join(f"node {node[:12]} runs {v}" for node, v in wrong.items())
+        raise ImportError(f"the Ray workers of {len(wrong)} of {len(versions)} nodes run another sparus-gym "
+                          f"({nodes}), this process {__version__}: install the same version on every node")
     return ray
 
 

@@ -276,12 +276,17 @@ def run_sweep(spec: str | Path, out: Path, address: str | None = None, name: str
         run_config=tune.RunConfig(name="tune", storage_path=str(folder), verbose=1, callbacks=callbacks),
     )
     grid = tuner.fit()
-    _write_results(grid, sweep, folder, runs)
+    rows = _write_results(grid, sweep, folder, runs)
+    failed = [r for r in rows if r["error"]]
+    if len(failed) == len(rows):  # Tune itself returns normally: no trial, no best config, yet no error
+        lines = [line for line in failed[0]["error"].splitlines() if line.strip()] if failed else ["no trials"]
+        raise TuneError(f"{source}: every trial failed ({len(failed)} of {len(rows)}), the first with: "
+                        f"{lines[-1].strip()}; see {folder / 'results.csv'}")
     return folder
 
 
-def _write_results(grid: Any, sweep: SweepConfig, folder: Path, runs: Path) -> None:
-    """results.csv, best-config.yaml and validation.png of a finished sweep."""
+def _write_results(grid: Any, sweep: SweepConfig, folder: Path, runs: Path) -> list[dict[str, Any]]:
+    """results.csv, best-config.yaml and validation.png of a finished sweep; the rows of results.csv."""
     from .plots import plot_validation
 
     rows = []
@@ -309,4 +314,5 @@ def _write_results(grid: Any, sweep: SweepConfig, folder: Path, runs: Path) -> N
               if (Path(r["run"]) / "evaluations.csv").is_file()}
     if curves:
         plot_validation(curves, folder / "validation.png")
+    return rows
 

@@ -3,12 +3,20 @@
 from __future__ import annotations
 
 import csv
+import importlib.util
 import json
+import shutil
+import socket
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
 
 import pytest
 import yaml
 
 from configs import tiny_training
+from sparus_gym import __version__
 from sparus_gym.cli import main
 from sparus_gym.evaluation import Target, evaluate
 from sparus_gym.training import load_train_config
@@ -62,6 +70,19 @@ def test_the_shipped_sweep_loads_and_its_trials_are_training_configs():
 ray = pytest.importorskip("ray", reason='Ray is not installed: pip install -c constraints.txt ".[ray]"')
 
 
+def test_an_address_nobody_answers_at_fails_at_once_as_a_value_error():
+    from sparus_gym.distributed import ClusterError, _check_reachable
+
+    with socket.socket() as s:  # a port just freed: nothing listens there
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    # Ray would retry for minutes; the CLI prints a ValueError in one line.
+    with pytest.raises(ClusterError, match=f"no Ray cluster at 127.0.0.1:{port}: cannot connect") as error:
+        _check_reachable(f"127.0.0.1:{port}")
+    assert isinstance(error.value, ValueError) and isinstance(error.value, ConnectionError)
+    _check_reachable("auto")  # Ray finds those itself
+
+
 @pytest.fixture(scope="module")
 def local_ray():
     ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False, configure_logging=False)
@@ -100,6 +121,16 @@ def test_a_two_trial_sweep_writes_its_runs_results_and_best_config(local_ray, tm
     assert (folder / "validation.png").stat().st_size > 10_000
 
 
+def test_a_sweep_whose_every_trial_fails_is_an_error(local_ray, tmp_path, capsys):
+    # Tune returns normally when all its trials fail: the command used to say it wrote a best config
+    # it had not, and exit 0. A net layer of -1 units loads as a config and fails in every trial.
+    space = {"hyperparams.policy_kwargs": {"choice": [{"net_arch": [-1]}]}}
+    assert main(["tune", "--config", str(_sweep(tmp_path, space=space)), "--out", str(tmp_path / "sweeps")]) == 1
+    error = capsys.readouterr().err
+    assert "every trial failed (1 of 1)" in error and "results.csv" in error
+    assert not (tmp_path / "sweeps" / "sweep" / "best-config.yaml").exists()
+
+
 def test_the_rllib_example_trains_ppo_on_the_registered_env():
     # ray[rllib] pins its own Gymnasium: this runs in a virtualenv with it (see the README's Ray section).
     try:
@@ -116,3 +147,68 @@ def test_the_rllib_example_trains_ppo_on_the_registered_env():
     rows = [line for line in out.splitlines() if line.startswith("{'iteration'")]
     assert [r.split(",")[0] for r in rows] == ["{'iteration': 1", "{'iteration': 2"]
     assert "'env_steps': 800" in rows[1]
+
+
+def _cluster_check():
+    """scripts/ray_cluster_check.py, whose TwoNodeCluster starts real Ray nodes on this machine."""
+    path = Path(__file__).resolve().parent.parent / "scripts" / "ray_cluster_check.py"
+    spec = importlib.util.spec_from_file_location("ray_cluster_check", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.fixture(scope="module")
+def two_nodes():
+    # Stopped through its own process groups, not ray stop: other Ray instances here are left alone.
+    check = _cluster_check()
+    root = Path(tempfile.mkdtemp(prefix="rc-", dir="/tmp"))  # pytest's tmp paths overflow Ray's socket paths
+    try:
+        with check.TwoNodeCluster(root) as cluster:
+            yield check, cluster
+        assert cluster.alive() == 0, "the cluster's processes outlived its stop"
+    finally:
+        shutil.rmtree(root, ignore_errors=True)
+
+
+def _driver(cluster, code: str) -> str:
+    """Output of ``code`` run by a driver process of the cluster (this process keeps its own Ray)."""
+    out = subprocess.run([sys.executable, "-c", code], env=cluster.env, capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr[-2000:]
+    return out.stdout.strip().splitlines()[-1]
+
+
+@pytest.mark.slow  # two Ray nodes, one CPU each, and the episodes twice: about 3 min on 2 cores
+def test_a_two_node_cluster_gives_the_local_episodes_on_both_nodes(two_nodes, tmp_path):
+    check, cluster = two_nodes
+    assert cluster.active_nodes() == 2
+    command = ["evaluate", "--policy", "dwa", "--suite", "rocks-eval", "--episodes", "4"]
+    check.sparus_gym([*command, "--backend", "ray", "--address", cluster.address, "--out", str(tmp_path / "ray")],
+                     cluster.env, tmp_path / "ray.log")
+    assert main([*command, "--out", str(tmp_path / "local")]) == 0
+    there, here = check.episodes(tmp_path / "ray"), check.episodes(tmp_path / "local")
+    assert len(there) == 4 and there == here  # every column but the decision times
+    spread = check.tasks_by_node(cluster.address, cluster.env, ("_call",))["_call"]
+    assert len(spread) == 2 and sum(spread.values()) == 4  # one episode a task, on both nodes
+
+
+@pytest.mark.slow
+def test_the_version_check_probes_every_node_of_the_cluster(two_nodes):
+    # It used to send one probe, which landed on a single node: a node with another version went unseen.
+    _, cluster = two_nodes
+    versions = json.loads(_driver(cluster, "import json; from sparus_gym.distributed import connect, node_versions; "
+                                           f"print(json.dumps(node_versions(connect({cluster.address!r}))))"))
+    assert len(versions) == 2 and set(versions.values()) == {__version__}
+
+
+@pytest.mark.slow
+def test_a_driver_without_the_clusters_token_fails_in_one_line(two_nodes, tmp_path):
+    _, cluster = two_nodes
+    wrong = tmp_path / "token"
+    wrong.write_text("0" * 64)
+    env = {**cluster.env, "RAY_AUTH_TOKEN_PATH": str(wrong)}
+    out = subprocess.run([sys.executable, "-m", "sparus_gym", "evaluate", "--policy", "straight", "--suite",
+                          "rocks-val", "--episodes", "1", "--backend", "ray", "--address", cluster.address,
+                          "--out", str(tmp_path / "out")], env=env, capture_output=True, text=True, timeout=300)
+    assert out.returncode == 1 and "Traceback" not in out.stderr, out.stderr[-2000:]
+    assert f"sparus-gym: error: cannot join the Ray cluster at {cluster.address}" in out.stderr
