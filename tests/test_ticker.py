@@ -78,12 +78,13 @@ def test_show_of_a_suite_off_a_terminal_prints_progress_lines(every_update, tmp_
 
 
 def test_train_off_a_terminal_prints_steps_rate_eta_and_the_latest_validation(every_update, tmp_path, capsys):
-    (tmp_path / "c.yaml").write_text(yaml.safe_dump(tiny_training(total_timesteps=256)))
+    # One rollout of 2 x 64 steps, validated at its end.
+    (tmp_path / "c.yaml").write_text(yaml.safe_dump(tiny_training(total_timesteps=128, checkpoint_freq=128)))
     assert main(["train", "--config", str(tmp_path / "c.yaml"), "--out", str(tmp_path), "--name", "run"]) == 0
     lines = [line for line in capsys.readouterr().err.splitlines() if line.startswith("train run: ")]
-    assert re.fullmatch(r"train run: 2/256 steps, [\d.]+/s, ETA \d+ (s|min)", lines[0]), lines[0]
-    assert any("latest validation success" in line for line in lines), lines  # validated at 128 steps
-    assert re.fullmatch(r"train run: 256/256 steps, [\d.]+/s, \d+ (s|min), latest validation success [\d.]+",
+    assert re.fullmatch(r"train run: 2/128 steps, [\d.]+/s, ETA \d+ (s|min)", lines[0]), lines[0]
+    assert not any("validation" in line for line in lines[:-1])
+    assert re.fullmatch(r"train run: 128/128 steps, [\d.]+/s, \d+ (s|min), latest validation success [\d.]+",
                         lines[-1]), lines[-1]
 
 
