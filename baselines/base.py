@@ -40,7 +40,8 @@ class Platform:
     observation is normalised by. A policy holds none of these of its own, so it cannot disagree with
     the env (a planner with a 50 m sonar in a 30 m env marks every beam that saw nothing as a hit)."""
 
-    sonar_range: float  # [m]; a beam whose free range reaches it saw nothing
+    sonar_range: float  # [m]
+    beam_width: float  # the sonar's horizontal beam width [rad]
     max_surge: float  # surge set-point of action +1 [m/s]
     max_reverse: float  # astern set-point of action -1 [m/s]
     max_yaw_rate: float  # yaw-rate set-point of action ±1 [rad/s]
@@ -57,6 +58,7 @@ class Platform:
         v = c.vehicle
         return cls(
             sonar_range=c.sonar.range,
+            beam_width=math.radians(c.sonar.beam_width),
             max_surge=v.max_surge,
             max_reverse=v.max_reverse,
             max_yaw_rate=v.max_yaw_rate,

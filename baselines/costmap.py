@@ -2,11 +2,11 @@
 
 The grid lives in the navigation frame and covers the operating area. Each step, as
 costmap_2d's obstacle layer does, the beams of the last step first clear the cells they passed
-through (up to their first detection, or the full range when they saw nothing) and then mark the
-cell of their detection as lethal. Inflation follows costmap_2d's ``computeCost``: lethal at the
-obstacle, inscribed within the footprint's inscribed radius, then ``252 exp(-k (d - r_inscribed))``
-out to the inflation radius (:func:`sparus_gym.route.inflation_cost`, which the observation's route
-plans with too).
+through, as far as each showed open water (its ``free_range``: to its first detection, or to where
+its echo fell into shadow), and then mark the cell of their detection as lethal. Inflation follows
+costmap_2d's ``computeCost``: lethal at the obstacle, inscribed within the footprint's inscribed
+radius, then ``252 exp(-k (d - r_inscribed))`` out to the inflation radius
+(:func:`sparus_gym.route.inflation_cost`, which the observation's route plans with too).
 """
 
 from __future__ import annotations
@@ -48,21 +48,24 @@ class SonarCostmap:
         """Navigation-frame centres of cells."""
         return self.origin + (np.stack([cols, rows], axis=1) + 0.5) * self.resolution
 
-    def update(self, beams: np.ndarray, sonar_range: float) -> None:
-        """Clear along each beam, then mark its detection.
+    def update(self, beams: np.ndarray, beam_width: float = 0.0) -> None:
+        """Clear along each beam as far as it showed open water, then mark its detection.
 
         Args:
-            beams: Rows of ``[x, y, bearing, free_range, valid]`` (the ``dict`` observation's ``beams``).
-            sonar_range: The sonar's range: a beam with ``free_range`` at it saw nothing.
+            beams: Rows of ``[x, y, bearing, free_range, valid, detection_range]`` (the ``dict``
+                observation's ``beams``; ``detection_range`` 0 where the beam detected nothing).
+            beam_width: The sonar's horizontal beam width [rad]. An echo comes from somewhere across
+                the beam, so its whole arc at the detection's range is marked (as range-sensor
+                costmap layers mark a sonar cone's arc); 0 marks the acoustic axis alone.
         """
         beams = beams[beams[:, 4] > 0]
         if len(beams) == 0:
             return
         before = self.state == LETHAL
         step = 0.5 * self.resolution
-        # Sample every beam from its origin to just short of its detection (bresenham2D stops one
-        # cell short of the end point, so the detection cell itself is not cleared).
-        n = int(np.ceil(sonar_range / step))
+        # Sample every beam from its origin to just short of its free range (bresenham2D stops one
+        # cell short of the end point, so a detection's own cell is not cleared).
+        n = int(np.ceil(beams[:, 3].max() / step))
         t = np.arange(n) * step
         along = t[None, :] < (beams[:, 3:4] - self.resolution)
         d = np.stack([np.cos(beams[:, 2]), np.sin(beams[:, 2])], axis=1)
@@ -76,13 +79,23 @@ class SonarCostmap:
         off_line = np.abs(offset[:, 0] * d[ray, 1] - offset[:, 1] * d[ray, 0])
         clear = (self.state[r, c] != LETHAL) | (off_line < 0.25 * self.resolution)
         self.state[r[clear], c[clear]] = FREE
-        hit = beams[:, 3] < sonar_range - 1e-6
+        hit = beams[:, 5] > 0
         if hit.any():
-            ends = beams[hit, :2] + beams[hit, 3:4] * d[hit]
-            r, c, inside = self.cell(ends)
-            self.state[r[inside], c[inside]] = LETHAL
+            self._mark_arcs(beams[hit], beam_width)
         if not np.array_equal(before, self.state == LETHAL):
             self.version += 1
+
+    def _mark_arcs(self, beams: np.ndarray, beam_width: float) -> None:
+        """Mark the cells under each beam's arc of ``beam_width`` at its detection's range, sampled
+        every half cell along the arc."""
+        ranges = beams[:, 5]
+        count = np.maximum(1, np.ceil(ranges * beam_width / (0.5 * self.resolution)).astype(int) + 1)
+        k = np.arange(count.max())
+        share = np.where(count[:, None] > 1, k[None, :] / np.maximum(count[:, None] - 1, 1), 0.5) - 0.5
+        angle = beams[:, 2:3] + share * beam_width
+        xy = beams[:, None, :2] + ranges[:, None, None] * np.stack([np.cos(angle), np.sin(angle)], axis=2)
+        r, c, inside = self.cell(xy[k[None, :] < count[:, None]])
+        self.state[r[inside], c[inside]] = LETHAL
 
     def disc(self, xy: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
         """Rows and columns of the cells whose centres lie within ``radius`` of ``xy``."""

@@ -243,7 +243,7 @@ class DWAPolicy(ScriptedPolicy):
         costmap = self.costmap
         assert costmap is not None
         if self.oracle is None:
-            costmap.update(obs["beams"], lim.sonar_range)
+            costmap.update(obs["beams"], lim.beam_width)
             costmap.clear_footprint((x, y), lim.hull_half_length)
         sway = float(obs["nav"][4]) * lim.max_surge
         self.velocity = float(obs["nav"][3]) * lim.max_surge, float(obs["nav"][5]) * lim.max_yaw_rate
@@ -293,16 +293,30 @@ class DWAPolicy(ScriptedPolicy):
         return self._plan_blocked()
 
     def _plan_blocked(self) -> bool:
-        """Whether a cell of the plan has a lethal cell within the inscribed radius of its centre."""
+        """Whether the plan now crosses a cell the planner would not plan through (move_base replans
+        when its path becomes invalid): one whose centre lies within the inscribed radius of a lethal
+        cell, or an unknown one within ``unknown_obstacle_distance`` of one. A wall marked across the
+        plan, a bay's end wall among them, blocks it at once."""
         costmap = self.costmap
         assert costmap is not None
-        res, radius = costmap.resolution, self.inscribed_radius
-        span = math.ceil(radius / res)
-        di, dj = np.mgrid[-span : span + 1, -span : span + 1]
-        near = (di**2 + dj**2) * res**2 < radius**2
+        p = self.params
         rows, cols, _ = costmap.cell(self.plan)  # the plan runs through cell centres
-        lethal = np.pad(costmap.state == LETHAL, span)
-        return bool(lethal[rows[:, None] + span + di[near], cols[:, None] + span + dj[near]].any())
+        unknown = costmap.state[rows, cols] == UNKNOWN
+        far = np.inf if p.unknown == "forbidden" else p.unknown_obstacle_distance
+        if p.unknown == "forbidden" and unknown[1:-1].any():
+            return True
+        lethal = costmap.state == LETHAL
+        for radius, which in ((self.inscribed_radius, np.ones(len(rows), dtype=bool)), (far, unknown)):
+            if not which.any() or not math.isfinite(radius):
+                continue
+            span = math.ceil(radius / costmap.resolution)
+            di, dj = np.mgrid[-span : span + 1, -span : span + 1]
+            near = (di**2 + dj**2) * costmap.resolution**2 <= radius**2
+            padded = np.pad(lethal, span)
+            r, c = rows[which][:, None] + span + di[near], cols[which][:, None] + span + dj[near]
+            if padded[r, c].any():
+                return True
+        return False
 
     def _replan(self, x: float, y: float, goal: np.ndarray) -> None:
         p = self.params
@@ -491,7 +505,8 @@ class DWAPolicy(ScriptedPolicy):
 
     def _hold_off(self, x: float, y: float, yaw: float) -> tuple[float, float]:
         """Stop, as move_base does, if the hull stays clear while it waits; else the command, ahead or
-        astern, whose rollout keeps the most clearance.
+        astern, whose rollout keeps the most clearance, if that rollout keeps the hull clear. With
+        none, stop: the caller's patience then runs the recoveries.
 
         A robot on the ground stays where it stopped. The Sparus II's controller holds a zero surge over
         ground, but nothing holds its sway: a cross current carries it on, onto what made every command
@@ -504,7 +519,8 @@ class DWAPolicy(ScriptedPolicy):
         v = np.concatenate([[-lim.max_reverse], np.linspace(0.0, lim.max_surge, p.vx_samples)])
         w = np.linspace(-lim.max_yaw_rate, lim.max_yaw_rate, p.vth_samples)
         vv, ww = (a.ravel() for a in np.meshgrid(v, w))
-        return self._clearest(x, y, yaw, vv, ww)[0]
+        command, clearance = self._clearest(x, y, yaw, vv, ww)
+        return command if clearance > self.inscribed_radius else (0.0, 0.0)
 
     def _clearest(self, x: float, y: float, yaw: float, v: np.ndarray, w: np.ndarray, horizon: float | None = None
                   ) -> tuple[tuple[float, float], float]:

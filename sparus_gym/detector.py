@@ -25,7 +25,7 @@ import numpy as np
 
 from .config import DetectorConfig
 
-__all__ = ["Detector", "ThesisDetector", "ThresholdDetector", "make_detector"]
+__all__ = ["Detector", "ThesisDetector", "ThresholdDetector", "echo_ends", "make_detector"]
 
 
 class Detector(Protocol):
@@ -188,6 +188,37 @@ def _threshold_detections(intensity, first_bin, threshold, gap_bins):
             found[1, n] = strongest
             n += 1
     return found[:, :n].copy()
+
+
+@numba.njit(cache=True)
+def _echo_ends(intensity, level, run):  # pragma: no cover - compiled
+    """Per beam: the first bin of the first ``run`` bins in a row at or below ``level`` after its first
+    bin above it; the beam's length where there is none, 0 where no bin is above ``level``."""
+    beams, bins = intensity.shape
+    out = np.zeros(beams, dtype=np.int64)
+    for p in range(beams):
+        seen, quiet, end = False, 0, bins
+        for b in range(bins):
+            if intensity[p, b] > level:
+                seen, quiet = True, 0
+            elif seen:
+                quiet += 1
+                if quiet == run:
+                    end = b - run + 1
+                    break
+        out[p] = end if seen else 0
+    return out
+
+
+def echo_ends(intensity: np.ndarray, config: DetectorConfig) -> np.ndarray:
+    """Where each beam of ``intensity`` (P, bins) falls into shadow: the first bin of ``shadow_bins``
+    bins in a row at or below ``shadow_level`` after its first echo (the thesis's shadow); ``bins``
+    where it never does, 0 where it returned nothing at all.
+
+    Past that bin a beam has seen nothing, which is not the same as open water: a wall at grazing
+    incidence, or one inside the ring-down, gives no detection, yet throws its shadow all the same.
+    """
+    return _echo_ends(intensity, config.shadow_level, config.shadow_bins)
 
 
 class _BeamDetector:

@@ -114,10 +114,11 @@ class OccupancyGrid:
     """What the sonar has seen of each env's operating area, cell by cell, in the navigation frame:
     unknown, free (a beam passed through it) or occupied (a detection lies in it). Kept for the whole
     episode, as move_base's obstacle layer keeps its marks, and painted as that layer does: each beam
-    clears the cells it crossed short of its nearest detection (or over its full range when it saw
-    nothing), then its detections are marked. An occupied cell is cleared only by a beam that passes
-    within a quarter cell of its centre: a beam that grazes a column in a gap of a breakwater row
-    must not wipe the column out.
+    clears the cells it crossed as far as it showed open water (short of its nearest detection, or of
+    where its echo fell into shadow: a wall at grazing incidence or inside the ring-down gives no
+    detection, yet no beam sees through it), then its detections are marked. An occupied cell is
+    cleared only by a beam that passes within a quarter cell of its centre: a beam that grazes a
+    column in a gap of a breakwater row must not wipe the column out.
 
     Args:
         resolution: Cell size [m].

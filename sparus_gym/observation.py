@@ -58,7 +58,7 @@ DRIFT_FIELDS = (
 )
 
 #: Columns of the ``beams`` array of the ``dict`` mode (one row per ping of the last step).
-BEAM_FIELDS = ("x", "y", "bearing", "free_range", "valid")
+BEAM_FIELDS = ("x", "y", "bearing", "free_range", "valid", "detection_range")
 #: Columns of the ``detections`` array of the ``dict`` mode.
 DETECTION_FIELDS = ("x", "y", "age", "intensity")
 
@@ -261,11 +261,12 @@ class DictObservation:
         }
 
     def _beams(self, pings: Pings | None, n: int) -> np.ndarray:
-        """Each env's pings of the last step in its navigation frame: sonar x, y, bearing, free range, valid."""
+        """Each env's pings of the last step in its navigation frame: sonar x, y, bearing, how far it
+        showed open water, valid, and the range of its nearest detection (0: none)."""
         out = np.zeros((n, self.max_beams, len(BEAM_FIELDS)), dtype=np.float32)
         if pings is None or len(pings) == 0:
             return out
-        free = pings.free_ranges(self.centres, self.range)
+        free, hit = pings.free_ranges(self.centres, self.range), pings.detection_ranges(self.centres)
         first = np.searchsorted(pings.env, np.arange(n))
         slot = np.arange(len(pings.env)) - first[pings.env]
         keep = slot < self.max_beams
@@ -275,6 +276,7 @@ class DictObservation:
         out[env, slot, 2] = pose[:, 2] + pings.angle[keep]
         out[env, slot, 3] = free[keep]
         out[env, slot, 4] = 1.0
+        out[env, slot, 5] = hit[keep]
         return out
 
 

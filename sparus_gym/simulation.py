@@ -22,7 +22,7 @@ from . import current, navigation, vehicle, world
 from .assist import Assist, AssistedObservation
 from .config import DRIFT_MODES, GRID_MODES, ROUTE_MODES, ConfigError, EnvConfig
 from .current import OceanCurrent
-from .detector import make_detector
+from .detector import echo_ends, make_detector
 from .maps import FAMILIES, TRAIN_SEED_RANGE, Map, generate_map, map_params, resolve_map
 from .memory import DetectionMemory, OccupancyGrid
 from .navigation import CurrentEstimator, DeadReckoning
@@ -286,7 +286,8 @@ class Simulation:
             index = np.cumsum(keep) - 1
             det = keep[p.beam]
             self.last_pings = Pings(p.env[keep], p.time[keep], p.position[keep], p.angle[keep], p.pose_true[keep],
-                                    p.pose_est[keep], p.intensity[keep], index[p.beam[det]], p.bin[det])
+                                    p.pose_est[keep], p.intensity[keep], index[p.beam[det]], p.bin[det],
+                                    p.echo_end[keep])
         env, xy = self.last_detections
         keep = ~np.isin(env, rows)
         self.last_detections = env[keep], xy[keep]
@@ -372,7 +373,8 @@ class Simulation:
         intensity = self.sonar.ping(self.obstacles, env, origins, bearing, self._blocks, slot)
         self.image[env, position] = intensity
         beam, bins = self.detector.detect(intensity)
-        self.last_pings = Pings(env, ping_t, position, angle, pose_true, pose_est, intensity, beam, bins)
+        self.last_pings = Pings(env, ping_t, position, angle, pose_true, pose_est, intensity, beam, bins,
+                                echo_ends(intensity, c.detector))
         # Each detection is placed with the estimated pose of its own ping: motion compensation.
         xy = self.memory.add_detections(self.last_pings, self.sonar.centres, self.mount)
         if self.occupancy is not None:

@@ -123,16 +123,26 @@ class Pings:
     intensity: np.ndarray  # (P, bins) uint8 echo intensities
     beam: np.ndarray  # (D,) ping index of each detection
     bin: np.ndarray  # (D,) range bin of each detection
+    echo_end: np.ndarray  # (P,) bin where each beam's echo falls into shadow (detector.echo_ends)
 
     def __len__(self) -> int:
         return len(self.time)
 
     def free_ranges(self, ranges: np.ndarray, full: float) -> np.ndarray:
-        """How far each beam saw nothing [m]: to its nearest detection, bin ``b`` lying ``ranges[b]``
-        metres out, or the ``full`` range when it detected nothing."""
-        free = np.full(len(self.time), full)
+        """How far each beam showed open water [m], bin ``b`` lying ``ranges[b]`` metres out: to its
+        nearest detection, or to where its echo fell into shadow if that is nearer (past it the beam
+        saw nothing, not water), the ``full`` range if it never did, 0 if it returned nothing."""
+        bins = self.intensity.shape[1]
+        end = np.minimum(self.echo_end, bins - 1)
+        free = np.where(self.echo_end >= bins, full, np.where(self.echo_end > 0, ranges[end], 0.0))
         np.minimum.at(free, self.beam, ranges[self.bin])
         return free
+
+    def detection_ranges(self, ranges: np.ndarray) -> np.ndarray:
+        """The range of each beam's nearest detection [m]; 0 where it detected nothing."""
+        near = np.full(len(self.time), np.inf)
+        np.minimum.at(near, self.beam, ranges[self.bin])
+        return np.where(np.isfinite(near), near, 0.0)
 
     def of(self, env: int) -> Pings:
         """The pings of one env, their detections' ``beam`` renumbered within them."""
@@ -140,7 +150,7 @@ class Pings:
         lo = rows[0] if len(rows) else 0
         det = (self.beam >= lo) & (self.beam < lo + len(rows))
         return Pings(self.env[rows], self.time[rows], self.position[rows], self.angle[rows], self.pose_true[rows],
-                     self.pose_est[rows], self.intensity[rows], self.beam[det] - lo, self.bin[det])
+                     self.pose_est[rows], self.intensity[rows], self.beam[det] - lo, self.bin[det], self.echo_end[rows])
 
 
 class QuantileTable:

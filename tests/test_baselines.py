@@ -46,15 +46,18 @@ def test_every_baseline_runs_an_episode_on_both_families(name, family):
         assert result.path_length >= result.shortest_path * 0.95
 
 
-def beam(x, y, bearing, free, valid=1.0):
-    return np.array([[x, y, bearing, free, valid]])
+def beam(x, y, bearing, free, valid=1.0, detection=None):
+    """A beam row that showed open water to ``free`` and detected something there (at ``detection``
+    if given; 50 m, the full range, is a beam that detected nothing)."""
+    hit = (free if free < 50.0 else 0.0) if detection is None else detection
+    return np.array([[x, y, bearing, free, valid, hit]])
 
 
 def test_costmap_marks_inflates_and_clears():
     costmap = SonarCostmap((0.0, 0.0), (40.0, 20.0), 0.25)
     assert (costmap.state == UNKNOWN).all()
     # A beam along +x from (2, 10) with a detection at 12 m: cells before it free, the cell at it lethal.
-    costmap.update(beam(2.0, 10.0, 0.0, 12.0), sonar_range=50.0)
+    costmap.update(beam(2.0, 10.0, 0.0, 12.0))
     r, c, _ = costmap.cell(np.array([[14.0, 10.0], [8.0, 10.0], [20.0, 10.0]]))
     assert costmap.state[r[0], c[0]] == LETHAL
     assert costmap.state[r[1], c[1]] == FREE
@@ -68,15 +71,15 @@ def test_costmap_marks_inflates_and_clears():
     version = costmap.version
     # A beam through the lethal cell off its middle (0.075 m from its centre) on its way through a gap
     # does not clear it: a column beside a 0.1 m gap stays.
-    costmap.update(beam(2.0, 10.2, 0.0, 50.0), sonar_range=50.0)
+    costmap.update(beam(2.0, 10.2, 0.0, 50.0))
     assert costmap.state[r[0], c[0]] == LETHAL and costmap.version == version
     # A later ping through its middle sees through the cell (no echo out to the full range): the stale
     # obstacle is cleared and nothing is marked.
-    costmap.update(beam(2.0, 10.125, 0.0, 50.0), sonar_range=50.0)
+    costmap.update(beam(2.0, 10.125, 0.0, 50.0))
     assert costmap.state[r[0], c[0]] == FREE and costmap.version > version
     assert not (costmap.state == LETHAL).any()
     # An invalid (padding) row changes nothing.
-    costmap.update(beam(2.0, 10.0, 0.0, 3.0, valid=0.0), sonar_range=50.0)
+    costmap.update(beam(2.0, 10.0, 0.0, 3.0, valid=0.0))
     assert not (costmap.state == LETHAL).any()
 
 
@@ -212,12 +215,21 @@ def test_dwa_hull_clearance_is_the_distance_from_the_hull_axis_and_the_plan_chec
     # through y = 10 ± 0.685 and the near cell lies 0.125 m beside it.
     assert gap[0, 0] == pytest.approx(0.375)
     assert gap[0, 1] == pytest.approx(0.125)
-    # The plan check: a plan cell whose centre is 0.5 m from a lethal cell's is clear of the 0.45 m
-    # inscribed radius, one 0.25 m from it is not.
-    policy.plan = np.array([[10.125, 10.125]])
-    assert not policy._plan_blocked()
-    policy.plan = np.array([[5.125, 5.125], [10.125, 9.875]])
-    assert policy._plan_blocked()
+    # The plan check: a cleared plan cell whose centre is 0.5 m from a lethal cell's is clear of the
+    # 0.45 m inscribed radius, one 0.25 m from it is not; an unknown one is blocked within the 1.5 m
+    # the planner keeps unknown cells from a lethal one (a hole in a wall it has not seen through).
+    def plan(*points):
+        policy.plan = np.array(points)
+        return policy._plan_blocked()
+
+    for x, y in [(10.125, 10.125), (10.125, 9.875), (5.125, 5.125)]:
+        r, c, _ = costmap.cell(np.array([[x, y]]))
+        costmap.state[r, c] = FREE
+    assert not plan([10.125, 10.125])
+    assert plan([5.125, 5.125], [10.125, 9.875])
+    assert plan([10.125, 10.875])  # unknown, 1.25 m from the near cell
+    assert not plan([10.125, 11.375])  # unknown, 1.75 m from the near cell and 2.02 m from the far one
+    assert not plan([5.125, 5.125], [7.125, 7.125])  # unknown, but 3 m and more from any lethal cell
 
 
 SHORT_SONAR = {"sonar": {"range": 30.0, "bins": 60}}
@@ -276,3 +288,40 @@ def test_a_planner_parameter_that_is_the_env_s_is_refused_naming_where_it_lives(
         make_baseline("dwa", sonar_range=30.0)
     with pytest.raises(ValueError, match=r"max_vel_x is the env's vehicle\.max_surge"):
         make_baseline("dwa", max_vel_x=1.0)
+
+
+def blind_bay() -> Map:
+    """A bay 6 m wide and 22 m deep, its mouth facing the start, on the straight line to the goal."""
+    walls = [[(50, 10), (54, 10), (54, 37), (50, 37)], [(50, 43), (54, 43), (54, 70), (50, 70)],
+             [(54, 35), (74, 35), (74, 37), (54, 37)], [(54, 43), (74, 43), (74, 45), (54, 45)],
+             [(74, 35), (76, 35), (76, 45), (74, 45)]]
+    return Map("blind-bay", (120.0, 80.0), 4.0, Start(6.0, 40.0, 0.0), Goal(112.0, 40.0, 2.5),
+               tuple(make_polygon(w, 10.0) for w in walls), Current(0.0, 0.0))
+
+
+def test_no_beam_clears_the_inside_of_a_wall():
+    # Beams that graze the bay's walls, or meet a wall inside the ring-down, detect nothing; they used
+    # to clear the costmap through the wall to the sonar's full range (a third of the walls' inside).
+    from scipy import ndimage
+
+    from sparus_gym.maps import rasterize
+    from sparus_gym.memory import FREE as GRID_FREE
+
+    world = blind_bay()
+    deep = ndimage.binary_erosion(rasterize(world, 0.25, hull_radius=0.115), iterations=2)
+    env = gym.make("SparusMSIS-v0", obs_mode="dict")
+    policy = make_baseline("dwa")
+    obs, _ = env.reset(seed=0, options={"map": world})
+    for step in range(160):
+        action, _ = policy.predict(obs, episode_start=np.array([step == 0]), deterministic=True)
+        obs, *_ = env.step(action)
+    cleared = policy.costmap.state[: deep.shape[0], : deep.shape[1]][deep] == FREE
+    assert cleared.mean() < 0.02, cleared.mean()
+    # The env's own occupancy grid (0.5 m cells) is painted the same way.
+    grid_env = gym.make("SparusMSIS-v0", obs_mode="costmap")
+    grid_env.reset(seed=0, options={"map": world})
+    for _ in range(100):
+        grid_env.step(np.array([0.8, 0.0], dtype=np.float32))
+    cells = grid_env.unwrapped.sim.occupancy.cells[0]
+    deep_half = ndimage.binary_erosion(rasterize(world, 0.5, hull_radius=0.115), iterations=1)
+    assert (cells[: deep_half.shape[0], : deep_half.shape[1]][deep_half] == GRID_FREE).mean() < 0.02

@@ -8,7 +8,7 @@ from scipy.signal import find_peaks
 from scipy.signal._peak_finding_utils import _select_by_peak_distance
 
 from sparus_gym.config import DetectorConfig
-from sparus_gym.detector import ThesisDetector, ThresholdDetector, make_detector
+from sparus_gym.detector import ThesisDetector, ThresholdDetector, echo_ends, make_detector
 
 # --- The reference: the scipy/numpy implementation the kernels replace, as it was (one beam per call
 # below, see _per_beam). Beams are laid end to end with zero padding so one find_peaks call serves them.
@@ -368,3 +368,16 @@ def test_dense_detections_in_many_beams_all_come_back():
     beam, bins = ThresholdDetector(DetectorConfig(gap_bins=1), 0.5).detect(intensity)
     assert np.array_equal(beam, np.repeat(np.arange(3000), 49))
     assert np.array_equal(bins, np.tile(np.arange(3, 100, 2), 3000))
+
+
+def test_a_beam_shows_open_water_as_far_as_its_echo_before_the_shadow():
+    beams = np.zeros((5, 12), dtype=np.uint8)
+    beams[0, 1:12] = 30  # seabed returns to the beam's end: never falls into shadow
+    beams[1, 2:5] = [20, 200, 30]  # a wall at bin 3, then silence: the shadow starts at bin 5
+    beams[2, 0] = 90  # an echo inside the ring-down, then shadow from bin 1: a wall right ahead
+    beams[3, [1, 3, 5, 7]] = 15  # single quiet bins are not a shadow; two in a row are (bin 8)
+    # beams[4]: nothing at all, not even the seabed
+    config = DetectorConfig(shadow_level=0, shadow_bins=2)
+    assert echo_ends(beams, config).tolist() == [12, 5, 1, 8, 0]
+    # A higher shadow level: the seabed (30) stays above it, the quiet bins (15) are no echo at all.
+    assert echo_ends(beams, DetectorConfig(shadow_level=20, shadow_bins=2)).tolist() == [12, 5, 1, 0, 0]

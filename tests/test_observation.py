@@ -84,6 +84,7 @@ def test_dict_mode_lists_detections_in_the_body_frame_nearest_first_and_the_beam
         intensity=np.zeros((2, 100), dtype=np.uint8),
         beam=np.array([1]),
         bin=np.array([23]),
+        echo_end=np.array([100, 100]),  # neither fell into shadow
     )
     out = observe_one(obs, snapshot([polar(pose, 0.0, 12.0), polar(pose, 90.0, 3.0)], pose, pings=pings))
     assert out["detections_count"][0] == 2
@@ -97,6 +98,7 @@ def test_dict_mode_lists_detections_in_the_body_frame_nearest_first_and_the_beam
     assert beams[0, :2] == pytest.approx([10.0, 20.0 + mount], abs=1e-5)
     assert beams[0, 3] == pytest.approx(50.0) and beams[1, 3] == pytest.approx(23.5 * 0.5)
     assert beams[:2, 4].tolist() == [1.0, 1.0] and not beams[2:].any()
+    assert beams[0, 5] == 0.0 and beams[1, 5] == pytest.approx(23.5 * 0.5)  # the detection's range
     assert out["area"].tolist() == [120.0, 60.0]  # the mission's operating area, given by the snapshot
     assert obs.space().contains(out)
 
@@ -119,7 +121,7 @@ def one_ping(pose, angle_deg: float, detection_bin: int | None) -> Pings:
     return Pings(env=np.array([0]), time=np.array([100.0]), position=np.array([0]),
                  angle=np.radians([angle_deg]), pose_true=np.array([pose]), pose_est=np.array([pose]),
                  intensity=np.zeros((1, 100), dtype=np.uint8), beam=np.zeros(len(hit), dtype=np.int64),
-                 bin=np.array(hit, dtype=np.int64))
+                 bin=np.array(hit, dtype=np.int64), echo_end=np.array([100]))
 
 
 def paint(grid: OccupancyGrid, ping: Pings, mount: float = 0.0) -> None:

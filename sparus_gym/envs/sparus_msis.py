@@ -70,14 +70,17 @@ class SparusMSISEnv(gym.Env, EzPickle):
       head position (polar: head positions × range bins). For `MultiInputPolicy`.
     - `dict`: `sectors`, `nav`, `image`, plus `detections` (128 × [x, y, age, intensity], body
       frame, nearest first, zero padded) with `detections_count`, `beams` (the pings of the last step
-      as [sonar x, y, world bearing, free range, valid] in the navigation frame, for ray-clearing
-      costmaps), `pose` (estimated x, y [m], yaw [rad]), `goal` (x, y, radius) and `area` (width and height
-      of the operating area: leaving `[0, w] × [0, h]` ends the episode). Goal and area are mission
-      knowledge the vehicle has before it starts; the obstacles are not.
+      as [sonar x, y, world bearing, free range, valid, detection range] in the navigation frame, for
+      ray-clearing costmaps: the free range is how far the beam showed open water, to its nearest
+      detection or to where its echo fell into shadow, past which it saw nothing; the detection range
+      is its nearest detection's, 0 for none), `pose` (estimated x, y [m], yaw [rad]), `goal` (x, y,
+      radius) and `area` (width and height of the operating area: leaving `[0, w] × [0, h]` ends the
+      episode). Goal and area are mission knowledge the vehicle has before it starts; the obstacles are
+      not.
     - `costmap`: `Dict(costmap=Box(0, 255, (2, 48, 48), uint8), nav=...)`: a heading-up view, 48 m a
       side in 1 m cells, of an occupancy grid (0.5 m cells) that the beams paint all episode long as
-      move_base's obstacle layer does (cleared short of each detection, the detection marked; an
-      occupied cell cleared only by a beam through its middle). Channel 0: occupied, or outside the
+      move_base's obstacle layer does (cleared as far as each beam showed open water, the detection
+      marked; an occupied cell cleared only by a beam through its middle). Channel 0: occupied, or outside the
       operating area; channel 1: cleared by a beam. Row 0 lies ahead, column 0 to port. The other modes
       forget a detection after 30 s; this one keeps what the planner baselines keep. For
       `MultiInputPolicy` (SB3's NatureCNN needs at least 36 cells a side; `observation.costmap_cells`,
@@ -166,7 +169,11 @@ class SparusMSISEnv(gym.Env, EzPickle):
     - v0 (after sparus-gym 0.12.0): `info` holds numbers and poses only, the same keys at reset as at
       every step: the reward's terms as `reward_<term>` (they were a nested `rewards` dict, empty
       after a reset), `pose` and `pose_est` as float64 arrays (they were tuples), and no `map_name`
-      (a string; TorchRL cannot batch one). The episodes are unchanged.
+      (a string; TorchRL cannot batch one). A beam clears the occupancy grid (`costmap`, `costmap-drift`,
+      the route modes) only as far as it showed open water: to its nearest detection, or to where its
+      echo fell into shadow (a wall at grazing incidence or inside the ring-down gives no detection and
+      had been cleared through); `dict`'s `beams` gain the detection range. Episodes in `sectors` and
+      `image` are unchanged.
     - v0 (sparus-gym 0.12.0): the DWA that `action_mode="dwa-residual"` runs decides 3.7× faster (its
       searches compiled); where its global plan meets two exactly equal predecessors it may take the
       other, equally cheap path, so a rare episode of a given seed differs from 0.11.0's (4 of the
@@ -317,7 +324,7 @@ def info_columns(sim: Simulation, result: StepResult | None) -> dict[str, np.nda
         flags = (result.success, result.collision, result.out_of_bounds)
         terms = result.terms
     clearance = sim.clearance
-    info = dict(zip(("is_success", "collision", "out_of_bounds"), flags, strict=True))
+    info: dict[str, np.ndarray] = dict(zip(("is_success", "collision", "out_of_bounds"), flags, strict=True))
     info["distance_to_goal"] = sim.goal_distance
     info["clearance"] = clearance
     info["cost"] = (clearance < sim.config.reward.safety_distance).astype(np.float64)
