@@ -17,7 +17,7 @@ if TYPE_CHECKING:
     from importlib.machinery import ModuleSpec
     from types import ModuleType
 
-__version__ = "0.12.0"
+__version__ = "0.13.0.dev0"
 __all__ = ["MAX_EPISODE_STEPS", "__version__"]
 
 #: Time limit of ``SparusMSIS-v0``: 1200 steps of 0.5 s = 10 minutes.

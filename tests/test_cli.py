@@ -116,6 +116,7 @@ def test_config_takes_a_shipped_env_config_name_or_a_yaml_path(tmp_path):
     assert env.unwrapped.config.sonar.range == 30.0 and env.unwrapped.config.current.speed == 0.2
 
 
+@pytest.mark.slow  # over 20 s on 2 cores: the CI's slow tier runs it
 def test_train_takes_eval_overrides_and_warns_when_it_would_never_validate(tmp_path, capsys):
     import yaml
 
@@ -322,6 +323,7 @@ def test_the_parsers_choices_are_the_packages():
     assert cli.LIST_KINDS == tuple(KINDS)
 
 
+@pytest.mark.slow  # over 20 s on 2 cores: the CI's slow tier runs it
 def test_importing_the_package_registers_the_env_and_checks_the_kernel_cache_whatever_comes_first():
     # Both wait for the import of gymnasium and numba, so that the package's own import costs neither.
     check = ("import sys, sparus_gym, sparus_gym.jit as jit; calls = []; "

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import gymnasium as gym
 import numpy as np
+import pytest
 
 import sparus_gym  # noqa: F401 (registers the env)
 from sparus_gym import evaluation
@@ -16,6 +17,7 @@ def _same(a, b) -> bool:
     return all(getattr(a, k) == getattr(b, k) for k in keep)
 
 
+@pytest.mark.slow  # over 20 s on 2 cores: the CI's slow tier runs it
 def test_batched_evaluation_equals_one_episode_at_a_time():
     policy, modes = make_policy("ppo-mixed")
     target = Target("suite", "columns-eval")
@@ -30,6 +32,7 @@ def test_batched_evaluation_equals_one_episode_at_a_time():
     assert sum(r.steps for r in alone) > 200  # real episodes, not instant ends
 
 
+@pytest.mark.slow  # over 20 s on 2 cores: the CI's slow tier runs it
 def test_evaluate_splits_learned_episodes_over_batches_and_workers_with_the_same_results(monkeypatch):
     one = evaluate("ppo-mixed", Target("map", "breakwater"), 3, seed=7)
     monkeypatch.setattr(evaluation, "BATCH", 2)  # two batch jobs: episodes 0-1 and 2
@@ -51,8 +54,6 @@ obstacles:
 
 def test_a_suite_listing_a_map_the_hull_cannot_cross_is_refused_naming_the_suite_and_the_map(tmp_path, capsys):
     import shutil
-
-    import pytest
 
     from sparus_gym.cli import main
     from sparus_gym.resources import shipped_file

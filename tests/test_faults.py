@@ -82,6 +82,7 @@ def resume_to_the_end(run: Path, cause: str, total: int) -> None:
         ("kill", "env worker 2 of 2 (env 1) died from signal SIGKILL"),
     ],
 )
+@pytest.mark.slow  # over 20 s on 2 cores: the CI's slow tier runs it
 def test_a_subproc_worker_that_raises_or_dies_stops_training_with_a_checkpoint(tmp_path, monkeypatch, capsys, how,
                                                                                 cause):
     monkeypatch.setattr(sb3, "_subproc_worker", partial(faults.subproc_worker, seed=1, after=FAULT_STEP, how=how))
@@ -99,6 +100,7 @@ def test_a_subproc_worker_that_raises_or_dies_stops_training_with_a_checkpoint(t
         ("exit", "env worker 2 of 2 (env 2) died with exit code 3"),
     ],
 )
+@pytest.mark.slow  # over 20 s on 2 cores: the CI's slow tier runs it
 def test_a_batched_worker_that_raises_or_dies_stops_training_with_a_checkpoint(tmp_path, monkeypatch, capsys, how,
                                                                                 cause):
     # Three envs over two workers: the second serves env 2 alone.
@@ -392,6 +394,7 @@ def test_ctrl_c_while_the_workers_start_exits_with_one_line_and_no_run_folder(tm
     assert not run.exists()
 
 
+@pytest.mark.slow  # over 20 s on 2 cores: the CI's slow tier runs it
 @needs_proc
 @pytest.mark.parametrize("vec_env", ["subproc", "batched"])
 def test_ctrl_c_as_learning_starts_leaves_no_folder_that_cannot_go_on(tmp_path, vec_env):

@@ -90,6 +90,7 @@ def test_a_fitted_policy_matches_the_expert_on_held_out_episodes(tmp_path):
     assert after < 0.5 * before, (before, after)
 
 
+@pytest.mark.slow  # over 20 s on 2 cores: the CI's slow tier runs it
 def test_a_pretrain_config_trains_resumes_after_an_interrupted_round_and_evaluates(tmp_path, monkeypatch):
     path = tmp_path / "tiny.yaml"
     path.write_text(yaml.safe_dump(TINY))

@@ -42,6 +42,7 @@ def test_wilson_interval_on_known_counts():
         wilson_interval(3, 0)
 
 
+@pytest.mark.slow  # over 20 s on 2 cores: the CI's slow tier runs it
 def test_evaluate_cli_writes_results_and_reproduces_them(tmp_path):
     args = ["evaluate", "--policy", "reactive", "--policy", "straight", "--suite", "columns-eval",
             "--map", "breakwater", "--episodes", "2", "--seed", "3"]

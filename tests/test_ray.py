@@ -90,6 +90,7 @@ def local_ray():
     ray.shutdown()
 
 
+@pytest.mark.slow  # over 20 s on 2 cores: the CI's slow tier runs it
 def test_the_ray_backend_gives_the_local_results(local_ray, tmp_path):
     for policy in ("reactive", "straight"):
         target = Target("suite", "rocks-val")
@@ -105,6 +106,7 @@ def test_the_ray_backend_gives_the_local_results(local_ray, tmp_path):
     assert json.loads((out / "results.json").read_text())["results"][0]["episodes"] == 2
 
 
+@pytest.mark.slow  # over 20 s on 2 cores: the CI's slow tier runs it
 def test_a_two_trial_sweep_writes_its_runs_results_and_best_config(local_ray, tmp_path):
     grid = {"hyperparams.learning_rate": {"grid": [1e-4, 1e-3]}}
     assert main(["tune", "--config", str(_sweep(tmp_path, space=grid)), "--out", str(tmp_path / "sweeps")]) == 0
@@ -121,6 +123,7 @@ def test_a_two_trial_sweep_writes_its_runs_results_and_best_config(local_ray, tm
     assert (folder / "validation.png").stat().st_size > 10_000
 
 
+@pytest.mark.slow  # over 20 s on 2 cores: the CI's slow tier runs it
 def test_a_sweep_whose_every_trial_fails_is_an_error(local_ray, tmp_path, capsys):
     # Tune returns normally when all its trials fail: the command used to say it wrote a best config
     # it had not, and exit 0. A net layer of -1 units loads as a config and fails in every trial.

@@ -77,6 +77,7 @@ def test_show_of_a_suite_off_a_terminal_prints_progress_lines(every_update, tmp_
     assert re.search(r"^show traps-val: 1/2 maps, .*ETA", err, re.M) and "show traps-val: 2/2 maps" in err
 
 
+@pytest.mark.slow  # over 20 s on 2 cores: the CI's slow tier runs it
 def test_train_off_a_terminal_prints_steps_rate_eta_and_the_latest_validation(every_update, tmp_path, capsys):
     # One rollout of 2 x 64 steps, validated at its end.
     (tmp_path / "c.yaml").write_text(yaml.safe_dump(tiny_training(total_timesteps=128, checkpoint_freq=128)))

@@ -119,6 +119,7 @@ class InterruptAt(BaseCallback):
         return True
 
 
+@pytest.mark.slow  # over 20 s on 2 cores: the CI's slow tier runs it
 @pytest.mark.parametrize("vec_env", ["dummy", "batched"])
 def test_train_interrupt_resume_and_evaluate(tmp_path, vec_env):
     # The batched run trains on weighted random maps with the geodesic progress reward; its validation
@@ -315,6 +316,7 @@ def test_rl_zoo3_trains_the_registered_env(tmp_path):
     assert len(list((tmp_path / "logs" / "ppo").glob("SparusMSIS-v0_*/SparusMSIS-v0.zip"))) == 2
 
 
+@pytest.mark.slow  # over 20 s on 2 cores: the CI's slow tier runs it
 @pytest.mark.parametrize("signame", ["SIGINT", "SIGTERM"])
 def test_ctrl_c_saves_a_checkpoint_and_the_workers_let_the_main_process_do_it(tmp_path, signame):
     import re

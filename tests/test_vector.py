@@ -220,6 +220,7 @@ def test_sb3_adapter_ends_episodes_as_sb3_does():
     venv.close()
 
 
+@pytest.mark.slow  # over 20 s on 2 cores: the CI's slow tier runs it
 def test_sb3_adapter_split_over_workers_gives_the_same_batch():
     from sparus_gym.sb3 import BatchedSubprocVecEnv, BatchedVecEnv
 
