@@ -325,3 +325,26 @@ def test_no_beam_clears_the_inside_of_a_wall():
     cells = grid_env.unwrapped.sim.occupancy.cells[0]
     deep_half = ndimage.binary_erosion(rasterize(world, 0.5, hull_radius=0.115), iterations=1)
     assert (cells[: deep_half.shape[0], : deep_half.shape[1]][deep_half] == GRID_FREE).mean() < 0.02
+
+
+def test_dwa_holding_off_never_takes_a_command_whose_rollout_meets_a_lethal_cell():
+    # Boxed in by a ring of marks 1 m round the hull while a 0.3 m/s current sets it to port: stopping
+    # drifts onto the ring, and so does every command. The least bad of them would still touch it.
+    policy = make_baseline("dwa")
+    policy._start(np.array([40.0, 20.0]), 10.0, 10.0)
+    costmap = policy.costmap
+    angles = np.linspace(0.0, 2 * math.pi, 400, endpoint=False)
+    ring = np.stack([10.0 + 1.6 * np.cos(angles), 10.0 + 1.0 * np.sin(angles)], axis=1)
+    r, c, _ = costmap.cell(ring)
+    costmap.state[r, c] = LETHAL
+    policy.current = np.array([0.0, 0.3])
+    assert not policy._clear(10.0, 10.0, 0.0, 0.0, 0.0, policy.params.controller_patience)
+    assert policy._hold_off(10.0, 10.0, 0.0) == (0.0, 0.0)
+    # Open the ring astern of the drift's way out and a command that keeps clear is taken.
+    keep = ~((ring[:, 0] < 10.0) & (ring[:, 1] < 10.0))
+    costmap.state[r, c] = UNKNOWN
+    costmap.state[r[keep], c[keep]] = LETHAL
+    policy.current = np.array([-0.3, -0.3])
+    v, w = policy._hold_off(10.0, 10.0, 0.0)
+    px, py, heading = policy.rollout(10.0, 10.0, 0.0, np.array([v]), np.array([w]))
+    assert policy._clearance(px, py, heading, 10.0, 10.0).min() > policy.inscribed_radius
