@@ -159,6 +159,7 @@ def test_a_suite_of_map_files_evaluates_each_map_in_turn(tmp_path, capsys):
         load_suite(tmp_path / "bad.yaml")
 
 
+@pytest.mark.slow  # over 15 s on 2 cores: the CI's slow tier runs it
 def test_compare_draws_the_policies_of_one_episode_on_one_map(tmp_path, capsys):
     args = ["evaluate", "--policy", "reactive", "--policy", "straight", "--map", "breakwater", "--episodes", "1"]
     assert main([*args, "--compare", "--out", str(tmp_path)]) == 1

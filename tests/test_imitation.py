@@ -77,6 +77,7 @@ def test_the_expert_labels_the_states_whoever_drives(tmp_path):
     assert np.abs(driven - labels).max() > 0.1  # the states are the learner's own, not the expert's
 
 
+@pytest.mark.slow  # over 15 s on 2 cores: the CI's slow tier runs it
 def test_a_fitted_policy_matches_the_expert_on_held_out_episodes(tmp_path):
     data = collect(CollectJob("dwa", {"map": "rocks"}, 0, 6, 120, 1.0, seed=11))
     obs, actions = data["obs"], data["action"]

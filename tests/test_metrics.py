@@ -123,6 +123,7 @@ def test_evaluate_cli_rejects_bad_input(tmp_path, capsys):
     assert "has 100 maps" in capsys.readouterr().err
 
 
+@pytest.mark.slow  # over 15 s on 2 cores: the CI's slow tier runs it
 def test_evaluate_cli_draws_the_figures_and_records_the_episode(tmp_path):
     pytest.importorskip("PIL")
     from PIL import Image

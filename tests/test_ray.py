@@ -23,6 +23,8 @@ from sparus_gym.training import load_train_config
 from sparus_gym.tuning import TuneError, load_sweep
 
 TRAIN = tiny_training()
+#: One process runs this file's tests: each starts its own Ray, and two at once would share its ports.
+pytestmark = pytest.mark.xdist_group("ray")
 
 
 def _sweep(tmp_path, **change):

@@ -226,6 +226,7 @@ def test_a_model_is_not_scored_without_its_normalisation_statistics(tmp_path, ca
         load_policy(model, vecnormalize=tmp_path / "nope.pkl")
 
 
+@pytest.mark.slow  # over 15 s on 2 cores: the CI's slow tier runs it
 def test_a_model_scored_on_another_env_than_its_own_is_flagged(tmp_path, capsys):
     _fake_agent(tmp_path)
     run = tmp_path / "run"
@@ -346,6 +347,7 @@ def test_ctrl_c_saves_a_checkpoint_and_the_workers_let_the_main_process_do_it(tm
     assert (checkpoints / f"rl_model_vecnormalize_{steps}_steps.pkl").is_file()
 
 
+@pytest.mark.slow  # over 15 s on 2 cores: the CI's slow tier runs it
 def test_init_from_fine_tunes_a_model_with_its_statistics(tmp_path):
     first = tmp_path / "first"
     assert train(load_train_config(write(tmp_path, TINY)), first) == 0
