@@ -392,14 +392,14 @@ def test_generator_gives_up_after_50_draws(monkeypatch: pytest.MonkeyPatch) -> N
     assert len(calls) == 50
 
 
-# Maps the generators made when each family was introduced; their reprs pin every float. (Rocks as
-# in 0.1.0; the other families as in 0.3.0, which also redrew `columns`; currents as in 0.4.0, which
-# blocked the drifted track.)
+# Maps the generators make; their reprs pin every float. A family's line changes only with its maps,
+# and its suites' versions with it (the changelog says when each last changed).
 SEEDS = (0, 1_000_000_000, 2_000_000_000)
 PINNED = {
     "984485484c0d8378": [*[("rocks", s, {}) for s in range(3)], ("rocks", 2_000_000_000, {}),
                          ("rocks", 1_000_000_000, {})],
-    "eb372208c22ed422": [(f, s, {}) for f in FAMILIES if f not in ("rocks", "currents") for s in SEEDS],
+    "ea865f1cb0a49fb0": [(f, s, {}) for f in FAMILIES if f not in ("rocks", "currents", "traps") for s in SEEDS],
+    "bcf31bf932aaf164": [("traps", s, {}) for s in SEEDS],
     "af92002f1d44a0a6": [("currents", s, {}) for s in SEEDS],
 }
 
@@ -423,6 +423,7 @@ SUITE_DIGESTS = {
     ("decoys-eval", 1): "0e2ec88767cf01ce", ("decoys-val", 1): "b80596f75ef556d9",
     ("rocks-eval", 1): "d50a2a9257def367", ("rocks-val", 1): "c52ed8b6c081e68f",
     ("traps-eval", 1): "fa6d2f73dbbf0660", ("traps-val", 1): "c951aa3bc65f94c7",
+    ("traps-eval", 2): "30815f739a8c7e35", ("traps-val", 2): "600f3db015d0420e",
 }
 
 

@@ -268,7 +268,8 @@ def _draw_traps(rng: np.random.Generator, cfg: TrapsParams, route: _Route) -> tu
     obstacles: list[Obstacle] = []
     for k in range(_count(rng, cfg.traps)):
         kind = "ULV"[int(rng.integers(3))]
-        depth, width = rng.uniform(*cfg.depth), rng.uniform(*cfg.width)
+        width = rng.uniform(*cfg.width)
+        depth = rng.uniform(cfg.depth[0], min(cfg.depth[1], cfg.depth_ratio * width))
         facing = rng.random() < cfg.facing_start
         for _ in range(_MAX_ATTEMPTS):
             # The first formation's mouth on the straight route: its back blocks the line.

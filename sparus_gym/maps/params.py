@@ -262,7 +262,9 @@ class TrapsParams(RocksParams):
     Attributes:
         traps: Range of the number of formations (whole numbers, at least 1).
         depth: Range of a formation's depth, mouth to back [m].
-        width: Range of its mouth's width [m].
+        width: Range of its mouth's width [m]; the narrowest is about two of the hull's turning
+            circles at full surge (2.9 m across).
+        depth_ratio: A formation is at most this many times as deep as its mouth is wide.
         facing_start: Fraction of formations that open towards the start (within ± 30°).
         column_walls: Fraction of formations walled with columns rather than rocks.
         wall_size: Range of the diameter of a wall's rock blobs or columns [m].
@@ -275,8 +277,9 @@ class TrapsParams(RocksParams):
     density: float = 3.0
     line_fraction: float = 0.0
     traps: tuple[float, float] = (1.0, 3.0)
-    depth: tuple[float, float] = (8.0, 16.0)
-    width: tuple[float, float] = (6.0, 14.0)
+    depth: tuple[float, float] = (8.0, 30.0)
+    width: tuple[float, float] = (5.0, 14.0)
+    depth_ratio: float = 3.0
     facing_start: float = 0.7
     column_walls: float = 0.5
     wall_size: tuple[float, float] = (1.0, 2.0)
@@ -293,6 +296,8 @@ class TrapsParams(RocksParams):
             (not _whole_range(self.traps, 1), f"traps must be whole numbers 1 <= low <= high, got {self.traps}"),
             (not 0 < d0 <= d1, f"depth must satisfy 0 < low <= high, got {self.depth}"),
             (not 0 < w0 <= w1, f"width must satisfy 0 < low <= high, got {self.width}"),
+            (not self.depth_ratio * w0 >= d0,
+             f"depth_ratio * width's low ({self.depth_ratio * w0:g}) must reach depth's low ({d0:g})"),
             (not 0 <= self.facing_start <= 1, f"facing_start must be in [0, 1], got {self.facing_start}"),
             (not 0 <= self.column_walls <= 1, f"column_walls must be in [0, 1], got {self.column_walls}"),
             (not 0 < z0 <= z1, f"wall_size must satisfy 0 < low <= high, got {self.wall_size}"),
