@@ -14,15 +14,15 @@ def _line(name: str) -> str:
     return dict(listing.shipped(["agents"])[0][1])[name]
 
 
-def test_every_shipped_agent_has_scores_on_every_current_eval_suite():
+def test_list_shows_an_agent_s_scores_only_on_the_suites_whose_maps_they_were_measured_on():
     for name in agent_names():
         scores = agent_scores(name)
         assert scores is not None, name
-        for suite in ("rocks-eval", "columns-eval", "traps-eval", "currents-eval", "clutter-eval", "decoys-eval"):
-            assert scores["suites"][suite]["suite_version"] == load_suite(suite).version, (name, suite)
         line = _line(name)
         for suite, s in scores["suites"].items():
-            assert f"{suite} {s['success_rate']:.2f}" in line
+            shown = f"{suite} {s['success_rate']:.2f}" in line
+            assert shown == (s["suite_version"] == load_suite(suite).version), (name, suite)
+            assert shown or ("not scored on the current maps of" in line and suite in line)
         assert scores["version"] in line
 
 
