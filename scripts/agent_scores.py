@@ -35,7 +35,12 @@ def scores(agent: str, results: dict[str, Any], legacy_version: str | None) -> d
         suites[r["suite"]] = {"suite_version": suite_version, "episodes": r["episodes"],
                               "success_rate": r["success_rate"], "collision_rate": r["collision_rate"]}
     argv = results["command"]
-    command = shlex.join(["sparus-gym", *argv[1:]]) if isinstance(argv, list) else str(argv)
+    if isinstance(argv, list):
+        # Where the results were written is of that machine, not of the measurement.
+        args = [a for i, a in enumerate(argv[1:]) if a != "--out" and (i == 0 or argv[i] != "--out")]
+        command = shlex.join(["sparus-gym", *args])
+    else:
+        command = str(argv)
     return {"version": version, "command": command, "suites": suites}
 
 
