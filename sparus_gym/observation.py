@@ -266,7 +266,8 @@ class DictObservation:
         out = np.zeros((n, self.max_beams, len(BEAM_FIELDS)), dtype=np.float32)
         if pings is None or len(pings) == 0:
             return out
-        free, hit = pings.free_ranges(self.centres, self.range), pings.detection_ranges(self.centres)
+        hit = pings.detection_ranges(self.centres)
+        free = pings.free_ranges(self.centres, self.range, hit)
         first = np.searchsorted(pings.env, np.arange(n))
         slot = np.arange(len(pings.env)) - first[pings.env]
         keep = slot < self.max_beams

@@ -128,15 +128,16 @@ class Pings:
     def __len__(self) -> int:
         return len(self.time)
 
-    def free_ranges(self, ranges: np.ndarray, full: float) -> np.ndarray:
+    def free_ranges(self, ranges: np.ndarray, full: float, nearest: np.ndarray | None = None) -> np.ndarray:
         """How far each beam showed open water [m], bin ``b`` lying ``ranges[b]`` metres out: to its
         nearest detection, or to where its echo fell into shadow if that is nearer (past it the beam
-        saw nothing, not water), the ``full`` range if it never did, 0 if it returned nothing."""
+        saw nothing, not water), the ``full`` range if it never did, 0 if it returned nothing.
+        ``nearest``: :meth:`detection_ranges`, where the caller has them already."""
         bins = self.intensity.shape[1]
         end = np.minimum(self.echo_end, bins - 1)
-        free = np.where(self.echo_end >= bins, full, np.where(self.echo_end > 0, ranges[end], 0.0))
-        np.minimum.at(free, self.beam, ranges[self.bin])
-        return free
+        seen = np.where(self.echo_end >= bins, full, np.where(self.echo_end > 0, ranges[end], 0.0))
+        nearest = self.detection_ranges(ranges) if nearest is None else nearest
+        return np.where(nearest > 0, np.minimum(seen, nearest), seen)
 
     def detection_ranges(self, ranges: np.ndarray) -> np.ndarray:
         """The range of each beam's nearest detection [m]; 0 where it detected nothing."""
