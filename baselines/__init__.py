@@ -9,17 +9,16 @@ from __future__ import annotations
 from typing import Any
 
 import yaml
+from sparus_gym.baselines.apf import APFPolicy
+from sparus_gym.baselines.base import Platform, ScriptedPolicy
+from sparus_gym.baselines.bug2 import Bug2Policy
+from sparus_gym.baselines.dwa import DWAOraclePolicy, DWAParams, DWAPolicy
+from sparus_gym.baselines.reactive import ReactivePolicy
+from sparus_gym.baselines.simple import RandomPolicy, StraightPolicy
+from sparus_gym.baselines.vfh import VFHPolicy
 
 from sparus_gym.config import EnvConfig
 from sparus_gym.resources import shipped_file
-
-from .apf import APFPolicy
-from .base import Platform, ScriptedPolicy
-from .bug2 import Bug2Policy
-from .dwa import DWAOraclePolicy, DWAParams, DWAPolicy
-from .reactive import ReactivePolicy
-from .simple import RandomPolicy, StraightPolicy
-from .vfh import VFHPolicy
 
 __all__ = [
     "BASELINES",

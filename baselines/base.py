@@ -9,8 +9,8 @@ from typing import Any, TypeVar, get_type_hints
 
 import numpy as np
 
+from sparus_gym.checks import check_keys, check_type
 from sparus_gym.config import EnvConfig, make_config
-from sparus_gym.validation import check_keys, check_type
 
 __all__ = ["Platform", "ScriptedPolicy", "parameters"]
 

@@ -54,14 +54,13 @@ from typing import Any, ClassVar
 import numpy as np
 from numba import njit
 from scipy import ndimage
+from sparus_gym.baselines.base import ScriptedPolicy, parameters
 
 from sparus_gym.config import EnvConfig
-from sparus_gym.navigation import CurrentEstimator
-from sparus_gym.route import distance_field, plan_passable
-
-from .base import ScriptedPolicy, parameters
-from .costmap import LETHAL, UNKNOWN, SonarCostmap
-from .planner import grid_path
+from sparus_gym.planning.costmap import LETHAL, UNKNOWN, SonarCostmap
+from sparus_gym.planning.global_planner import grid_path
+from sparus_gym.planning.route import distance_field, plan_passable
+from sparus_gym.sim.navigation import CurrentEstimator
 
 __all__ = ["DWAOraclePolicy", "DWAParams", "DWAPolicy"]
 
@@ -281,7 +280,7 @@ class DWAPolicy(ScriptedPolicy):
 
     def _estimate_current(self, yaw: float, sway: float, yaw_rate: float) -> None:
         """Update the current's estimate with the DVL's sway over ground at heading ``yaw``
-        (:class:`~sparus_gym.navigation.CurrentEstimator`, the one the ``costmap-drift`` mode observes)."""
+        (:class:`~sparus_gym.sim.navigation.CurrentEstimator`, the one the ``costmap-drift`` mode observes)."""
         self._drift.update(np.array([yaw]), np.array([sway]), np.array([yaw_rate]))
         self.current = self._drift.current[0].copy()
 
@@ -652,7 +651,7 @@ class DWAOraclePolicy(DWAPolicy):
     def _pose(self, obs: dict[str, np.ndarray]) -> tuple[float, float, float]:
         if self.oracle is None or self.true_pose is None:
             raise RuntimeError("dwa-oracle reads the true map and pose: call use_true_map() at each reset and "
-                               "use_true_pose() before each decision, as sparus_gym.evaluation does")
+                               "use_true_pose() before each decision, as sparus_gym.evaluation.episodes does")
         return self.true_pose
 
 

@@ -10,12 +10,11 @@ import math
 from typing import Any
 
 import numpy as np
+from sparus_gym.baselines.base import ScriptedPolicy
+from sparus_gym.baselines.simple import goal_bearing
 
 from sparus_gym.config import EnvConfig
-from sparus_gym.observation import NAV_FIELDS
-
-from .base import ScriptedPolicy
-from .simple import goal_bearing
+from sparus_gym.envs.observation import NAV_FIELDS
 
 _YAW_RATE = NAV_FIELDS.index("yaw_rate")
 

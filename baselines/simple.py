@@ -6,11 +6,10 @@ import math
 from typing import Any
 
 import numpy as np
+from sparus_gym.baselines.base import ScriptedPolicy
 
 from sparus_gym.config import EnvConfig
-from sparus_gym.observation import NAV_FIELDS
-
-from .base import ScriptedPolicy
+from sparus_gym.envs.observation import NAV_FIELDS
 
 __all__ = ["RandomPolicy", "StraightPolicy", "goal_bearing"]
 

@@ -17,12 +17,11 @@ from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import numpy as np
+from sparus_gym.baselines.base import ScriptedPolicy, parameters
+from sparus_gym.baselines.simple import goal_bearing
 
 from sparus_gym.config import EnvConfig
-from sparus_gym.observation import NAV_FIELDS
-
-from .base import ScriptedPolicy, parameters
-from .simple import goal_bearing
+from sparus_gym.envs.observation import NAV_FIELDS
 
 __all__ = ["VFHParams", "VFHPolicy"]
 

@@ -38,7 +38,7 @@ import yaml
 
 import sparus_gym
 from sparus_gym.config import OBS_MODES, make_config
-from sparus_gym.simulation import CLEARANCE_CAP, Simulation, _ping_poses
+from sparus_gym.envs.simulation import CLEARANCE_CAP, Simulation, _ping_poses
 
 
 def single(env_id: str, seconds: float, seed: int = 0, **kwargs: Any) -> tuple[float, int]:
@@ -120,7 +120,8 @@ def reset_cost(resets: int = 200, seed: int = 0) -> tuple[float, float]:
 
 
 def training(steps: int, vec_env: str) -> float:
-    from sparus_gym.training import load_train_config, train
+    from sparus_gym.training.config import load_train_config
+    from sparus_gym.training.run import train
 
     data = load_train_config("mixed", total_timesteps=steps).to_dict()
     data["eval"]["freq"] = data["checkpoint_freq"] = 10 * steps  # none within the run

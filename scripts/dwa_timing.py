@@ -18,7 +18,7 @@ import gymnasium as gym
 import numpy as np
 
 import sparus_gym  # noqa: F401  (registers the env)
-from sparus_gym.evaluation import Target, make_policy, run_episode
+from sparus_gym.evaluation.episodes import Target, make_policy, run_episode
 
 SUITES = ("currents-val", "columns-val", "rocks-val", "traps-val", "clutter-val", "decoys-val")
 

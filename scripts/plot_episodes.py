@@ -15,8 +15,8 @@ from typing import Any
 
 import gymnasium as gym
 
-from sparus_gym.evaluation import Target, make_policy, run_episode
-from sparus_gym.plots import plot_comparison
+from sparus_gym.evaluation.episodes import Target, make_policy, run_episode
+from sparus_gym.evaluation.plots import plot_comparison
 
 
 def main() -> None:

@@ -15,7 +15,7 @@ from pathlib import Path
 
 from results_table import success_rates  # scripts/ is on the path when run as a script
 
-from sparus_gym.plots import plot_validation
+from sparus_gym.evaluation.plots import plot_validation
 
 
 def main() -> None:

@@ -27,8 +27,8 @@ from sparus_gym.agents import sha256
 from sparus_gym.baselines import BASELINES
 
 from sparus_gym.config import config_to_dict, make_config
-from sparus_gym.models import vecnormalize_path
-from sparus_gym.plots import plot_validation
+from sparus_gym.evaluation.models import vecnormalize_path
+from sparus_gym.evaluation.plots import plot_validation
 
 AGENTS = Path(__file__).resolve().parent.parent / "agents"
 def _summary(run: Path) -> dict[str, Any]:

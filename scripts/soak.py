@@ -27,8 +27,8 @@ import numpy as np
 
 import sparus_gym
 from sparus_gym.config import OBS_MODES
+from sparus_gym.envs.observation import NAV_FIELDS
 from sparus_gym.envs.sparus_msis import reward_terms
-from sparus_gym.observation import NAV_FIELDS
 
 _SIN, _COS = NAV_FIELDS.index("goal_sin"), NAV_FIELDS.index("goal_cos")
 _SAMPLE = 10_000

@@ -38,7 +38,7 @@ def _register() -> None:
 
 
 def _drop_stale_kernels() -> None:
-    from .jit import drop_stale_kernels
+    from sparus_gym.jit import drop_stale_kernels
 
     drop_stale_kernels()  # before any kernel is loaded: they are loaded when first called, after numba's import
 
@@ -89,3 +89,12 @@ def _after_import(hooks: dict[str, Callable[[], None]]) -> None:
 
 
 _after_import({"numba": _drop_stale_kernels, "gymnasium": _register})
+
+
+def _old_names() -> None:
+    from sparus_gym._moved import install
+
+    install()
+
+
+_old_names()

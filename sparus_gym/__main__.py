@@ -1,5 +1,5 @@
 """``python -m sparus_gym``: the ``sparus-gym`` command line."""
 
-from .cli import main
+from sparus_gym.cli import main
 
 raise SystemExit(main())

@@ -22,11 +22,11 @@ __all__ = ["BACKEND_NAMES", "BASELINE_NAMES", "EPILOG", "LIST_KINDS", "OBS_MODE_
 # --version seconds (numpy, scipy, numba, torch). A test checks them against those modules.
 #: The scripted baselines (``sparus_gym.baselines.BASELINES``).
 BASELINE_NAMES = ("dwa", "dwa-oracle", "apf", "vfh", "bug2", "reactive", "straight", "random")
-#: Evaluation backends (``sparus_gym.evaluation.BACKENDS``).
+#: Evaluation backends (``sparus_gym.evaluation.episodes.BACKENDS``).
 BACKEND_NAMES = ("local", "ray")
 #: Observation modes (``sparus_gym.config.OBS_MODES``).
 OBS_MODE_NAMES = ("sectors", "image", "dict", "costmap", "costmap-drift", "sectors-route", "sectors-route-arcs")
-#: What ``list`` lists (``sparus_gym.listing.KINDS``).
+#: What ``list`` lists (``sparus_gym.evaluation.listing.KINDS``).
 LIST_KINDS = ("baselines", "agents", "maps", "suites", "env-configs", "training-configs", "sweeps")
 
 #: What ``--help`` says after the subcommands, in plain text.
@@ -43,7 +43,7 @@ def _print_table(rows: list[dict[str, Any]], columns: Sequence[str]) -> None:
 
 
 def _env_config(path: str | None) -> dict[str, Any]:
-    from .config import config_to_dict, load_config
+    from sparus_gym.config import config_to_dict, load_config
 
     return config_to_dict(load_config(path)) if path else {}
 
@@ -51,7 +51,7 @@ def _env_config(path: str | None) -> dict[str, Any]:
 def _progress(label: str) -> Callable[[Iterator[Any], int], Iterator[Any]]:
     """How evaluate shows ``label``'s episodes coming in: a bar on a terminal, a line now and then in a log
     (which would get every redraw of the bar)."""
-    from .ticker import Ticker, on_terminal
+    from sparus_gym.ticker import Ticker, on_terminal
 
     def lines(results: Iterator[Any], total: int) -> Iterator[Any]:
         ticker = Ticker(label, total, "episodes")
@@ -71,17 +71,17 @@ def _progress(label: str) -> Callable[[Iterator[Any], int], Iterator[Any]]:
 
 def cmd_evaluate(args: argparse.Namespace) -> int:
     """Evaluate policies on suites and maps; write results.json, episodes.csv and figures."""
-    from .evaluation import Target, env_mismatch, evaluate, summarize, summarize_benchmark
-    from .maps import load_benchmark
-    from .metrics import OUTCOMES
+    from sparus_gym.evaluation.episodes import Target, env_mismatch, evaluate, summarize, summarize_benchmark
+    from sparus_gym.evaluation.metrics import OUTCOMES
+    from sparus_gym.maps import load_benchmark
 
     env_config = _env_config(args.env_config)
     # A benchmark given as --suite stands for its suites; its policies' means come after the table.
     benchmarks = [(spec, load_benchmark(spec)) for spec in args.suite or []]
     suites = [name for spec, b in benchmarks for name in (b.suites if b else [spec])]
     targets = [Target("suite", s) for s in dict.fromkeys(suites)] + [Target("map", m) for m in args.map or []]
-    from .agents import agent_names
-    from .baselines import BASELINES
+    from sparus_gym.agents import agent_names
+    from sparus_gym.baselines import BASELINES
 
     for spec in args.policy:
         if spec not in BASELINES and spec not in agent_names() and spec.endswith(".zip") and Path(spec).is_file():
@@ -95,7 +95,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     if args.compare and (len(args.policy) < 2 or not args.plot):
         raise ValueError("--compare draws the episodes --plot N traces of two or more --policy: give both")
     if args.record:
-        from .video import Recorder
+        from sparus_gym.envs.video import Recorder
 
         Recorder()  # fails here, with the install hint, rather than in a worker
     out = Path(args.out)
@@ -133,7 +133,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
                      ["policy", "benchmark", "suites", "success_rate", "collision_rate", "spl"])
     import yaml
 
-    from .config import config_to_dict, make_config
+    from sparus_gym.config import config_to_dict, make_config
 
     config = make_config(env_config)
     resolved = config_to_dict(config)
@@ -182,8 +182,8 @@ def _figures(args: argparse.Namespace, out: Path, summaries: list[dict[str, Any]
              hull_radius: float) -> list[Path]:
     """rates.png, the traced episodes' figures and, with --compare, the policies side by side: the files
     written."""
-    from .plots import plot_comparison, plot_episode, plot_rates
-    from .video import side_by_side
+    from sparus_gym.envs.video import side_by_side
+    from sparus_gym.evaluation.plots import plot_comparison, plot_episode, plot_rates
 
     written = [out / "rates.png"]
     plot_rates(summaries, written[0])
@@ -210,7 +210,8 @@ def _figures(args: argparse.Namespace, out: Path, summaries: list[dict[str, Any]
 
 def cmd_train(args: argparse.Namespace) -> int:
     """Train an agent from a config, or continue an interrupted run."""
-    from .training import TrainingError, load_train_config, parse_assignments, resume, train
+    from sparus_gym.training.config import TrainingError, load_train_config, parse_assignments
+    from sparus_gym.training.run import resume, train
 
     if args.resume:
         given = (args.config, args.env_kwargs, args.hyperparams, args.eval, args.total_timesteps, args.n_envs,
@@ -238,7 +239,7 @@ def cmd_train(args: argparse.Namespace) -> int:
 
 def cmd_tune(args: argparse.Namespace) -> int:
     """Run a Ray Tune sweep of training runs from a search-space file."""
-    from .tuning import run_sweep
+    from sparus_gym.training.sweeps import run_sweep
 
     folder = run_sweep(args.config, Path(args.out), args.address, args.name)
     print(f"wrote {folder / 'results.csv'}, {folder / 'best-config.yaml'} and {folder / 'validation.png'}; "
@@ -248,7 +249,7 @@ def cmd_tune(args: argparse.Namespace) -> int:
 
 def cmd_play(args: argparse.Namespace) -> int:
     """Drive the vehicle with the keyboard in the env's window."""
-    from .play import play
+    from sparus_gym.envs.play import play
 
     env_kwargs: dict[str, Any] = {"config": _env_config(args.env_config)}
     if args.map:
@@ -269,11 +270,11 @@ def cmd_show(args: argparse.Namespace) -> int:
     """Draw a map file, a shipped map or the first maps of a suite, optionally with one sonar sweep."""
     import math
 
-    from .envs.sparus_msis import SparusMSISEnv
-    from .evaluation import Target, _reset_options
-    from .maps import load_benchmark, load_suite, resolve_map
-    from .plots import plot_map
-    from .ticker import Ticker, on_terminal
+    from sparus_gym.envs.sparus_msis import SparusMSISEnv
+    from sparus_gym.evaluation.episodes import Target, _reset_options
+    from sparus_gym.evaluation.plots import plot_map
+    from sparus_gym.maps import load_benchmark, load_suite, resolve_map
+    from sparus_gym.ticker import Ticker, on_terminal
 
     env_config = _env_config(args.env_config)
     is_suite = _is_suite(args.target)
@@ -307,8 +308,8 @@ def cmd_show(args: argparse.Namespace) -> int:
 def _is_suite(spec: str) -> bool:
     """Whether ``spec`` names a suite (shipped, or a suite file: a family and seeds, or a list of maps)
     rather than a map."""
-    from .resources import shipped_names
-    from .validation import yaml_mapping
+    from sparus_gym.checks import yaml_mapping
+    from sparus_gym.resources import shipped_names
 
     if spec in shipped_names("suites"):
         return True
@@ -340,7 +341,7 @@ def _one_sweep(env: Any) -> dict[str, Any]:
 
 def cmd_list(args: argparse.Namespace) -> int:
     """Print what ships, one line each."""
-    from .listing import shipped
+    from sparus_gym.evaluation.listing import shipped
 
     for heading, items in shipped(args.kinds or None):
         print(f"{heading}:")
@@ -351,14 +352,14 @@ def cmd_list(args: argparse.Namespace) -> int:
 
 
 def _version() -> str:
-    from . import __version__
+    from sparus_gym import __version__
 
     return __version__
 
 
 def _suite_version(target: Any) -> dict[str, int]:
     """The version of a suite target's maps, which its scores hold for (nothing for a map)."""
-    from .maps import load_suite
+    from sparus_gym.maps import load_suite
 
     return {"suite_version": load_suite(target.name).version} if target.kind == "suite" else {}
 
@@ -375,7 +376,7 @@ def _rounded(summary: dict[str, Any]) -> dict[str, Any]:
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``sparus-gym``."""
 
-    from . import __version__
+    from sparus_gym import __version__
 
     parser = argparse.ArgumentParser(
         prog="sparus-gym", epilog=EPILOG,

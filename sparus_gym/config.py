@@ -13,8 +13,8 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any, TypeVar, get_type_hints
 
-from .resources import shipped_file, shipped_names
-from .validation import check_keys, check_type, yaml_mapping
+from sparus_gym.checks import check_keys, check_type, yaml_mapping
+from sparus_gym.resources import shipped_file, shipped_names
 
 __all__ = [
     "ACTION_MODES",
@@ -57,9 +57,9 @@ ARC_MODES = ("sectors-route-arcs",)
 DRIFT_MODES = ("costmap-drift", *ROUTE_MODES)
 
 #: What the action is (``action_mode``): the command itself, or a correction added to the DWA's command
-#: (``sparus_gym.assist``).
+#: (``sparus_gym.envs.actions``).
 ACTION_MODES = ("direct", "dwa-residual")
-#: How the progress reward measures the distance left to the goal (``sparus_gym.progress``).
+#: How the progress reward measures the distance left to the goal (``sparus_gym.planning.progress``).
 PROGRESS_METRICS = ("straight", "geodesic")
 #: The config keys that choose the maps: a suite or map target sets its own.
 MAP_KEYS = ("map", "map_params", "map_weights")
@@ -334,7 +334,7 @@ class ObservationConfig:
     grid_resolution: float = 0.5  # size of a cell of the occupancy grid the view is sampled from [m]
     drift_time_constant: float = 30.0  # ``costmap-drift``: the current's estimate forgets readings this old [s]
     drift_turn_rate: float = 0.1  # ``costmap-drift``: DVL readings at this yaw rate or more are left out [rad/s]
-    # ``sectors-route``: the route planned on the occupancy grid (sparus_gym.route; the DWA's values)
+    # ``sectors-route``: the route planned on the occupancy grid (sparus_gym.planning.route; the DWA's values)
     route_lookahead: float = 6.0  # the observed route point lies this far along the route [m]
     route_period: float = 2.0  # an env replans at most this often, and only when its grid changed [s]
     route_inscribed_radius: float = 0.45  # cells this close to an occupied one are impassable [m]
@@ -342,7 +342,8 @@ class ObservationConfig:
     route_cost_scaling: float = 3.0  # k of the inflation cost 252 exp(-k (d - inscribed radius)) [1/m]
     route_unknown_distance: float = 1.5  # unknown cells this close to an occupied one are impassable [m]
     route_edge_margin: float = 1.0  # cells this close to the operating area's edge are impassable [m]
-    # ``sectors-route-arcs``: the fan of arcs rolled out on the occupancy grid (sparus_gym.arcs; the DWA's horizon)
+    # ``sectors-route-arcs``: the fan of arcs rolled out on the occupancy grid (sparus_gym.planning.arcs;
+    # the DWA's horizon)
     arc_count: int = 9  # arcs, their yaw rates evenly over [-max_yaw_rate, max_yaw_rate]
     arc_horizon: float = 6.0  # each arc is this long [s]
     arc_step: float = 0.25  # and sampled this often [s]

@@ -1,8 +1,8 @@
 """numba's cache for the simulation core, kept consistent across modules.
 
 numba checks a cached kernel only against the file that defines it (its content since numba 0.62,
-its modification time before), yet the step kernels of :mod:`sparus_gym.simulation` compile in
-functions of :mod:`~sparus_gym.vehicle`, :mod:`~sparus_gym.world`, :mod:`~sparus_gym.current`…: an
+its modification time before), yet the step kernels of :mod:`sparus_gym.envs.simulation` compile in
+functions of :mod:`~sparus_gym.sim.vehicle`, :mod:`~sparus_gym.sim.world`, :mod:`~sparus_gym.sim.current`…: an
 edit to one of those, or an upgrade that changes one of them, would leave a stale kernel in the cache
 that still runs the old physics. :func:`drop_stale_kernels`, run as numba is imported in a process
 that imported the package (or with the package, if numba came first), before any kernel is loaded,
@@ -13,13 +13,13 @@ from __future__ import annotations
 
 import hashlib
 from pathlib import Path
-from typing import Any
 
-__all__ = ["KERNEL_MODULES", "drop_stale_kernels", "warm_up"]
+__all__ = ["KERNEL_MODULES", "drop_stale_kernels"]
 
 #: The modules whose numba kernels call one another.
-KERNEL_MODULES = ("vehicle", "current", "navigation", "world", "raycast", "sonar", "detector", "memory",
-                  "observation", "route", "arcs", "progress", "simulation")
+KERNEL_MODULES = ("sim/vehicle", "sim/current", "sim/navigation", "sim/world", "sim/raycast", "sim/sonar",
+                  "sim/detector", "sim/memory", "planning/route", "planning/arcs", "planning/progress",
+                  "maps/generators", "envs/observation", "envs/simulation", "envs/sparus_msis")
 
 _STAMP = "sparus_gym-kernels.sha256"  # beside the cached kernels: the digest of the sources they came from
 
@@ -58,23 +58,10 @@ def drop_stale_kernels(folder: Path | None = None, modules: tuple[str, ...] = KE
         except OSError:  # no stamp yet: a cache from before this check, or none
             pass
         try:
-            for name in modules:
-                for kernel in [*cache.glob(f"{name}.*.nbi"), *cache.glob(f"{name}.*.nbc")]:
+            for stem in {Path(name).name for name in modules}:
+                for kernel in [*cache.glob(f"{stem}.*.nbi"), *cache.glob(f"{stem}.*.nbc")]:
                     kernel.unlink(missing_ok=True)
             stamp.write_text(digest)
         except OSError:  # a read-only cache is never written by this install either
             pass
 
-
-def warm_up(**env_kwargs: Any) -> None:
-    """Compile, or load from the cache, every kernel an env made with ``env_kwargs`` runs.
-
-    Call it in a parent process before starting workers: they then only read the cache instead of
-    all compiling the same kernels at once (about 20 s each on a cold cache, see the README).
-    """
-    from .envs.sparus_msis import SparusMSISEnv
-
-    env = SparusMSISEnv(**env_kwargs)
-    env.reset(seed=0)
-    env.step(env.action_space.sample())
-    env.close()

@@ -1,6 +1,6 @@
 """Env faults on cue, and Ctrl-C as a terminal sends it, for the tests of training under faults.
 
-The tests monkeypatch these worker targets over ``sparus_gym.sb3``'s; a spawned worker imports them
+The tests monkeypatch these worker targets over ``sparus_gym.training.sb3``'s; a spawned worker imports them
 from here (``tests`` is on the path), wraps the real target and fails on the step it is told: it
 raises, exits with code 3, or is killed by SIGKILL. :func:`interrupt` runs the ``sparus-gym``
 command and sends SIGINT to its whole process group at a moment the test chooses.
@@ -22,7 +22,7 @@ from typing import Any
 
 import gymnasium as gym
 
-from sparus_gym import sb3
+from sparus_gym.training import sb3
 
 __all__ = ["MESSAGE", "batched_worker", "fail", "failing_step_wait", "interrupt", "subproc_worker", "workers_of"]
 

@@ -6,10 +6,10 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from sparus_gym.arcs import Arcs
 from sparus_gym.config import ConfigError, ObservationConfig, make_config
-from sparus_gym.memory import OCCUPIED, OccupancyGrid
-from sparus_gym.models import obs_mode_of
+from sparus_gym.evaluation.models import obs_mode_of
+from sparus_gym.planning.arcs import Arcs
+from sparus_gym.sim.memory import OCCUPIED, OccupancyGrid
 
 AREA = (30.0, 30.0)  # 30 x 30 cells of 1 m
 # Samples every 0.25 s over 6 s: 24; blocked within 0.7 m of an occupied cell's centre.

@@ -10,8 +10,8 @@ from sparus_gym.baselines import make_baseline
 import sparus_gym  # noqa: F401
 from sparus_gym.config import ConfigError
 from sparus_gym.envs.vector import SparusMSISVectorEnv
-from sparus_gym.evaluation import make_policy, modes_of
-from sparus_gym.models import action_mode_of, obs_mode_of
+from sparus_gym.evaluation.episodes import make_policy, modes_of
+from sparus_gym.evaluation.models import action_mode_of, obs_mode_of
 
 MODE = {"obs_mode": "sectors-route-arcs", "action_mode": "dwa-residual"}
 

@@ -8,11 +8,11 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from sparus_gym.baselines import BASELINES, make_baseline
-from sparus_gym.baselines.costmap import FREE, LETHAL, UNKNOWN, SonarCostmap
 
-from sparus_gym.evaluation import Target, run_episode
+from sparus_gym.envs.observation import NAV_FIELDS
+from sparus_gym.evaluation.episodes import Target, run_episode
 from sparus_gym.maps import Circle, Current, Goal, Map, Polygon, Start, make_polygon
-from sparus_gym.observation import NAV_FIELDS
+from sparus_gym.planning.costmap import FREE, LETHAL, UNKNOWN, SonarCostmap
 
 
 @pytest.mark.parametrize("name", sorted(BASELINES))
@@ -305,7 +305,7 @@ def test_no_beam_clears_the_inside_of_a_wall():
     from scipy import ndimage
 
     from sparus_gym.maps import rasterize
-    from sparus_gym.memory import FREE as GRID_FREE
+    from sparus_gym.sim.memory import FREE as GRID_FREE
 
     world = blind_bay()
     deep = ndimage.binary_erosion(rasterize(world, 0.25, hull_radius=0.115), iterations=2)

@@ -315,8 +315,8 @@ def test_building_the_parser_imports_nothing_heavy():
 
 def test_the_parsers_choices_are_the_packages():
     from sparus_gym import cli
-    from sparus_gym.evaluation import BACKENDS
-    from sparus_gym.listing import KINDS
+    from sparus_gym.evaluation.episodes import BACKENDS
+    from sparus_gym.evaluation.listing import KINDS
 
     assert cli.BASELINE_NAMES == tuple(BASELINES)
     assert cli.BACKEND_NAMES == BACKENDS

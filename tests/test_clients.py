@@ -11,7 +11,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from sparus_gym.simulation import REWARD_TERMS
+from sparus_gym.envs.simulation import REWARD_TERMS
 
 REWARD_KEYS = {f"reward_{term}" for term in REWARD_TERMS}
 SB3_KEYS = {"TimeLimit.truncated", "terminal_observation"}
@@ -66,7 +66,7 @@ def test_gymnasium_and_native_vector_envs_batch_the_same_keys_into_plain_arrays(
 
 
 def test_sb3_adapter_infos_are_the_single_envs():
-    from sparus_gym.sb3 import BatchedVecEnv
+    from sparus_gym.training.sb3 import BatchedVecEnv
 
     single = gym.make("SparusMSIS-v0", map="breakwater", max_episode_steps=3)
     _, first = single.reset(seed=4)
@@ -121,7 +121,7 @@ def _video_fps_and_frames(path: Path) -> tuple[float, int]:
 def test_sb3_adapter_keeps_the_single_envs_metadata_and_videos_its_fps(tmp_path):
     from stable_baselines3.common.vec_env import VecVideoRecorder
 
-    from sparus_gym.sb3 import BatchedVecEnv
+    from sparus_gym.training.sb3 import BatchedVecEnv
 
     single = gym.make("SparusMSIS-v0", render_mode="rgb_array")
     venv = BatchedVecEnv(2, render_mode="rgb_array", map="breakwater")

@@ -8,7 +8,7 @@ from scipy.signal import find_peaks
 from scipy.signal._peak_finding_utils import _select_by_peak_distance
 
 from sparus_gym.config import DetectorConfig
-from sparus_gym.detector import ThesisDetector, ThresholdDetector, echo_ends, make_detector
+from sparus_gym.sim.detector import ThesisDetector, ThresholdDetector, echo_ends, make_detector
 
 # --- The reference: the scipy/numpy implementation the kernels replace, as it was (one beam per call
 # below, see _per_beam). Beams are laid end to end with zero padding so one find_peaks call serves them.

@@ -386,7 +386,9 @@ def test_the_cache_check_covers_every_module_with_kernels_of_the_core():
     package = Path(sparus_gym.__file__).parent
     assert all((package / f"{name}.py").is_file() for name in KERNEL_MODULES)
     kernels = re.compile(r"^@(numba\.)?njit\(cache=True", re.MULTILINE)
-    assert set(KERNEL_MODULES) == {p.stem for p in package.glob("*.py") if kernels.search(p.read_text())}
+    found = {p.relative_to(package).with_suffix("").as_posix() for p in package.rglob("*.py")
+             if kernels.search(p.read_text())}
+    assert set(KERNEL_MODULES) == found
 
 
 def test_an_edit_to_a_called_kernel_module_is_not_hidden_by_the_cache(tmp_path):

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 import sparus_gym  # noqa: F401 (registers the env)
-from sparus_gym import evaluation
-from sparus_gym.evaluation import Target, evaluate, make_policy, run_batched, run_episode
+from sparus_gym.evaluation import episodes as evaluation
+from sparus_gym.evaluation.episodes import Target, evaluate, make_policy, run_batched, run_episode
 
 
 def _same(a, b) -> bool:

@@ -25,10 +25,13 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
 from configs import tiny_training
-from sparus_gym import sb3, training, workers
+from sparus_gym import workers
 from sparus_gym.cli import main
-from sparus_gym.models import ModelError, load_policy, vecnormalize_path
-from sparus_gym.training import load_train_config, resume, train
+from sparus_gym.evaluation.models import ModelError, load_policy, vecnormalize_path
+from sparus_gym.training import run as training
+from sparus_gym.training import sb3
+from sparus_gym.training.config import load_train_config
+from sparus_gym.training.run import resume, train
 
 # Two rollouts of 16 steps per env: a fault on step 24 comes mid-rollout, after one update.
 FAULT_STEP = 24

@@ -168,7 +168,7 @@ def test_any_action_steps_clipped_or_raises_value_error_saying_why(action) -> No
 
 # -- training configs -------------------------------------------------------------------------------
 
-from sparus_gym.training import TrainingError, load_train_config  # noqa: E402
+from sparus_gym.training.config import TrainingError, load_train_config  # noqa: E402
 
 BASE_TRAIN = load_train_config("mixed-bc").to_dict()  # with a pretrain section
 
@@ -185,7 +185,7 @@ def test_a_mutated_training_config_loads_or_raises_training_error_naming_the_key
 # -- search spaces of sweeps ------------------------------------------------------------------------
 
 from sparus_gym.resources import shipped_file  # noqa: E402
-from sparus_gym.tuning import TuneError, load_sweep  # noqa: E402
+from sparus_gym.training.sweeps import TuneError, load_sweep  # noqa: E402
 
 BASE_SWEEP = yaml.safe_load(shipped_file("tune", "mixed").read_text())  # type: ignore[union-attr]
 

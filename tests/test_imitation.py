@@ -1,4 +1,4 @@
-"""Behaviour cloning and DAgger before PPO (sparus_gym.imitation, a training config's ``pretrain:``)."""
+"""Behaviour cloning and DAgger before PPO (sparus_gym.training.imitation, a training config's ``pretrain:``)."""
 
 from __future__ import annotations
 
@@ -12,12 +12,13 @@ import yaml
 from sparus_gym.baselines import make_baseline
 from stable_baselines3 import PPO
 
-import sparus_gym.imitation as imitation
+import sparus_gym.training.imitation as imitation
 from configs import tiny_training
 from sparus_gym.cli import main
-from sparus_gym.imitation import CollectJob, action_error, collect, fit_policy
-from sparus_gym.models import load_policy
-from sparus_gym.training import TrainingError, load_train_config, resume, train
+from sparus_gym.evaluation.models import load_policy
+from sparus_gym.training.config import TrainingError, load_train_config
+from sparus_gym.training.imitation import CollectJob, action_error, collect, fit_policy
+from sparus_gym.training.run import resume, train
 
 OBS = gym.make("SparusMSIS-v0").observation_space.shape[0]  # the sectors observation's length
 PRETRAIN = {"expert": "dwa", "steps": 160, "round_steps": 160, "beta": [0.0], "n_envs": 4, "workers": 1,
@@ -124,7 +125,7 @@ def test_a_pretrain_config_trains_resumes_after_an_interrupted_round_and_evaluat
     assert final.model.num_timesteps >= 256
     pretrained = load_policy(run / "pretrain" / "pretrained.zip")
     # PPO starts from the round that validated best (the latest of equals).
-    from sparus_gym.training import validation_score
+    from sparus_gym.training.validation import validation_score
 
     best = max((validation_score(r), int(r["round"])) for r in rounds)[1]
     chosen = load_policy(run / "pretrain" / f"round_{best}.zip")
@@ -172,7 +173,7 @@ def _nll(policy, obs, actions) -> float:
 def test_the_expert_anchor_pulls_ppo_toward_the_labels_with_a_decaying_weight(tmp_path):
     from stable_baselines3.common.logger import configure
 
-    from sparus_gym.sb3 import BatchedVecEnv
+    from sparus_gym.training.sb3 import BatchedVecEnv
 
     folder = tmp_path / "pretrain"
     folder.mkdir()

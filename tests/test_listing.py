@@ -6,7 +6,7 @@ import dataclasses
 
 from sparus_gym.agents import agent_names, agent_scores
 
-from sparus_gym import listing
+from sparus_gym.evaluation import listing
 from sparus_gym.maps import load_suite
 
 

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from sparus_gym.cli import main
-from sparus_gym.metrics import classify, spl, wilson_interval
+from sparus_gym.evaluation.metrics import classify, spl, wilson_interval
 
 INFO = {"is_success": False, "collision": False, "out_of_bounds": False}
 
@@ -144,7 +144,7 @@ def test_evaluate_cli_draws_the_figures_and_records_the_episode(tmp_path):
 def test_validation_curves_get_a_panel_per_suite_and_one_for_all(tmp_path):
     import matplotlib.image
 
-    from sparus_gym.plots import plot_validation
+    from sparus_gym.evaluation.plots import plot_validation
 
     header = "timesteps,time_s,rocks-val_success_rate,rocks-val_collision_rate,columns-val_success_rate,success_rate\n"
     runs = {"a.csv": "0,1,0.2,0.8,0.4,0.3\n500000,60,0.6,0.4,0.8,0.7\n", "b.csv": "0,1,0.1,0.9,0.3,0.2\n"}
@@ -159,7 +159,7 @@ def test_validation_curves_get_a_panel_per_suite_and_one_for_all(tmp_path):
 def test_a_traced_episode_keeps_what_the_sonar_detected_on_the_obstacles():
     import gymnasium as gym
 
-    from sparus_gym.evaluation import Target, make_policy, run_episode
+    from sparus_gym.evaluation.episodes import Target, make_policy, run_episode
 
     policy, modes = make_policy("reactive")
     env = gym.make("SparusMSIS-v0", map="breakwater", **modes, navigation={"drift": 0.0})

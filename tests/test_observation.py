@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 from sparus_gym.config import ConfigError, MemoryConfig, make_config
+from sparus_gym.envs.observation import NAV_FIELDS, CostmapObservation, DictObservation, SectorsObservation, Snapshot
 from sparus_gym.envs.sparus_msis import row_of
-from sparus_gym.memory import FREE, OCCUPIED, UNKNOWN, DetectionMemory, OccupancyGrid
-from sparus_gym.observation import NAV_FIELDS, CostmapObservation, DictObservation, SectorsObservation, Snapshot
-from sparus_gym.sonar import Pings
+from sparus_gym.sim.memory import FREE, OCCUPIED, UNKNOWN, DetectionMemory, OccupancyGrid
+from sparus_gym.sim.sonar import Pings
 
 
 def snapshot(points, pose=(10.0, 20.0, math.pi / 2), goal=(10.0, 60.0, 2.0), pings=None) -> Snapshot:

@@ -8,12 +8,12 @@ import numpy as np
 import pytest
 
 from sparus_gym.config import CurrentConfig, NavigationConfig, VehicleConfig, make_config
-from sparus_gym.current import OceanCurrent
+from sparus_gym.envs.observation import NAV_FIELDS
 from sparus_gym.envs.sparus_msis import SparusMSISEnv
 from sparus_gym.maps import Circle, Current, Goal, Map, Start
-from sparus_gym.navigation import CurrentEstimator, DeadReckoning
-from sparus_gym.observation import NAV_FIELDS
-from sparus_gym.vehicle import SparusII
+from sparus_gym.sim.current import OceanCurrent
+from sparus_gym.sim.navigation import CurrentEstimator, DeadReckoning
+from sparus_gym.sim.vehicle import SparusII
 
 
 def run_vehicle(surge: float, yaw: float, seconds: float = 60.0, dt: float = 0.1) -> SparusII:

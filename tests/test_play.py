@@ -10,7 +10,7 @@ import pytest
 pygame = pytest.importorskip("pygame", reason='play needs pygame: pip install ".[render]"')
 os.environ.setdefault("SDL_VIDEODRIVER", "dummy")  # no display needed
 
-from sparus_gym.play import play  # noqa: E402
+from sparus_gym.envs.play import play  # noqa: E402
 
 
 def _key(kind: int, key: int) -> None:

@@ -11,7 +11,7 @@ import pytest
 import sparus_gym  # noqa: F401
 from sparus_gym.config import ConfigError, VehicleConfig
 from sparus_gym.maps import Goal, Map, Start, make_polygon
-from sparus_gym.progress import GEODESIC_RESOLUTION, GoalDistance, geodesic_field
+from sparus_gym.planning.progress import GEODESIC_RESOLUTION, GoalDistance, geodesic_field
 
 HULL = VehicleConfig().hull_radius
 R = GEODESIC_RESOLUTION

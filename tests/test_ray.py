@@ -1,4 +1,4 @@
-"""Sweeps (sparus_gym.tuning) and the Ray evaluation backend (sparus_gym.distributed)."""
+"""Sweeps (sparus_gym.training.sweeps) and the Ray evaluation backend (sparus_gym.evaluation.distributed)."""
 
 from __future__ import annotations
 
@@ -18,9 +18,9 @@ import yaml
 from configs import tiny_training
 from sparus_gym import __version__
 from sparus_gym.cli import main
-from sparus_gym.evaluation import Target, evaluate
-from sparus_gym.training import load_train_config
-from sparus_gym.tuning import TuneError, load_sweep
+from sparus_gym.evaluation.episodes import Target, evaluate
+from sparus_gym.training.config import load_train_config
+from sparus_gym.training.sweeps import TuneError, load_sweep
 
 TRAIN = tiny_training()
 #: One process runs this file's tests: each starts its own Ray, and two at once would share its ports.
@@ -73,7 +73,7 @@ ray = pytest.importorskip("ray", reason='Ray is not installed: pip install -c co
 
 
 def test_an_address_nobody_answers_at_fails_at_once_as_a_value_error():
-    from sparus_gym.distributed import ClusterError, _check_reachable
+    from sparus_gym.evaluation.distributed import ClusterError, _check_reachable
 
     with socket.socket() as s:  # a port just freed: nothing listens there
         s.bind(("127.0.0.1", 0))
@@ -201,7 +201,8 @@ def test_a_two_node_cluster_gives_the_local_episodes_on_both_nodes(two_nodes, tm
 def test_the_version_check_probes_every_node_of_the_cluster(two_nodes):
     # It used to send one probe, which landed on a single node: a node with another version went unseen.
     _, cluster = two_nodes
-    versions = json.loads(_driver(cluster, "import json; from sparus_gym.distributed import connect, node_versions; "
+    versions = json.loads(_driver(cluster, "import json; "
+                                           "from sparus_gym.evaluation.distributed import connect, node_versions; "
                                            f"print(json.dumps(node_versions(connect({cluster.address!r}))))"))
     assert len(versions) == 2 and set(versions.values()) == {__version__}
 

@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 from gymnasium.error import DependencyNotInstalled
 
+from sparus_gym.envs.render import COLOURS, SIZE, Renderer
 from sparus_gym.maps import Circle, Goal, Map, Start
-from sparus_gym.render import COLOURS, SIZE, Renderer
 
 pytest.importorskip("pygame")
 

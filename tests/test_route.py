@@ -13,10 +13,9 @@ from test_observation import one_ping, paint
 
 from sparus_gym.config import ConfigError, ObservationConfig, make_config
 from sparus_gym.envs.sparus_msis import SparusMSISEnv
+from sparus_gym.evaluation.models import obs_mode_of
 from sparus_gym.maps.paths import cheapest_path, grid_graph
-from sparus_gym.memory import FREE, OCCUPIED, OccupancyGrid
-from sparus_gym.models import obs_mode_of
-from sparus_gym.route import (
+from sparus_gym.planning.route import (
     ROUTE_FIELDS,
     RoutePlanner,
     cheapest_cells,
@@ -25,6 +24,7 @@ from sparus_gym.route import (
     navfn_weight,
     plan_passable,
 )
+from sparus_gym.sim.memory import FREE, OCCUPIED, OccupancyGrid
 
 AREA = (20.0, 10.0)  # 20 x 10 cells of 1 m
 

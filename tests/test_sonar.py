@@ -9,11 +9,11 @@ import pytest
 from scipy import stats
 
 from sparus_gym.config import DetectorConfig, SonarConfig
-from sparus_gym.detector import ThesisDetector, ThresholdDetector
 from sparus_gym.envs.sparus_msis import SparusMSISEnv
 from sparus_gym.maps import HULL_RADIUS, Circle, Current, Goal, Map, Start, make_polygon
-from sparus_gym.raycast import ObstacleBatch, ObstacleSet
-from sparus_gym.sonar import PingSchedule, QuantileTable, Sonar
+from sparus_gym.sim.detector import ThesisDetector, ThresholdDetector
+from sparus_gym.sim.raycast import ObstacleBatch, ObstacleSet
+from sparus_gym.sim.sonar import PingSchedule, QuantileTable, Sonar
 
 ALTITUDE = 4.0
 MODELS = ("thesis", "physical")

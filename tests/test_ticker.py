@@ -93,8 +93,8 @@ def test_pretraining_says_each_round_and_what_is_left(tmp_path):
     import gymnasium as gym
     from stable_baselines3 import PPO
 
-    from sparus_gym.imitation import pretrain
-    from sparus_gym.training import PretrainSettings
+    from sparus_gym.training.config import PretrainSettings
+    from sparus_gym.training.imitation import pretrain
 
     model = PPO("MlpPolicy", gym.make("SparusMSIS-v0"), policy_kwargs={"net_arch": [8]}, seed=0, device="cpu")
     settings = PretrainSettings(steps=16, round_steps=16, beta=(0.0,), n_envs=2, epochs=1, batch_size=16,
@@ -109,7 +109,7 @@ def test_pretraining_says_each_round_and_what_is_left(tmp_path):
 
 def test_a_sweep_says_each_finished_trial_and_every_30_s(monkeypatch):
     pytest.importorskip("ray.tune")
-    from sparus_gym.tuning import SweepConfig, _progress_callback, _trial_count
+    from sparus_gym.training.sweeps import SweepConfig, _progress_callback, _trial_count
 
     sweep = SweepConfig(train="rocks", space={"hyperparams.learning_rate": {"grid": [1e-4, 3e-4, 1e-3]},
                                               "hyperparams.gamma": {"uniform": [0.9, 0.99]}},

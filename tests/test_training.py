@@ -16,17 +16,10 @@ from stable_baselines3.common.callbacks import BaseCallback
 
 from configs import tiny_training
 from sparus_gym.cli import main
-from sparus_gym.models import ModelError, algo_class, load_policy, obs_mode_of, vecnormalize_path
+from sparus_gym.evaluation.models import ModelError, algo_class, load_policy, obs_mode_of, vecnormalize_path
 from sparus_gym.resources import shipped_names
-from sparus_gym.training import (
-    TrainingError,
-    _hyperparams,
-    load_train_config,
-    parse_assignments,
-    parse_value,
-    resume,
-    train,
-)
+from sparus_gym.training.config import TrainingError, load_train_config, parse_assignments, parse_value
+from sparus_gym.training.run import _hyperparams, resume, train
 
 TINY = tiny_training(
     n_envs=1, vec_env="dummy", total_timesteps=512, env_kwargs={"map": "columns"},
@@ -260,7 +253,7 @@ def test_a_model_scored_on_another_env_than_its_own_is_flagged(tmp_path, capsys)
 
 @pytest.mark.parametrize("name", agent_names())
 def test_every_shipped_agent_loads_by_name_with_its_checksum(name, tmp_path):
-    from sparus_gym.evaluation import make_policy
+    from sparus_gym.evaluation.episodes import make_policy
 
     policy, modes = make_policy(name)
     env = gym.make("SparusMSIS-v0", **modes)

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
+from sparus_gym.checks import check_keys
 from sparus_gym.config import ConfigError
-from sparus_gym.validation import check_keys
 
 
 def test_check_keys_names_the_place_the_keys_and_the_valid_ones() -> None:

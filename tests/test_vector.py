@@ -187,7 +187,7 @@ def test_rgb_array_renders_env_0():
 def test_sb3_adapter_ends_episodes_as_sb3_does():
     from stable_baselines3.common.vec_env import VecEnv
 
-    from sparus_gym.sb3 import BatchedVecEnv
+    from sparus_gym.training.sb3 import BatchedVecEnv
 
     venv = BatchedVecEnv(N, max_episode_steps=LIMIT, obs_mode="dict")
     assert isinstance(venv, VecEnv)
@@ -222,7 +222,7 @@ def test_sb3_adapter_ends_episodes_as_sb3_does():
 
 @pytest.mark.slow  # over 20 s on 2 cores: the CI's slow tier runs it
 def test_sb3_adapter_split_over_workers_gives_the_same_batch():
-    from sparus_gym.sb3 import BatchedSubprocVecEnv, BatchedVecEnv
+    from sparus_gym.training.sb3 import BatchedSubprocVecEnv, BatchedVecEnv
 
     one, split = BatchedVecEnv(3, map="rocks"), BatchedSubprocVecEnv(3, workers=2, map="rocks")
     try:
@@ -246,7 +246,7 @@ def test_ppo_learns_on_the_batched_vec_env():
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
-    from sparus_gym.sb3 import BatchedVecEnv
+    from sparus_gym.training.sb3 import BatchedVecEnv
 
     venv = VecNormalize(VecMonitor(BatchedVecEnv(4, max_episode_steps=40, map="columns")))
     model = PPO("MlpPolicy", venv, n_steps=64, batch_size=64, n_epochs=1, seed=0, device="cpu")

@@ -1,5 +1,5 @@
 # The recipe of configs/ppo/route-bc.yaml on `sectors-route-arcs`: the route observation and the fan
-# of arcs rolled out on the occupancy grid (sparus_gym.arcs): which turns are clear for the DWA's 6 s
+# of arcs rolled out on the occupancy grid (sparus_gym.planning.arcs): which turns are clear for the DWA's 6 s
 # horizon. The learner gets the DWA's plan, its current and what its trajectory scoring sees, and learns
 # which turn to take: behaviour cloning and DAgger from the DWA, then PPO.
 # sparus-gym train --config configs/ppo/arcs-bc.yaml

@@ -1,5 +1,5 @@
 # PPO on every map family, started from the DWA: behaviour cloning, then DAgger rounds with the DWA
-# labelling in shadow the states the learner reaches (sparus_gym.imitation), then PPO fine-tuning.
+# labelling in shadow the states the learner reaches (sparus_gym.training.imitation), then PPO fine-tuning.
 # sparus-gym train --config configs/ppo/mixed-bc.yaml
 algo: ppo
 env_id: sparus_gym:SparusMSIS-v0

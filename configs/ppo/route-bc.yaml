@@ -1,6 +1,6 @@
 # The recipe of configs/ppo/mixed-bc.yaml on the `sectors-route` observation: the sectors, the navigation
 # vector with the current's estimate, and the bearing of the route planned on the sonar's occupancy grid
-# (sparus_gym.route, the DWA's global planner). The learner gets the DWA's plan and current, and learns
+# (sparus_gym.planning.route, the DWA's global planner). The learner gets the DWA's plan and current, and learns
 # the local control: behaviour cloning and DAgger from the DWA, then PPO.
 # sparus-gym train --config configs/ppo/route-bc.yaml
 algo: ppo

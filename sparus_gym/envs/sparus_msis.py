@@ -11,9 +11,9 @@ from gymnasium import spaces
 from gymnasium.utils import EzPickle
 from numba import njit
 
-from ..config import EnvConfig, make_config
-from ..maps import Map
-from ..simulation import CLEARANCE_CAP, REWARD_TERMS, Simulation, StepResult
+from sparus_gym.config import EnvConfig, make_config
+from sparus_gym.envs.simulation import CLEARANCE_CAP, REWARD_TERMS, Simulation, StepResult
+from sparus_gym.maps import Map
 
 __all__ = ["CLEARANCE_CAP", "REWARD_KEYS", "SparusMSISEnv", "check_actions", "info_columns", "reward_terms", "row_of",
            "step_infos"]
@@ -52,7 +52,7 @@ class SparusMSISEnv(gym.Env, EzPickle):
     With `action_mode="dwa-residual"` (default `"direct"`) the action is a correction: each env runs
     the thesis's DWA stack (`baselines/dwa.py`) on what it would observe driving alone, the vehicle is
     sent the DWA's command plus the action, clipped to [-1, 1], and the observation shows the DWA's
-    command under `assist=Box(-1, 1, (2,))` (residual policy learning, `sparus_gym.assist`). A zero
+    command under `assist=Box(-1, 1, (2,))` (residual policy learning, `sparus_gym.envs.actions`). A zero
     action drives exactly as the DWA does. It needs a dict `obs_mode`, and costs the DWA's decision
     (3.3 ms on average over the six families' validation maps) per step.
 
@@ -96,21 +96,21 @@ class SparusMSISEnv(gym.Env, EzPickle):
       the bearing, from the estimated heading, of the point 6 m (`observation.route_lookahead`) along
       the cheapest route to the goal through the occupancy grid of `costmap`, and the route's detour
       (its cost / the straight distance - 1, clipped to [0, 1]; 1 when the sonar has closed every way).
-      The route is the DWA's global plan (`sparus_gym.route`): navfn's Dijkstra with costmap_2d's
+      The route is the DWA's global plan (`sparus_gym.planning.route`): navfn's Dijkstra with costmap_2d's
       inflation, unknown cells free except within 1.5 m of an occupied one, replanned when the grid
       changes, at most every 2 s. For `MultiInputPolicy`.
     - `sectors-route-arcs`: `sectors-route` and `arcs=Box(0, 1, (9,))`: for 9 yaw rates from -0.5 to
       +0.5 rad/s (starboard to port, `observation.arc_count`), the share of a 6 s arc (the DWA's rollout
       horizon, `arc_horizon`) at the measured surge (0.3 m/s at least), drifting with the current's
       estimate, that the vehicle could follow before it comes within 0.7 m (`arc_clearance`) of an
-      occupied cell of the grid or leaves the operating area (`sparus_gym.arcs`). For `MultiInputPolicy`.
+      occupied cell of the grid or leaves the operating area (`sparus_gym.planning.arcs`). For `MultiInputPolicy`.
 
     ## Rewards
 
     Per step, each term also reported as `info["reward_<term>"]`: `progress` +1 per metre of true
     distance gained towards the goal (straight to its centre; with `reward.progress_metric="geodesic"`,
     along the shortest path the hull can take through the true map, on 0.25 m cells, so that a detour
-    to an opening pays: training-time shaping, `sparus_gym.progress`); `success` +50 on arrival;
+    to an opening pays: training-time shaping, `sparus_gym.planning.progress`); `success` +50 on arrival;
     `collision` -50 on touching a collidable obstacle; `out_of_bounds` -50 on leaving the map's bounds
     (a hull that does both at once has collided: only `collision` is paid); `time` -0.1 per second; `proximity`
     -(1 - clearance / 3 m)² per second while the true clearance is under 3 m; `action_change`
@@ -262,7 +262,7 @@ class SparusMSISEnv(gym.Env, EzPickle):
             )
             return None
         if self.renderer is None:
-            from ..render import Renderer
+            from sparus_gym.envs.render import Renderer
 
             self.renderer = Renderer(self.config, human=self.render_mode == "human", fps=self.metadata["render_fps"])
         return self.renderer.draw(self.sim.render_state(0))

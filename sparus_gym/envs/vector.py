@@ -11,9 +11,9 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from ..config import EnvConfig, make_config
-from ..simulation import Simulation, StepResult
-from .sparus_msis import check_actions, info_columns, row_of
+from sparus_gym.config import EnvConfig, make_config
+from sparus_gym.envs.simulation import Simulation, StepResult
+from sparus_gym.envs.sparus_msis import check_actions, info_columns, row_of
 
 __all__ = ["SparusMSISVectorEnv", "reset_seeds"]
 
@@ -141,7 +141,7 @@ class SparusMSISVectorEnv(VectorEnv):
             gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array' to make_vec")
             return None
         if self.renderer is None:
-            from ..render import Renderer
+            from sparus_gym.envs.render import Renderer
 
             self.renderer = Renderer(self.config, human=False, fps=self.metadata["render_fps"])
         return self.renderer.draw(self.sim.render_state(0))

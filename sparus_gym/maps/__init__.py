@@ -19,11 +19,11 @@ Modules: :mod:`.model` (the data model), :mod:`.polygon` (polygon geometry), :mo
 
 from __future__ import annotations
 
-from .catalogue import Benchmark, Suite, load_benchmark, load_suite, resolve_map, shipped_map
-from .generators import FAMILIES, drift_track, generate_columns, generate_map, generate_rocks, map_params
-from .grid import clearance_grid, rasterize
-from .io import load_map, map_from_dict, map_to_dict, save_map
-from .model import (
+from sparus_gym.maps.catalogue import Benchmark, Suite, load_benchmark, load_suite, resolve_map, shipped_map
+from sparus_gym.maps.generators import FAMILIES, drift_track, generate_columns, generate_map, generate_rocks, map_params
+from sparus_gym.maps.grid import clearance_grid, rasterize
+from sparus_gym.maps.io import load_map, map_from_dict, map_to_dict, save_map
+from sparus_gym.maps.model import (
     EVAL_SEED_RANGE,
     HULL_RADIUS,
     TRAIN_SEED_RANGE,
@@ -37,9 +37,17 @@ from .model import (
     Polygon,
     Start,
 )
-from .params import ClutterParams, ColumnsParams, CurrentsParams, DecoysParams, RocksParams, RouteParams, TrapsParams
-from .paths import is_feasible, shortest_path, shortest_path_length
-from .polygon import make_polygon
+from sparus_gym.maps.params import (
+    ClutterParams,
+    ColumnsParams,
+    CurrentsParams,
+    DecoysParams,
+    RocksParams,
+    RouteParams,
+    TrapsParams,
+)
+from sparus_gym.maps.paths import is_feasible, shortest_path, shortest_path_length
+from sparus_gym.maps.polygon import make_polygon
 
 __all__ = [
     "EVAL_SEED_RANGE",

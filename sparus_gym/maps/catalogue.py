@@ -8,11 +8,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from ..resources import shipped_file, shipped_names
-from ..validation import located, show
-from .generators import FAMILIES, generate_map, map_params
-from .io import check_mapping, load_map, load_yaml, map_from_dict, read_text
-from .model import HULL_RADIUS, Map, MapError
+from sparus_gym.checks import located, show
+from sparus_gym.maps.generators import FAMILIES, generate_map, map_params
+from sparus_gym.maps.io import check_mapping, load_map, load_yaml, map_from_dict, read_text
+from sparus_gym.maps.model import HULL_RADIUS, Map, MapError
+from sparus_gym.resources import shipped_file, shipped_names
 
 if TYPE_CHECKING:
     from importlib.abc import Traversable

@@ -12,10 +12,10 @@ from typing import Any, NamedTuple
 import numpy as np
 from numba import njit
 
-from ..validation import check_keys
-from .grid import blocked_cells
-from .model import HULL_RADIUS, Circle, Current, Goal, Map, Obstacle, Point, Polygon, Start
-from .params import (
+from sparus_gym.checks import check_keys
+from sparus_gym.maps.grid import blocked_cells
+from sparus_gym.maps.model import HULL_RADIUS, Circle, Current, Goal, Map, Obstacle, Point, Polygon, Start
+from sparus_gym.maps.params import (
     HEIGHT_MARGIN,
     ClutterParams,
     ColumnsParams,
@@ -25,8 +25,8 @@ from .params import (
     RouteParams,
     TrapsParams,
 )
-from .paths import connected, line_blocked
-from .polygon import _EPS, bounds
+from sparus_gym.maps.paths import connected, line_blocked
+from sparus_gym.maps.polygon import _EPS, bounds
 
 __all__ = ["FAMILIES", "drift_track", "generate_columns", "generate_map", "generate_rocks", "map_params"]
 

@@ -10,7 +10,7 @@ from collections.abc import Sequence
 import numpy as np
 from scipy import ndimage
 
-from .model import HULL_RADIUS, Circle, Map, Point
+from sparus_gym.maps.model import HULL_RADIUS, Circle, Map, Point
 
 __all__ = ["blocked_cells", "clearance_grid", "rasterize"]
 

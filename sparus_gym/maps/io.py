@@ -10,9 +10,9 @@ from typing import TYPE_CHECKING, Any
 
 import yaml
 
-from ..validation import check_keys, finite, located, show, yaml_mapping
-from .model import HULL_RADIUS, Circle, Current, Goal, Map, MapError, Obstacle, Point, Start
-from .polygon import bounds, distance, make_polygon
+from sparus_gym.checks import check_keys, finite, located, show, yaml_mapping
+from sparus_gym.maps.model import HULL_RADIUS, Circle, Current, Goal, Map, MapError, Obstacle, Point, Start
+from sparus_gym.maps.polygon import bounds, distance, make_polygon
 
 if TYPE_CHECKING:
     from importlib.abc import Traversable

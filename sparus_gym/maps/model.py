@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ..config import VehicleConfig
+from sparus_gym.config import VehicleConfig
 
 __all__ = [
     "EVAL_SEED_RANGE",

@@ -7,8 +7,8 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-from ..validation import finite, show
-from .model import HULL_RADIUS
+from sparus_gym.checks import finite, show
+from sparus_gym.maps.model import HULL_RADIUS
 
 __all__ = [
     "HEIGHT_MARGIN",

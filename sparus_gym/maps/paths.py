@@ -10,8 +10,8 @@ from scipy import ndimage
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from .grid import blocked_cells
-from .model import HULL_RADIUS, Map
+from sparus_gym.maps.grid import blocked_cells
+from sparus_gym.maps.model import HULL_RADIUS, Map
 
 __all__ = [
     "cheapest_path",

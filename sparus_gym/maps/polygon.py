@@ -7,7 +7,7 @@ from collections.abc import Iterable, Sequence
 
 import numpy as np
 
-from .model import Circle, MapError, Obstacle, Point, Polygon
+from sparus_gym.maps.model import Circle, MapError, Obstacle, Point, Polygon
 
 __all__ = ["bounds", "distance", "make_polygon"]
 

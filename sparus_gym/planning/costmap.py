@@ -1,0 +1,153 @@
+"""A move_base-style costmap built from the sonar: mark detections, clear along beams, inflate.
+
+The grid lives in the navigation frame and covers the operating area. Each step, as
+costmap_2d's obstacle layer does, the beams of the last step first clear the cells they passed
+through, as far as each showed open water (its ``free_range``: to its first detection, or to where
+its echo fell into shadow), and then mark the cell of their detection as lethal. Inflation follows
+costmap_2d's ``computeCost``: lethal at the obstacle, inscribed within the footprint's inscribed
+radius, then ``252 exp(-k (d - r_inscribed))`` out to the inflation radius
+(:func:`sparus_gym.planning.route.inflation_cost`, which the observation's route plans with too).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy import ndimage
+
+from sparus_gym.planning.route import inflation_cost
+
+__all__ = ["FREE", "LETHAL", "UNKNOWN", "SonarCostmap"]
+
+FREE, UNKNOWN, LETHAL = 0, 1, 2
+
+
+class SonarCostmap:
+    """Occupancy grid in the navigation frame with ray-cast clearing.
+
+    Args:
+        lower: Lower-left corner of the grid [m].
+        upper: Upper-right corner [m].
+        resolution: Cell size [m].
+    """
+
+    def __init__(self, lower: tuple[float, float], upper: tuple[float, float], resolution: float) -> None:
+        self.resolution = resolution
+        self.origin = np.asarray(lower, dtype=float)
+        width, height = upper[0] - lower[0], upper[1] - lower[1]
+        self.shape = (int(np.ceil(height / resolution)), int(np.ceil(width / resolution)))
+        self.state = np.full(self.shape, UNKNOWN, dtype=np.uint8)
+        self.version = 0  # bumped whenever a lethal cell appears or disappears
+
+    def cell(self, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Row and column of points ``xy`` (n, 2), and whether they fall inside the grid."""
+        ij = np.floor((np.asarray(xy, dtype=float) - self.origin) / self.resolution).astype(int)
+        inside = (ij[:, 0] >= 0) & (ij[:, 0] < self.shape[1]) & (ij[:, 1] >= 0) & (ij[:, 1] < self.shape[0])
+        return ij[:, 1], ij[:, 0], inside
+
+    def centre(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+        """Navigation-frame centres of cells."""
+        return self.origin + (np.stack([cols, rows], axis=1) + 0.5) * self.resolution
+
+    def update(self, beams: np.ndarray, beam_width: float = 0.0) -> None:
+        """Clear along each beam as far as it showed open water, then mark its detection.
+
+        Args:
+            beams: Rows of ``[x, y, bearing, free_range, valid, detection_range]`` (the ``dict``
+                observation's ``beams``; ``detection_range`` 0 where the beam detected nothing).
+            beam_width: The sonar's horizontal beam width [rad]. An echo comes from somewhere across
+                the beam, so its whole arc at the detection's range is marked (as range-sensor
+                costmap layers mark a sonar cone's arc); 0 marks the acoustic axis alone.
+        """
+        beams = beams[beams[:, 4] > 0]
+        if len(beams) == 0:
+            return
+        before = self.state == LETHAL
+        step = 0.5 * self.resolution
+        # Sample every beam from its origin to just short of its free range (bresenham2D stops one
+        # cell short of the end point, so a detection's own cell is not cleared).
+        n = int(np.ceil(beams[:, 3].max() / step))
+        t = np.arange(n) * step
+        along = t[None, :] < (beams[:, 3:4] - self.resolution)
+        d = np.stack([np.cos(beams[:, 2]), np.sin(beams[:, 2])], axis=1)
+        points = beams[:, None, :2] + t[None, :, None] * d[:, None, :]
+        r, c, inside = self.cell(points[along])
+        r, c = r[inside], c[inside]
+        # A lethal cell is cleared only by a beam through its middle: one grazing its corner on the way
+        # through a gap (columns 0.1 m apart, say) would erase the column beside the gap.
+        ray = np.broadcast_to(np.arange(len(beams))[:, None], along.shape)[along][inside]
+        offset = self.centre(r, c) - beams[ray, :2]
+        off_line = np.abs(offset[:, 0] * d[ray, 1] - offset[:, 1] * d[ray, 0])
+        clear = (self.state[r, c] != LETHAL) | (off_line < 0.25 * self.resolution)
+        self.state[r[clear], c[clear]] = FREE
+        hit = beams[:, 5] > 0
+        if hit.any():
+            self._mark_arcs(beams[hit], beam_width)
+        if not np.array_equal(before, self.state == LETHAL):
+            self.version += 1
+
+    def _mark_arcs(self, beams: np.ndarray, beam_width: float) -> None:
+        """Mark the cells under each beam's arc of ``beam_width`` at its detection's range, sampled
+        every half cell along the arc."""
+        ranges = beams[:, 5]
+        count = np.maximum(1, np.ceil(ranges * beam_width / (0.5 * self.resolution)).astype(int) + 1)
+        k = np.arange(count.max())
+        share = np.where(count[:, None] > 1, k[None, :] / np.maximum(count[:, None] - 1, 1), 0.5) - 0.5
+        angle = beams[:, 2:3] + share * beam_width
+        xy = beams[:, None, :2] + ranges[:, None, None] * np.stack([np.cos(angle), np.sin(angle)], axis=2)
+        r, c, inside = self.cell(xy[k[None, :] < count[:, None]])
+        self.state[r[inside], c[inside]] = LETHAL
+
+    def disc(self, xy: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
+        """Rows and columns of the cells whose centres lie within ``radius`` of ``xy``."""
+        lo = np.floor((np.asarray(xy) - radius - self.origin) / self.resolution).astype(int)
+        hi = np.ceil((np.asarray(xy) + radius - self.origin) / self.resolution).astype(int)
+        c0, r0 = np.maximum(lo, 0)
+        c1, r1 = np.minimum(hi, (self.shape[1], self.shape[0]))
+        rr, cc = np.mgrid[r0:r1, c0:c1]
+        centres = self.centre(rr.ravel(), cc.ravel())
+        inside = np.hypot(*(centres - np.asarray(xy)).T) <= radius
+        return rr.ravel()[inside], cc.ravel()[inside]
+
+    def clear_footprint(self, xy: tuple[float, float], radius: float) -> None:
+        """Mark the cells within ``radius`` of the vehicle free (it is there, so nothing else is)."""
+        span = int(np.ceil(radius / self.resolution))
+        r0, c0, inside = self.cell(np.array([xy]))
+        if not inside[0]:
+            return
+        rr, cc = np.mgrid[-span : span + 1, -span : span + 1]
+        disc = rr**2 + cc**2 <= span**2
+        rows, cols = rr[disc] + r0[0], cc[disc] + c0[0]
+        ok = (rows >= 0) & (rows < self.shape[0]) & (cols >= 0) & (cols < self.shape[1])
+        if (self.state[rows[ok], cols[ok]] == LETHAL).any():
+            self.version += 1
+        self.state[rows[ok], cols[ok]] = FREE
+
+    def reset_outside(self, xy: tuple[float, float], half_size: float) -> None:
+        """move_base's ClearCostmapRecovery: forget lethal cells outside a square around ``xy``."""
+        r, c = np.nonzero(self.state == LETHAL)
+        if len(r) == 0:
+            return
+        centres = self.centre(r, c)
+        far = np.abs(centres - np.asarray(xy)).max(axis=1) > half_size
+        if far.any():
+            self.state[r[far], c[far]] = UNKNOWN
+            self.version += 1
+
+    def lethal_points(self) -> np.ndarray:
+        """Centres of the lethal cells (n, 2)."""
+        r, c = np.nonzero(self.state == LETHAL)
+        return self.centre(r, c)
+
+    def obstacle_distance(self) -> np.ndarray:
+        """Distance from every cell centre to the nearest lethal cell [m] (inf when there is none)."""
+        lethal = self.state == LETHAL
+        if not lethal.any():
+            return np.full(self.shape, np.inf)
+        return ndimage.distance_transform_edt(~lethal) * self.resolution
+
+    def inflated_cost(self, inscribed: float, inflation_radius: float, scaling: float,
+                      distance: np.ndarray | None = None) -> np.ndarray:
+        """costmap_2d's inflation: 254 lethal, 253 inscribed, ``252 exp(-k (d - r))`` out to the radius;
+        ``distance`` is :meth:`obstacle_distance` when the caller has it already."""
+        d = self.obstacle_distance() if distance is None else distance
+        return inflation_cost(d, inscribed, inflation_radius, scaling)

@@ -1,0 +1,101 @@
+"""Ocean current: a uniform mean plus a slow first-order Gauss–Markov variation of speed and direction."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from sparus_gym.config import CurrentConfig
+
+__all__ = ["OceanCurrent"]
+
+
+class OceanCurrent:
+    """Horizontal current over each map of a batch of ``n`` envs, as UUV Simulator models it.
+
+    Speed and direction each follow ``x' = -(x - mean) / tau + noise``, discretised exactly so that
+    the stationary standard deviation is ``speed_sigma`` and ``direction_sigma`` whatever the step.
+
+    Args:
+        config: Variation parameters.
+        n: Number of envs.
+    """
+
+    def __init__(self, config: CurrentConfig, n: int = 1) -> None:
+        self.tau = config.time_constant
+        self.sigma = (config.speed_sigma, math.radians(config.direction_sigma))
+        self.mean_speed = np.zeros(n)  # [m/s]
+        self.mean_direction = np.zeros(n)  # direction the water flows to [rad]
+        self.speed_dev = np.zeros(n)
+        self.direction_dev = np.zeros(n)
+
+    def reset(self, row: int, speed: float, direction: float, rng: np.random.Generator) -> None:
+        """Env ``row``'s current: mean ``speed`` [m/s] towards ``direction`` [rad]; ``rng`` draws the
+        initial deviation from the stationary distribution, so the statistics do not depend on the
+        episode age."""
+        self.mean_speed[row] = speed
+        self.mean_direction[row] = direction
+        self.speed_dev[row] = rng.normal(0.0, self.sigma[0])
+        self.direction_dev[row] = rng.normal(0.0, self.sigma[1])
+
+    @property
+    def speed(self) -> np.ndarray:
+        """Current speed now, never negative [m/s]."""
+        return np.maximum(self.mean_speed + self.speed_dev, 0.0)
+
+    @property
+    def direction(self) -> np.ndarray:
+        """Direction the water flows to now [rad]."""
+        return self.mean_direction + self.direction_dev
+
+    def advance(
+        self, dt: float, n_speed: np.ndarray, n_direction: np.ndarray, rows: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Step the Gauss–Markov processes of envs ``rows`` (a mask; all if None) by ``dt`` seconds with
+        standard-normal innovations.
+
+        Returns:
+            The world-frame current velocity of every env afterwards [m/s].
+        """
+        rows = np.ones(len(self.speed_dev), dtype=np.bool_) if rows is None else rows
+        vx, vy = np.empty(len(rows)), np.empty(len(rows))
+        _advance(self.gains(dt), n_speed, n_direction, rows, self.mean_speed, self.mean_direction, self.speed_dev,
+                 self.direction_dev, vx, vy)
+        return vx, vy
+
+    def gains(self, dt: float) -> tuple[float, float, float]:
+        """The exact discretisation over ``dt`` seconds: the decay of a deviation, and the standard
+        deviations of the speed [m/s] and direction [rad] innovations."""
+        phi = math.exp(-dt / self.tau)
+        scale = math.sqrt(1.0 - phi * phi)
+        return phi, scale * self.sigma[0], scale * self.sigma[1]
+
+
+@njit(cache=True)
+def _advance(gains, n_speed, n_direction, rows, mean_speed, mean_direction, speed_dev, direction_dev, vx,
+             vy):  # pragma: no cover - compiled
+    for i in range(rows.shape[0]):
+        if rows[i]:
+            vx[i], vy[i] = advance_one(i, gains, n_speed[i], n_direction[i], mean_speed, mean_direction, speed_dev,
+                                       direction_dev)
+        else:
+            vx[i], vy[i] = velocity(mean_speed[i] + speed_dev[i], mean_direction[i] + direction_dev[i])
+
+
+@njit(cache=True)
+def advance_one(i, gains, n_speed, n_direction, mean_speed, mean_direction, speed_dev,
+                direction_dev):  # pragma: no cover - compiled
+    """Step env ``i``'s processes with ``gains`` (:meth:`OceanCurrent.gains`); returns its velocity."""
+    phi, sigma_speed, sigma_direction = gains
+    speed_dev[i] = phi * speed_dev[i] + sigma_speed * n_speed
+    direction_dev[i] = phi * direction_dev[i] + sigma_direction * n_direction
+    return velocity(mean_speed[i] + speed_dev[i], mean_direction[i] + direction_dev[i])
+
+
+@njit(cache=True)
+def velocity(speed, direction):  # pragma: no cover - compiled
+    """World-frame velocity of a current of ``speed`` (clipped at 0) towards ``direction``."""
+    speed = max(speed, 0.0)
+    return speed * math.cos(direction), speed * math.sin(direction)
