@@ -14,9 +14,10 @@ from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import numpy as np
-from sparus_gym.baselines.base import ScriptedPolicy, parameters
+from sparus_gym.baselines.base import ScriptedPolicy
 from sparus_gym.baselines.simple import goal_bearing
 
+from sparus_gym.checks import check_parameters
 from sparus_gym.config import EnvConfig
 from sparus_gym.envs.observation import NAV_FIELDS
 
@@ -58,7 +59,7 @@ class APFPolicy(ScriptedPolicy):
 
     def __init__(self, env_config: EnvConfig | dict[str, Any] | None = None, **params: Any) -> None:
         super().__init__(env_config)
-        self.params = parameters(APFParams, "apf", params)
+        self.params = check_parameters(APFParams, "apf", params)
 
     def force(self, obs: dict[str, np.ndarray]) -> np.ndarray:
         """Resultant force in the body frame (x forward, y to port)."""

@@ -16,8 +16,9 @@ from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import numpy as np
-from sparus_gym.baselines.base import ScriptedPolicy, parameters
+from sparus_gym.baselines.base import ScriptedPolicy
 
+from sparus_gym.checks import check_parameters
 from sparus_gym.config import EnvConfig
 from sparus_gym.envs.observation import NAV_FIELDS
 
@@ -69,7 +70,7 @@ class Bug2Policy(ScriptedPolicy):
 
     def __init__(self, env_config: EnvConfig | dict[str, Any] | None = None, **params: Any) -> None:
         super().__init__(env_config)
-        self.params = parameters(Bug2Params, "bug2", params)
+        self.params = check_parameters(Bug2Params, "bug2", params)
         self.reset()
 
     def reset(self, index: int = 0) -> None:

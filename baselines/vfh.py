@@ -17,9 +17,10 @@ from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import numpy as np
-from sparus_gym.baselines.base import ScriptedPolicy, parameters
+from sparus_gym.baselines.base import ScriptedPolicy
 from sparus_gym.baselines.simple import goal_bearing
 
+from sparus_gym.checks import check_parameters
 from sparus_gym.config import EnvConfig
 from sparus_gym.envs.observation import NAV_FIELDS
 
@@ -79,7 +80,7 @@ class VFHPolicy(ScriptedPolicy):
 
     def __init__(self, env_config: EnvConfig | dict[str, Any] | None = None, **params: Any) -> None:
         super().__init__(env_config)
-        self.params = parameters(VFHParams, "vfh", params)
+        self.params = check_parameters(VFHParams, "vfh", params)
         p = self.params
         #: The hull may point anywhere: its enlarged cells use the farthest point of the hull from its centre.
         self.robot_radius = self.platform.hull_half_length + self.platform.hull_radius

@@ -2,14 +2,15 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import types
 from collections.abc import Iterable
-from typing import Any, get_args, get_origin
+from typing import Any, TypeVar, get_args, get_origin, get_type_hints
 
 import yaml
 
-__all__ = ["check_keys", "check_type", "finite", "located", "show", "yaml_mapping"]
+__all__ = ["check_keys", "check_parameters", "check_type", "finite", "located", "show", "yaml_mapping"]
 
 
 def yaml_mapping(text: str, source: str, error: type[Exception] = ValueError, empty: bool = False) -> dict[str, Any]:
@@ -104,3 +105,22 @@ def check_type(value: Any, hint: Any, name: str, error: type[Exception] = ValueE
     if hint in (int, str, bool) and (not isinstance(value, hint) or (hint is int and isinstance(value, bool))):
         raise error(f"{name} must be {'an' if hint is int else 'a'} {hint.__name__}, got {show(value)}")
     return value
+
+
+P = TypeVar("P")
+
+
+def check_parameters(cls: type[P], name: str, values: dict[str, Any]) -> P:
+    """Build the parameter dataclass ``cls`` of baseline ``name``: every field required, no unknown
+    key, each of its type, numbers finite and within the class's ``BOUNDS`` (non-negative where it has
+    none); errors name the baseline and the parameter."""
+    valid = [f.name for f in dataclasses.fields(cls)]  # type: ignore[arg-type]
+    check_keys(values, valid, where=name, what="parameter", required=valid)
+    hints = get_type_hints(cls)
+    typed = {key: check_type(v, hints[key], f"{name}.{key}") for key, v in values.items()}
+    bounds: dict[str, tuple[float, float]] = getattr(cls, "BOUNDS", {})
+    for key, v in typed.items():
+        low, high = bounds.get(key, (0.0, math.inf))
+        if isinstance(v, int | float) and not isinstance(v, bool) and not low <= v <= high:
+            raise ValueError(f"{name}.{key} must be within [{low:g}, {high:g}], got {v!r}")
+    return cls(**typed)

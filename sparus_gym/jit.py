@@ -19,7 +19,7 @@ __all__ = ["KERNEL_MODULES", "drop_stale_kernels"]
 #: The modules whose numba kernels call one another.
 KERNEL_MODULES = ("sim/vehicle", "sim/current", "sim/navigation", "sim/world", "sim/raycast", "sim/sonar",
                   "sim/detector", "sim/memory", "planning/route", "planning/arcs", "planning/progress",
-                  "maps/generators", "envs/observation", "envs/simulation", "envs/sparus_msis")
+                  "planning/move_base", "maps/generators", "envs/observation", "envs/simulation", "envs/sparus_msis")
 
 _STAMP = "sparus_gym-kernels.sha256"  # beside the cached kernels: the digest of the sources they came from
 

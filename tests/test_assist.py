@@ -50,13 +50,18 @@ def test_each_planner_is_asked_once_per_state_and_restarted_with_its_env():
     assist = venv.sim.assist
     calls: list[tuple[int, bool]] = []
     for i, planner in enumerate(assist.planners):
-        predict = planner.predict
+        act, reset, restarted = planner.act, planner.reset, [False]
 
-        def counted(obs, state=None, episode_start=None, deterministic=False, i=i, predict=predict):
-            calls.append((i, bool(episode_start[0])))
-            return predict(obs, state, episode_start, deterministic)
+        def counted_reset(index=0, reset=reset, restarted=restarted):
+            restarted[0] = True
+            return reset(index)
 
-        planner.predict = counted
+        def counted_act(obs, index=0, i=i, act=act, restarted=restarted):
+            calls.append((i, restarted[0]))  # (the planner, whether it started an episode first)
+            restarted[0] = False
+            return act(obs, index)
+
+        planner.reset, planner.act = counted_reset, counted_act
     venv.reset(seed=0)
     venv.sim.observe()  # a second look at the same state asks nobody
     assert calls == [(0, True), (1, True)]

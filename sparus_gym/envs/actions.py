@@ -1,7 +1,8 @@
 """A scripted planner's command under the agent's action: the ``dwa-residual`` action mode.
 
 Residual policy learning (Silver et al., 2018, arXiv 1812.06298; Johannink et al., 2019, arXiv
-1812.03201): each env runs its own DWA stack (``baselines/dwa.py``) on the ``dict`` observation of the
+1812.03201): each env runs its own DWA stack (:class:`~sparus_gym.planning.move_base.MoveBase`, the
+``dwa`` baseline's, with its parameters from ``configs/baselines/dwa.yaml``) on the ``dict`` observation of the
 state the agent observes — the beams of the last step, the navigation estimate, the goal and the
 operating area, all it reads when it drives alone — and the vehicle is sent the DWA's command plus the
 agent's action, clipped to [-1, 1]². The agent sees the command under the ``assist`` key of its (dict)
@@ -22,11 +23,13 @@ from gymnasium import spaces
 
 from sparus_gym.config import EnvConfig
 from sparus_gym.envs.observation import Observation, Snapshot, make_observation
+from sparus_gym.planning.move_base import MoveBase, shipped_params
+from sparus_gym.planning.platform import Platform
 
-__all__ = ["ACTION_BASES", "Assist", "AssistedObservation"]
+__all__ = ["Assist", "AssistedObservation"]
 
-#: The scripted policy under each residual action mode.
-ACTION_BASES = {"dwa-residual": "dwa"}
+#: The observation mode the planners read.
+PLANNER_OBS_MODE = "dict"
 
 
 class Assist:
@@ -39,11 +42,9 @@ class Assist:
     """
 
     def __init__(self, config: EnvConfig, n: int, max_beams: int) -> None:
-        from sparus_gym.baselines import make_baseline  # the baselines import modules that import this one's package
-
-        name = ACTION_BASES[config.action_mode]
-        self.planners = [make_baseline(name, config) for _ in range(n)]
-        self.view = make_observation(dataclasses.replace(config, obs_mode=self.planners[0].obs_mode), max_beams)
+        platform, params = Platform.of(config), shipped_params()
+        self.planners = [MoveBase(platform, params) for _ in range(n)]
+        self.view = make_observation(dataclasses.replace(config, obs_mode=PLANNER_OBS_MODE), max_beams)
         self.command = np.zeros((n, 2), dtype=np.float32)
         self._fresh = np.zeros(n, dtype=np.bool_)  # the command is that of the env's current state
         self._start = np.ones(n, dtype=np.bool_)  # the next call starts the planner's episode
@@ -63,9 +64,9 @@ class Assist:
         if stale:
             seen = self.view.observe(snap)
             for i in stale:
-                single = {key: value[i] for key, value in seen.items()}
-                action, _ = self.planners[i].predict(single, episode_start=self._start[i : i + 1], deterministic=True)
-                self.command[i] = action
+                if self._start[i]:
+                    self.planners[i].reset()
+                self.command[i] = self.planners[i].act({key: value[i] for key, value in seen.items()})
             self._start[stale] = False
             self._fresh[stale] = True
         return self.command
