@@ -26,7 +26,7 @@ from sparus_gym.evaluation.metrics import OUTCOMES, classify, spl, wilson_interv
 from sparus_gym.maps import Map, Suite, load_map, load_suite, resolve_map, shortest_path_length
 from sparus_gym.workers import starting_workers, worker_init
 
-__all__ = ["BACKENDS", "BATCH", "EpisodeResult", "Target", "check_scorable", "env_mismatch", "evaluate", "make_policy",
+__all__ = ["BACKENDS", "BATCH", "EpisodeResult", "Target", "check_scorable", "env_mismatch", "evaluate", "make_policy", "reset_options",
            "modes_of", "run_batched", "run_episode", "summarize", "trained_env"]
 
 
@@ -245,7 +245,7 @@ def _suite(name: str) -> Suite:
     return load_suite(name)
 
 
-def _reset_options(target: Target, episode: int) -> dict[str, Any] | None:
+def reset_options(target: Target, episode: int) -> dict[str, Any] | None:
     if target.world is not None:
         return {"map": target.world}
     if target.kind == "suite" and (world := _suite(target.name).map_file(episode)) is not None:
@@ -267,7 +267,7 @@ def run_episode(
     """Run one episode of ``policy`` in ``env`` and measure it; ``recorder`` gets its rendered frames."""
     if hasattr(policy, "check_space"):  # a learned model reads one observation space only
         policy.check_space(env.observation_space)
-    obs, info = env.reset(seed=seed, options=_reset_options(target, episode))
+    obs, info = env.reset(seed=seed, options=reset_options(target, episode))
     world_map: Map = env.unwrapped.map  # type: ignore[attr-defined]
     hull = env.unwrapped.config.vehicle.hull_radius  # type: ignore[attr-defined]
     oracle = hasattr(policy, "use_true_map")  # dwa-oracle, the one baseline allowed the truth
@@ -327,7 +327,7 @@ def run_batched(
             slots[i] = None
             return
         episode = queue.pop(0)
-        venv.reset_env(i, seed + episode, _reset_options(target, episode))
+        venv.reset_env(i, seed + episode, reset_options(target, episode))
         first = step_infos(sim, None, [i])[0]
         slots[i] = _Episode(target, episode, seed + episode, first, episode in (keep_trace or ()))
         starts[i] = True
