@@ -9,10 +9,8 @@ training runs on Ray Tune; ``sparus-gym list`` says what ships. Exit status: see
 from __future__ import annotations
 
 import argparse
-import csv
-import json
 import sys
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -35,177 +33,24 @@ EPILOG = ("exit status: 0 done; 1 an error, named in one line (a bad file, confi
           "argument, a count out of range); 130 interrupted (Ctrl-C, or SIGTERM while training)")
 
 
-def _print_table(rows: list[dict[str, Any]], columns: Sequence[str]) -> None:
-    widths = [max(len(c), *(len(str(r[c])) for r in rows)) for c in columns]
-    print("  ".join(c.ljust(w) for c, w in zip(columns, widths, strict=True)))
-    for r in rows:
-        print("  ".join(str(r[c]).ljust(w) for c, w in zip(columns, widths, strict=True)))
-
-
 def _env_config(path: str | None) -> dict[str, Any]:
     from sparus_gym.config import config_to_dict, load_config
 
     return config_to_dict(load_config(path)) if path else {}
 
 
-def _progress(label: str) -> Callable[[Iterator[Any], int], Iterator[Any]]:
-    """How evaluate shows ``label``'s episodes coming in: a bar on a terminal, a line now and then in a log
-    (which would get every redraw of the bar)."""
-    from sparus_gym.ticker import Ticker, on_terminal
-
-    def lines(results: Iterator[Any], total: int) -> Iterator[Any]:
-        ticker = Ticker(label, total, "episodes")
-        for done, result in enumerate(results, 1):
-            ticker.update(done)
-            yield result
-
-    def bar(results: Iterator[Any], total: int) -> Iterator[Any]:
-        try:
-            from tqdm import tqdm
-        except ImportError:  # tqdm comes with the train extra; without it, lines
-            return lines(results, total)
-        return iter(tqdm(results, total=total, unit="episode", desc=label, leave=False))
-
-    return bar if on_terminal() else lines
-
-
 def cmd_evaluate(args: argparse.Namespace) -> int:
     """Evaluate policies on suites and maps; write results.json, episodes.csv and figures."""
-    from sparus_gym.evaluation.episodes import Target, env_mismatch, evaluate, summarize, summarize_benchmark
-    from sparus_gym.evaluation.metrics import OUTCOMES
-    from sparus_gym.maps import load_benchmark
+    from sparus_gym.evaluation.report import Request, run
 
-    env_config = _env_config(args.env_config)
-    # A benchmark given as --suite stands for its suites; its policies' means come after the table.
-    benchmarks = [(spec, load_benchmark(spec)) for spec in args.suite or []]
-    suites = [name for spec, b in benchmarks for name in (b.suites if b else [spec])]
-    targets = [Target("suite", s) for s in dict.fromkeys(suites)] + [Target("map", m) for m in args.map or []]
-    from sparus_gym.agents import agent_names
-    from sparus_gym.baselines import BASELINES
-
-    for spec in args.policy:
-        if spec not in BASELINES and spec not in agent_names() and spec.endswith(".zip") and Path(spec).is_file():
-            print(f"sparus-gym: warning: {spec} is a pickle: loading it runs code from whoever wrote it; "
-                  "load only model files you trust (shipped agents are checked against their SHA-256)",
-                  file=sys.stderr)
-    # A model scored on another env than its own is a fair test of it, but it must be the user's choice.
-    warnings = [w for w in (env_mismatch(spec, env_config) for spec in dict.fromkeys(args.policy)) if w]
-    for w in warnings:
-        print(f"sparus-gym: warning: {w}", file=sys.stderr)
-    if args.compare and (len(args.policy) < 2 or not args.plot):
-        raise ValueError("--compare draws the episodes --plot N traces of two or more --policy: give both")
-    if args.record:
-        from sparus_gym.envs.video import Recorder
-
-        Recorder()  # fails here, with the install hint, rather than in a worker
-    out = Path(args.out)
-    earlier = _earlier_files(out)
-    if earlier and not args.overwrite:
-        shown = ", ".join(p.name for p in earlier[:4]) + (", ..." if len(earlier) > 4 else "")
-        raise ValueError(f"{out} holds the files of an earlier evaluate ({shown}): give --overwrite to replace "
-                         "them, or another --out")
-    for file in earlier:  # before the episodes: GIFs are recorded into the folder as they run
-        file.unlink()
-    out.mkdir(parents=True, exist_ok=True)
-    summaries: list[dict[str, Any]] = []
-    episodes: list[Any] = []
-    for policy in args.policy:
-        for target in targets:
-            results = evaluate(policy, target, args.episodes, args.seed, env_config, args.workers,
-                               trace_episodes=set(range(args.plot)), record_episodes=set(range(args.record)),
-                               record_dir=out, progress=_progress(f"evaluate {policy} {_short(target.name)}"),
-                               vecnormalize=False if args.no_vecnormalize else args.vecnormalize,
-                               backend=args.backend, address=args.address)
-            summaries.append(summarize(results) | _suite_version(target))
-            episodes.extend(results)
-    _print_table(
-        [_rounded(s) | {"suite": _short(s["suite"])} for s in summaries],
-        ["policy", "suite", "episodes", *(f"{o}_rate" for o in OUTCOMES), "spl", "mean_path_length",
-         "mean_min_clearance", "decision_ms_median"],
-    )
-    overall = [
-        summarize_benchmark(b.name, [s for s in summaries if s["policy"] == policy and s["suite"] in b.suites])
-        for _, b in benchmarks if b for policy in args.policy
-    ]
-    if overall:
-        print()
-        _print_table([_rounded(o) | {"suites": len(o["suites"])} for o in overall],
-                     ["policy", "benchmark", "suites", "success_rate", "collision_rate", "spl"])
-    import yaml
-
-    from sparus_gym.config import config_to_dict, make_config
-
-    config = make_config(env_config)
-    resolved = config_to_dict(config)
-    rows = [e.row() for e in episodes]
-    with open(out / "episodes.csv", "w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
-    (out / "env-config.yaml").write_text(yaml.safe_dump(resolved, sort_keys=False))
-    figures = _figures(args, out, summaries, episodes, config.vehicle.hull_radius)
-    videos = [Path(e.video) for e in episodes if e.video]
-    files = sorted({p.name for p in [out / "episodes.csv", out / "env-config.yaml", *figures, *videos]
-                    if p.parent.resolve() == out.resolve()})
-    # Last, with the list of what this run wrote: what a later --overwrite removes.
-    (out / "results.json").write_text(json.dumps(
-        {"command": sys.argv, "version": _version(), "env_config": resolved, "warnings": warnings, "results": summaries,
-         "benchmarks": overall, "files": files}, indent=2))
-    print(f"wrote {out / 'results.json'}, {out / 'episodes.csv'} and figures in {out}")
+    run(Request(
+        policies=args.policy, suites=args.suite or [], maps=args.map or [], episodes=args.episodes, seed=args.seed,
+        env_config=_env_config(args.env_config), workers=args.workers, plot=args.plot, record=args.record,
+        compare=args.compare, out=Path(args.out), overwrite=args.overwrite,
+        vecnormalize=False if args.no_vecnormalize else args.vecnormalize, backend=args.backend,
+        address=args.address, command=sys.argv,
+    ))
     return 0
-
-
-#: The files evaluate writes into its --out folder, as it names them: what an earlier run left there
-#: when its results.json lists none (a run that stopped before writing it).
-_EVALUATE_FILES = ("results.json", "episodes.csv", "env-config.yaml", "rates.png", "episode-*.png", "episode-*.gif",
-                   "compare-*.png", "compare-*.gif")
-
-
-def _earlier_files(out: Path) -> list[Path]:
-    """The files an earlier ``evaluate`` wrote in folder ``out``: those its results.json lists, or else
-    those named as evaluate names them."""
-    if not out.is_dir():
-        return []
-    try:
-        listed = json.loads((out / "results.json").read_text())["files"]
-    except (OSError, ValueError, KeyError, TypeError):
-        listed = None
-    if isinstance(listed, list) and all(isinstance(n, str) for n in listed):
-        # Plain names only: a results.json cannot point the removal outside the folder.
-        files = [out / n for n in [*listed, "results.json"] if n == Path(n).name and n not in ("", "..")]
-    else:
-        files = [p for pattern in _EVALUATE_FILES for p in out.glob(pattern)]
-    return sorted({f for f in files if f.is_file()})
-
-
-def _figures(args: argparse.Namespace, out: Path, summaries: list[dict[str, Any]], episodes: list[Any],
-             hull_radius: float) -> list[Path]:
-    """rates.png, the traced episodes' figures and, with --compare, the policies side by side: the files
-    written."""
-    from sparus_gym.envs.video import side_by_side
-    from sparus_gym.evaluation.plots import plot_comparison, plot_episode, plot_rates
-
-    written = [out / "rates.png"]
-    plot_rates(summaries, written[0])
-    for e in episodes:
-        if e.trace is not None:
-            written.append(out / f"{e.stem}.png")
-            plot_episode(e, written[-1], hull_radius)
-        if e.video:
-            print(f"recorded {e.video}")
-    if not args.compare:
-        return written
-    for name in dict.fromkeys(e.target for e in episodes):
-        for i in range(args.plot):
-            same = [e for e in episodes if e.target == name and e.episode == i and e.trace is not None]
-            written.append(out / f"compare-{Path(name).stem}-{i}.png")
-            plot_comparison(same, written[-1], hull_radius)
-        for i in range(args.record):
-            gifs = [Path(e.video) for e in episodes if e.target == name and e.episode == i and e.video]
-            if len(gifs) > 1:
-                written.append(Path(side_by_side(gifs, out / f"compare-{Path(name).stem}-{i}.gif")))
-                print(f"recorded {written[-1]}")
-    return written
 
 
 def cmd_train(args: argparse.Namespace) -> int:
@@ -268,75 +113,11 @@ def cmd_play(args: argparse.Namespace) -> int:
 
 def cmd_show(args: argparse.Namespace) -> int:
     """Draw a map file, a shipped map or the first maps of a suite, optionally with one sonar sweep."""
-    import math
+    from sparus_gym.evaluation.show import show
 
-    from sparus_gym.envs.sparus_msis import SparusMSISEnv
-    from sparus_gym.evaluation.episodes import Target, _reset_options
-    from sparus_gym.evaluation.plots import plot_map
-    from sparus_gym.maps import load_benchmark, load_suite, resolve_map
-    from sparus_gym.ticker import Ticker, on_terminal
-
-    env_config = _env_config(args.env_config)
-    is_suite = _is_suite(args.target)
-    if is_suite and load_benchmark(args.target) is not None:
-        raise ValueError(f"{args.target} is a benchmark of several suites: show one of them")
-    if is_suite and args.maps > len(suite := load_suite(args.target)):
-        raise ValueError(f"suite {suite.name} has {len(suite)} maps; --maps {args.maps} asks for more")
-    target = Target("suite", args.target) if is_suite else Target("map", args.target, resolve_map(args.target))
-    out = Path(args.out) if args.out else Path(f"{Path(args.target).stem}.png")
-    count = args.maps if is_suite else 1
-    env = SparusMSISEnv(config=env_config, obs_mode="dict", **target.env_kwargs())
-    hull_radius = env.config.vehicle.hull_radius
-    blocked = 0
-    ticker = None if on_terminal() or not is_suite else Ticker(f"show {_short(args.target)}", count, "maps")
-    for k in range(count):
-        env.reset(seed=k, options=_reset_options(target, k))
-        world_map = env.map
-        assert world_map is not None
-        file = out if count == 1 else out.with_name(f"{out.stem}-{k}{out.suffix or '.png'}")
-        length = plot_map(world_map, file, hull_radius, _one_sweep(env) if args.sonar else None)
-        verdict = (f"feasible: shortest path {length:.1f} m" if math.isfinite(length) else
-                   f"NOT feasible: no route from start to goal clears the hull (radius {hull_radius:g} m)")
-        blocked += not math.isfinite(length)
-        print(f"{world_map.name}: {verdict}; wrote {file}")
-        if ticker is not None:
-            ticker.update(k + 1)
-    env.close()
+    blocked = show(args.target, Path(args.out) if args.out else None, args.maps, args.sonar,
+                   _env_config(args.env_config))
     return 1 if blocked else 0
-
-
-def _is_suite(spec: str) -> bool:
-    """Whether ``spec`` names a suite (shipped, or a suite file: a family and seeds, or a list of maps)
-    rather than a map."""
-    from sparus_gym.checks import yaml_mapping
-    from sparus_gym.resources import shipped_names
-
-    if spec in shipped_names("suites"):
-        return True
-    path = Path(spec)
-    if path.suffix not in (".yaml", ".yml") or not path.is_file():
-        return False
-    keys = set(yaml_mapping(path.read_text(), spec, ValueError, empty=True))
-    return {"family", "seeds"} <= keys or "maps" in keys
-
-
-def _one_sweep(env: Any) -> dict[str, Any]:
-    """The sonar's beams and detections over one sweep of the head, the vehicle holding still at the start."""
-    import math
-
-    import numpy as np
-
-    sonar = env.config.sonar
-    steps = math.ceil(len(sonar.head_positions) * sonar.ping_period / env.config.control_period)
-    beams = []
-    for _ in range(steps):
-        obs, *_ = env.step(np.zeros(2, dtype=np.float32))
-        beams.append(obs["beams"][obs["beams"][:, 4] > 0, :4])
-    count = int(obs["detections_count"][0])
-    rel, (x, y, yaw) = obs["detections"][:count, :2], obs["pose"]
-    c, s = math.cos(yaw), math.sin(yaw)
-    detections = np.column_stack([x + c * rel[:, 0] - s * rel[:, 1], y + s * rel[:, 0] + c * rel[:, 1]])
-    return {"beams": np.concatenate(beams), "detections": detections}
 
 
 def cmd_list(args: argparse.Namespace) -> int:
@@ -349,28 +130,6 @@ def cmd_list(args: argparse.Namespace) -> int:
         for name, description in items:
             print(f"  {name.ljust(width)}  {description}".rstrip())
     return 0
-
-
-def _version() -> str:
-    from sparus_gym import __version__
-
-    return __version__
-
-
-def _suite_version(target: Any) -> dict[str, int]:
-    """The version of a suite target's maps, which its scores hold for (nothing for a map)."""
-    from sparus_gym.maps import load_suite
-
-    return {"suite_version": load_suite(target.name).version} if target.kind == "suite" else {}
-
-
-def _short(target: str) -> str:
-    """A suite or map file as its figures name it (the file's stem); shipped names as they are."""
-    return Path(target).stem if target.endswith((".yaml", ".yml")) else target
-
-
-def _rounded(summary: dict[str, Any]) -> dict[str, Any]:
-    return {k: round(v, 3) if isinstance(v, float) else v for k, v in summary.items()}
 
 
 def build_parser() -> argparse.ArgumentParser:

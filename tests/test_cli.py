@@ -78,13 +78,13 @@ def test_show_prints_what_is_wrong_with_a_malformed_map(tmp_path, capsys):
 
 
 def test_one_sweep_sees_the_columns_in_range(tmp_path):
-    from sparus_gym.cli import _one_sweep
+    from sparus_gym.evaluation.show import one_sweep
     from sparus_gym.envs.sparus_msis import SparusMSISEnv
 
     env = SparusMSISEnv(obs_mode="dict", map="breakwater", navigation={"drift": 0.0}, current={"speed": 0.0},
                         sonar={"range": 60.0})
     env.reset(seed=0)
-    sweep = _one_sweep(env)
+    sweep = one_sweep(env)
     columns = np.array([(o.x, o.y) for o in env.map.obstacles if o.x == 60.0])
     # Every detection lies on a column of the first row, the one the beams reach, within a few bins.
     gaps = np.hypot(*(sweep["detections"][:, None, :] - columns[None]).transpose(2, 0, 1)).min(axis=1)
