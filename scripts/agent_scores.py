@@ -3,9 +3,9 @@
     python scripts/agent_scores.py ppo-mixed docs/results/ppo-mixed-100/results.json
 
 `sparus-gym list agents` shows these scores only for the suites whose maps are still the version they
-were measured on. Results files written before 0.13.0 record neither the package version nor the
-suites' versions: `--legacy-version 0.12.0` states the package version, and the suites' version is then
-1 (every shipped suite had one version until 0.13.0).
+were measured on. A results file that records neither the package version nor the suites' versions
+(one written before 0.13.0) needs `--legacy-version VERSION` to state the package version; its suites'
+version is then taken as 1.
 """
 
 from __future__ import annotations

@@ -18,8 +18,8 @@ Everything runs in this one process, one measurement after the other, so the fig
   for a map met before (the evaluation suites reuse theirs).
 * training: ``sparus-gym train --config mixed`` for ``--train-steps`` steps, no validation or
   checkpoints in between, with the config's 64 batched envs, and with 8 ``subproc`` envs of 256 steps
-  per update (the mixed config of 0.1.0; 2048 steps per update either way). Timed from the call,
-  so model creation and worker start-up count.
+  per update (one process per env, the setting the batched env is compared with; 2048 steps per update
+  either way). Timed from the call, so model creation and worker start-up count.
 """
 
 from __future__ import annotations
@@ -125,7 +125,7 @@ def training(steps: int, vec_env: str) -> float:
 
     data = load_train_config("mixed", total_timesteps=steps).to_dict()
     data["eval"]["freq"] = data["checkpoint_freq"] = 10 * steps  # none within the run
-    if vec_env != "batched":  # as the mixed config of 0.1.0 ran: 8 env processes, 256 steps each per update
+    if vec_env != "batched":  # one process per env: 8 env processes, 256 steps each per update
         data.update(vec_env=vec_env, workers=1, n_envs=8)
         data["hyperparams"]["n_steps"] = 256
     with tempfile.TemporaryDirectory() as tmp:

@@ -19,7 +19,7 @@ pretrain:
   round_steps: 30000            # each DAgger round: the learner drives, the DWA labels in shadow
   beta: [0.5, 0.25, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]  # the share of steps the DWA still drives, round by round
   n_envs: 32
-  workers: 2                    # the DWA's ~9 ms decisions dominate: one process per core
+  workers: 2                    # the DWA's decisions dominate: one process per core
   epochs: 10
   batch_size: 256
   learning_rate: 1e-3

@@ -1,6 +1,6 @@
 # The recipe of configs/ppo/costmap-bc.yaml on the `costmap-drift` observation: the costmap view and the
 # navigation vector with the current's estimate, the one the DWA makes from the DVL's sway over ground
-# and plans with (held at zero, the DWA succeeds on 5 of the first 20 currents-val maps; with it, on 17).
+# and plans with: in currents the DWA leans on it.
 # sparus-gym train --config configs/ppo/costmap-drift-bc.yaml
 algo: ppo
 env_id: sparus_gym:SparusMSIS-v0
@@ -18,7 +18,7 @@ pretrain:
   round_steps: 30000            # each DAgger round: the learner drives, the DWA labels in shadow
   beta: [0.5, 0.25, 0.0, 0.0, 0.0]  # the share of steps the DWA still drives, round by round
   n_envs: 32
-  workers: 2                    # the DWA's ~9 ms decisions dominate: one process per core
+  workers: 2                    # the DWA's decisions dominate: one process per core
   epochs: 10
   batch_size: 256
   learning_rate: 1e-3

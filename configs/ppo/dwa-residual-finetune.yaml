@@ -1,7 +1,7 @@
 # The shipped ppo-dwa-residual (configs/ppo/dwa-residual.yaml with currents maps 3x, lr 5e-5, log std -2)
 # trained on where the DWA is weakest, strong currents, with a proximity penalty twice the default's:
-# (l) passed rocks ever closer as it trained, and a following current carries the hull into a rock it
-# passes close to.
+# with the default's, residual PPO learns to pass rocks ever closer, and a following current carries
+# the hull into a rock it passes close to.
 # sparus-gym train --config configs/ppo/dwa-residual-finetune.yaml
 algo: ppo
 env_id: sparus_gym:SparusMSIS-v0

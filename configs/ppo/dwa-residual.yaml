@@ -1,7 +1,7 @@
-# Residual PPO over the DWA (action_mode: dwa-residual, sparus_gym/assist.py): the vehicle is sent the
+# Residual PPO over the DWA (action_mode: dwa-residual, sparus_gym.envs.actions): the vehicle is sent the
 # DWA's command plus the agent's action, so a zero action is the DWA, and PPO learns where to depart
 # from it. The agent reads `sectors-route-arcs` and the DWA's command (`assist`).
-# The DWA's decisions (3.3 ms each on average) dominate the step: both cores run envs.
+# The DWA's decisions dominate the step: both cores run envs.
 # sparus-gym train --config configs/ppo/dwa-residual.yaml
 algo: ppo
 env_id: sparus_gym:SparusMSIS-v0

@@ -1,11 +1,9 @@
 # PPO on every map family (one drawn each episode, the env's default), default `sectors` observation.
-# (ppo-mixed v1 was trained when the default drew rocks or columns: its card holds that config.)
 # sparus-gym train --config configs/ppo/mixed.yaml
 algo: ppo
 env_id: sparus_gym:SparusMSIS-v0
 env_kwargs: {}                  # default env: map family drawn per episode, obs_mode sectors
-# 64 envs on one simulation core in this process (ppo-mixed v1 was trained with 8 subproc envs and
-# n_steps 256: its card holds that config).
+# 64 envs on one simulation core in this process.
 n_envs: 64
 vec_env: batched
 workers: 1

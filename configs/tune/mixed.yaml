@@ -1,5 +1,5 @@
-# A short sweep of the mixed config's learning rate and clip range on every family: 4 trials of 100k steps
-# (minutes each on a laptop core), a demonstration of the machinery; raise total_timesteps for a real one.
+# A short sweep of the mixed config's learning rate and clip range on every family: 4 trials of 100k steps,
+# a demonstration of the machinery; raise total_timesteps for a real one.
 # sparus-gym tune --config configs/tune/mixed.yaml --out sweeps/
 train: mixed                          # base training config (configs/ppo/mixed.yaml)
 overrides:                            # dotted keys of the training config, for every trial

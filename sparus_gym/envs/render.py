@@ -5,7 +5,7 @@ hatched), the start and goal, the vehicle's trail and hull, the accumulated sona
 fan around the sonar head turned with the vehicle's current heading (as a sonar display shows it),
 the last beam and the remembered detections. A side panel holds a bow-up sonar display, the
 episode's numbers and a legend. The static part is drawn once per map, and the sonar fans are
-per-pixel lookups precomputed once per scale, so a frame costs a few milliseconds.
+per-pixel lookups precomputed once per scale, so a frame needs no per-pixel trigonometry.
 """
 
 from __future__ import annotations
@@ -242,7 +242,7 @@ class Renderer:
 
     def _blit_fan(self, fan: _Fan, image: np.ndarray, heading: float, centre: Any) -> None:
         bgra, (left, top, width, height) = fan.paint(image, heading, self.packed_lut)
-        # BGRA is the byte order of pygame's own alpha surfaces: blitting it needs no conversion (20× faster).
+        # BGRA is the byte order of pygame's own alpha surfaces: blitting it needs no conversion.
         surface = self.pygame.image.frombuffer(bgra, (fan.side, fan.side), "BGRA")
         at = (int(centre[0]) - fan.radius + left, int(centre[1]) - fan.radius + top)
         self.canvas.blit(surface, at, (left, top, width, height))

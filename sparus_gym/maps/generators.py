@@ -78,7 +78,7 @@ def _blob(rng: np.random.Generator, centre: Point, radius: float) -> tuple[Point
 @njit(cache=True)
 def _blob_outline(cx, cy, radius, u, eps):  # pragma: no cover - compiled
     """The blob's points from its ``2n + 1`` uniforms ``u``, then their strictly convex hull, CCW from the
-    lowest-x vertex: the blobs were half of a map's generation in Python.
+    lowest-x vertex; compiled, since in Python the blobs are the costliest part of a map's generation.
 
     Points are rounded to millimetres as numpy's ``round`` does it, ``rint(x * 1000) / 1000``, which
     differs from ``round(x, 3)`` at some halves, keeping the sign of a zero. Given by angle around a point

@@ -13,11 +13,11 @@ Where it departs from move_base, and why (each a failure seen on this benchmark'
 
 - The costmap is the whole operating area (``area`` in the observation: the mission's bounds, known
   before the start; the obstacles are not), like move_base's static map layer, instead of a window
-  around start and goal: a gap outside that window did not exist for the planner.
+  around start and goal: a gap outside that window would not exist for the planner.
 - Unknown space is free for the planner, except within ``unknown_obstacle_distance`` of an obstacle
   seen: a hole between the columns the sonar has picked out of a breakwater is a gap it has not seen
-  through, not an opening; an opening is a gap beams have cleared. Planning through such holes drove
-  the vehicle along a row into columns the sonar had not yet returned.
+  through, not an opening; an opening is a gap beams have cleared. Planning through such holes drives
+  the vehicle along a row into columns the sonar has not yet returned.
 - Rollouts add the drift of the current. The vehicle's controller holds the DVL's surge over ground
   at the set-point, but nothing holds its sway: across its heading the vehicle drifts with the current.
   The current (a world-frame vector) is estimated by exponentially forgotten least squares from the
@@ -27,16 +27,15 @@ Where it departs from move_base, and why (each a failure seen on this benchmark'
   constant. move_base assumes the robot goes where it points.
 - Rollouts follow the vehicle's response: surge and yaw rate reach the sampled set-points along
   first-order lags fitted to the Sparus II's step responses, where move_base holds the sampled
-  velocity from the first instant. A yaw rate takes some 2 s to build up; rollouts that turned at
-  once passed obstacles the vehicle then clipped (on ``currents-val``, 45 of 50 episodes succeed with
-  the lags, 39 without).
+  velocity from the first instant. A yaw rate takes some 2 s to build up, and rollouts that turn at
+  once pass obstacles the vehicle then clips.
 - With no admissible command, move_base stops and waits for a replan. The vehicle stops too when the
   hull stays clear while it waits, but a cross current carries a stopped Sparus II on (its controller
   holds a zero surge over ground, nothing holds its sway), so where it would not, it takes the command,
   ahead or astern, whose rollout keeps the most clearance.
 - The critics' distances to the plan and to the local goal are measured over the free cells of a
   local window (base_local_planner's MapGrid), not in straight lines: a straight-line goal distance
-  pulled the vehicle towards a local goal on the far side of a wall, into the bay it had to leave.
+  pulls the vehicle towards a local goal on the far side of a wall, into the bay it has to leave.
 - Recoveries for dead ends: the vehicle first backs out along its stern (it came in that way),
   steering the stern away from the walls, until it can pivot, and the place where it got stuck is
   marked as a dead end, which the global planner then crosses only at the highest non-lethal cost, so
@@ -152,7 +151,8 @@ class DWAParams:
             raise ValueError(f"dwa.unknown must be 'free' or 'forbidden', got {self.unknown!r}")
 
 
-#: Parameters of earlier releases that are the env's, and where the planner reads them now.
+#: Parameters that belong to the env, not the planner, with the env config field the planner reads
+#: instead; a parameter file that sets one is refused, naming that field.
 FROM_ENV = {
     "sonar_range": "sonar.range",
     "max_vel_x": "vehicle.max_surge",

@@ -322,8 +322,7 @@ def _train(cfg: TrainConfig, run: Path, extra_callbacks: Sequence[Any], resume_f
     try:
         space = _check_env(cfg)
         # With the batched env in this process, simulation and learning take turns: the learner may use
-        # every core (measured: 2,943 against 2,621 steps/s on 2 cores). Env worker processes would
-        # compete with it for the cores instead.
+        # every core. Env worker processes would compete with it for the cores instead.
         in_process = cfg.vec_env == "batched" and cfg.workers == 1
         # A process given a share of the cores (a sweep's trial: Ray sets OMP_NUM_THREADS) keeps to it.
         cores = int(os.environ.get("OMP_NUM_THREADS") or 0) or os.cpu_count() or 1
