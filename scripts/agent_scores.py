@@ -2,6 +2,8 @@
 
     python scripts/agent_scores.py ppo-mixed docs/results/ppo-mixed-100/results.json
 
+Several results files (one evaluate per suite, say) are merged; they must be of one package version.
+
 `sparus-gym list agents` shows these scores only for the suites whose maps are still the version they
 were measured on. A results file that records neither the package version nor the suites' versions
 (one written before 0.13.0) needs `--legacy-version VERSION` to state the package version; its suites'
@@ -47,13 +49,19 @@ def scores(agent: str, results: dict[str, Any], legacy_version: str | None) -> d
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("agent", help="shipped agent name, as the results file names its policy")
-    parser.add_argument("results", type=Path, help="results.json of `sparus-gym evaluate`")
+    parser.add_argument("results", type=Path, nargs="+", help="results.json of `sparus-gym evaluate` (one or more)")
     parser.add_argument("--legacy-version", help="package version of a results file that does not record it")
     args = parser.parse_args()
     manifest = json.loads(MANIFEST.read_text())
     if args.agent not in manifest:
         raise SystemExit(f"no shipped agent {args.agent!r}; shipped: {', '.join(sorted(manifest))}")
-    manifest[args.agent]["scores"] = scores(args.agent, json.loads(args.results.read_text()), args.legacy_version)
+    parts = [scores(args.agent, json.loads(f.read_text()), args.legacy_version) for f in args.results]
+    if len({p["version"] for p in parts}) > 1:
+        raise SystemExit("the results files are of different package versions: "
+                         + ", ".join(f"{f}: {p['version']}" for f, p in zip(args.results, parts, strict=True)))
+    merged = {"version": parts[0]["version"], "command": " && ".join(dict.fromkeys(p["command"] for p in parts)),
+              "suites": {k: v for p in parts for k, v in p["suites"].items()}}
+    manifest[args.agent]["scores"] = merged
     MANIFEST.write_text(json.dumps(manifest, indent=2) + "\n")
     print(f"{args.agent}: {len(manifest[args.agent]['scores']['suites'])} suites recorded in {MANIFEST}")
 
