@@ -7,9 +7,10 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from sparus_gym.baselines.base import ScriptedPolicy
+from sparus_gym.baselines.base import Pose, ScriptedPolicy
 
 from sparus_gym.config import EnvConfig
+from sparus_gym.maps import Map
 from sparus_gym.planning.costmap import LETHAL, SonarCostmap
 from sparus_gym.planning.move_base import DWAParams, MoveBase
 
@@ -36,30 +37,33 @@ class DWAOraclePolicy(DWAPolicy):
     """The same stack on the true map and the true pose: the costmap holds the collidable obstacles.
 
     The one baseline that reads the truth, as an upper bound showing what sensing by sonar and dead
-    reckoning cost; the evaluation hands it the map through :meth:`use_true_map` at each reset and the
-    true pose through :meth:`use_true_pose` before each decision. (With the true map but the estimated
-    pose it did worse than ``dwa``: the map stays where it is while the estimate drifts by about 1 % of
-    the distance run, whereas a sonar costmap drifts with the estimate that placed its detections.)
+    reckoning cost; the evaluation and the imitation's collection hand it the map through
+    :meth:`use_true_map` at each reset and the true pose through :meth:`use_true_pose` before each
+    decision (the :class:`~sparus_gym.baselines.base.Expert` protocol). (With the true map but the
+    estimated pose it did worse than ``dwa``: the map stays where it is while the estimate drifts by
+    about 1 % of the distance run, whereas a sonar costmap drifts with the estimate that placed its
+    detections.)
     """
 
-    true_pose: tuple[float, float, float] | None = None
+    true_pose: Pose | None = None
 
-    def use_true_map(self, world_map: Any, hull_radius: float) -> None:
-        """Take the episode's true map (called by the evaluation before the first step)."""
+    def use_true_map(self, world_map: Map, hull_radius: float) -> None:
+        """Take the episode's true map (before the first decision of each episode)."""
         self.oracle = _oracle_loader(world_map, hull_radius)
 
-    def use_true_pose(self, pose: tuple[float, float, float]) -> None:
-        """Take the vehicle's true pose (called by the evaluation before each decision)."""
+    def use_true_pose(self, pose: Pose) -> None:
+        """Take the vehicle's true pose (before each decision)."""
         self.true_pose = pose
 
     def _pose(self, obs: dict[str, np.ndarray]) -> tuple[float, float, float]:
         if self.oracle is None or self.true_pose is None:
             raise RuntimeError("dwa-oracle reads the true map and pose: call use_true_map() at each reset and "
                                "use_true_pose() before each decision, as sparus_gym.evaluation.episodes does")
-        return self.true_pose
+        x, y, yaw = self.true_pose
+        return x, y, yaw
 
 
-def _oracle_loader(world_map: Any, hull_radius: float) -> Any:
+def _oracle_loader(world_map: Map, hull_radius: float) -> Any:
     """A hook that fills a costmap with the true map's collidable obstacles."""
     from sparus_gym.maps import rasterize
 

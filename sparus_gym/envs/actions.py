@@ -26,10 +26,22 @@ from sparus_gym.envs.observation import Observation, Snapshot, make_observation
 from sparus_gym.planning.move_base import MoveBase, shipped_params
 from sparus_gym.planning.platform import Platform
 
-__all__ = ["Assist", "AssistedObservation"]
+__all__ = ["PLANNER_OBS_MODE", "Assist", "AssistedObservation", "expert_view"]
 
 #: The observation mode the planners read.
 PLANNER_OBS_MODE = "dict"
+
+
+def expert_view(config: EnvConfig, max_beams: int, obs_mode: str = PLANNER_OBS_MODE) -> Observation:
+    """The observation a planner or an expert reads beside the agent's: ``obs_mode`` in place of the
+    agent's, with everything else (sensors, scales, sizes) the env ``config``'s.
+
+    Args:
+        config: The env configuration.
+        max_beams: Most pings per step (``Simulation.max_beams``).
+        obs_mode: The mode it reads (a baseline's ``obs_mode``).
+    """
+    return make_observation(dataclasses.replace(config, obs_mode=obs_mode), max_beams)
 
 
 class Assist:
@@ -44,7 +56,7 @@ class Assist:
     def __init__(self, config: EnvConfig, n: int, max_beams: int) -> None:
         platform, params = Platform.of(config), shipped_params()
         self.planners = [MoveBase(platform, params) for _ in range(n)]
-        self.view = make_observation(dataclasses.replace(config, obs_mode=PLANNER_OBS_MODE), max_beams)
+        self.view = expert_view(config, max_beams)
         self.command = np.zeros((n, 2), dtype=np.float32)
         self._fresh = np.zeros(n, dtype=np.bool_)  # the command is that of the env's current state
         self._start = np.ones(n, dtype=np.bool_)  # the next call starts the planner's episode

@@ -12,14 +12,12 @@ from gymnasium.utils import EzPickle
 from numba import njit
 
 from sparus_gym.config import EnvConfig, make_config
-from sparus_gym.envs.simulation import CLEARANCE_CAP, REWARD_TERMS, Simulation, StepResult
+from sparus_gym.envs.simulation import CLEARANCE_CAP, REWARD_TERMS, Simulation
+from sparus_gym.envs.stepping import REWARD_KEYS, info_columns, step_infos
 from sparus_gym.maps import Map
 
 __all__ = ["CLEARANCE_CAP", "REWARD_KEYS", "SparusMSISEnv", "check_actions", "info_columns", "reward_terms", "row_of",
            "step_infos"]
-
-#: The info keys of the reward's terms, in the order of ``REWARD_TERMS``.
-REWARD_KEYS = tuple(f"reward_{term}" for term in REWARD_TERMS)
 
 
 class SparusMSISEnv(gym.Env, EzPickle):
@@ -306,48 +304,6 @@ def row_of(obs: Any, i: int) -> Any:
     if isinstance(obs, dict):
         return {k: v[i] for k, v in obs.items()}
     return obs[i]
-
-
-def info_columns(sim: Simulation, result: StepResult | None) -> dict[str, np.ndarray]:
-    """Every info key as an array over the envs, after a reset when ``result`` is None; some are the
-    simulation's own arrays, so copy them (or convert them, as :func:`step_infos` does) before they leave.
-
-    The one schema of the single env, the native vector env and the SB3 adapters: numbers and (3,)
-    float64 poses only, the same keys at reset as at every step, which is what Gymnasium's and
-    TorchRL's vector envs need to batch them into plain arrays (strings and nested dicts defeat TorchRL).
-    """
-    if result is None:
-        no = np.zeros(sim.n, dtype=np.bool_)
-        flags = (no, no, no)
-        terms = np.zeros((sim.n, len(REWARD_TERMS)))
-    else:
-        flags = (result.success, result.collision, result.out_of_bounds)
-        terms = result.terms
-    clearance = sim.clearance
-    info: dict[str, np.ndarray] = dict(zip(("is_success", "collision", "out_of_bounds"), flags, strict=True))
-    info["distance_to_goal"] = sim.goal_distance
-    info["clearance"] = clearance
-    info["cost"] = (clearance < sim.config.reward.safety_distance).astype(np.float64)
-    info.update(zip(REWARD_KEYS, terms.T, strict=True))
-    info["pose"] = pose = np.empty((sim.n, 3))  # filled column by column: np.stack costs more than the rest
-    pose[:, 0], pose[:, 1], pose[:, 2] = sim.world.x, sim.world.y, sim.world.yaw
-    info["pose_est"] = sim.nav.estimate
-    info["time"] = sim.time
-    return info
-
-
-def step_infos(sim: Simulation, result: StepResult | None, rows: list[int] | None = None) -> list[dict[str, Any]]:
-    """The info dicts of envs ``rows`` (all if None), after a reset when ``result`` is None: Python
-    bools and floats, and the poses as float64 arrays of shape (3,).
-
-    Built from whole arrays at once: a batch of 64 envs asks for 64 of them every step.
-    """
-    arrays = info_columns(sim, result)
-    if rows is None:
-        columns = [list(v.copy()) if v.ndim == 2 else v.tolist() for v in arrays.values()]
-    else:
-        columns = [list(v[rows]) if v.ndim == 2 else v[rows].tolist() for v in arrays.values()]
-    return [dict(zip(arrays, values, strict=True)) for values in zip(*columns, strict=True)]
 
 
 def reward_terms(info: dict[str, Any]) -> dict[str, Any]:

@@ -7,13 +7,13 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
-from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from sparus_gym.config import EnvConfig, make_config
 from sparus_gym.envs.simulation import Simulation, StepResult
-from sparus_gym.envs.sparus_msis import check_actions, info_columns, row_of
+from sparus_gym.envs.sparus_msis import check_actions, row_of
+from sparus_gym.envs.stepping import Batch
 
 __all__ = ["SparusMSISVectorEnv", "reset_seeds"]
 
@@ -65,12 +65,12 @@ class SparusMSISVectorEnv(VectorEnv):
         self.render_mode = render_mode
         self.config = make_config(config, **overrides)
         self.sim = Simulation(self.config, num_envs, max_episode_steps)
+        #: The envs' stepping path (their generators, which episodes have ended, the infos).
+        self.batch = Batch(self.sim)
         self.single_observation_space = self.sim.observation.space()
         self.single_action_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
         self.observation_space = batch_space(self.single_observation_space, num_envs)
         self.action_space = batch_space(self.single_action_space, num_envs)
-        self._rngs: list[np.random.Generator | None] = [None] * num_envs
-        self._ended = np.zeros(num_envs, dtype=np.bool_)  # envs whose episode ended at the last step
         self._started = False
         self.renderer: Any = None
 
@@ -88,52 +88,38 @@ class SparusMSISVectorEnv(VectorEnv):
         for i in np.flatnonzero(mask).tolist():
             self.reset_env(i, seeds[i], per_env[i])
         self._started = True
-        self._ended[mask] = False
         return self.sim.observe(), self._infos(None)
 
     def reset_env(self, i: int, seed: int | None = None, options: dict[str, Any] | None = None) -> None:
         """Reset env ``i`` as ``SparusMSISEnv.reset(seed=seed)`` does: a new generator only when seeded."""
-        if seed is not None or self._rngs[i] is None:
-            self._rngs[i], _ = seeding.np_random(seed)
-        self.sim.reset(i, self._rngs[i], options)  # type: ignore[arg-type]
-        self._ended[i] = False
+        self.batch.reset(i, seed, options)
 
     def step(self, actions: Any) -> tuple[Any, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         if not self._started:
             raise RuntimeError("call reset() before step()")
         act = check_actions(actions, self.num_envs)
         mode = self.autoreset_mode
-        ended = self._ended.copy()
-        if mode == AutoresetMode.DISABLED and ended.any():
-            raise RuntimeError(f"envs {np.flatnonzero(ended).tolist()} have ended: reset them with reset_mask first")
-        if mode == AutoresetMode.NEXT_STEP:
-            for i in np.flatnonzero(ended).tolist():
-                self.reset_env(i, None, {})
-        # The envs just reset are not live: their reward and flags of this step are 0 (NEXT_STEP).
-        result = self.sim.step(act, live=~ended)
-        done = result.terminated | result.truncated
-        obs = self.sim.observe()
-        infos = self._infos(result)
-        if mode == AutoresetMode.SAME_STEP and done.any():
-            final_obs = np.array([row_of(obs, i) if done[i] else None for i in range(self.num_envs)], dtype=object)
+        if mode == AutoresetMode.DISABLED and self.batch.ended.any():
+            ended = np.flatnonzero(self.batch.ended).tolist()
+            raise RuntimeError(f"envs {ended} have ended: reset them with reset_mask first")
+        # NEXT_STEP: the envs just reset are not live, so their reward and flags of this step are 0.
+        pending = self.batch.restart_ended() if mode == AutoresetMode.NEXT_STEP else np.zeros(self.num_envs, bool)
+        same = mode == AutoresetMode.SAME_STEP
+        step = self.batch.step(act, live=~pending, restart=self.batch.restart if same else None, final_obs=same)
+        result, done = step.result, step.ended
+        infos = _masked(step.infos, self.num_envs)
+        if same and done.any():
+            final_obs = np.array([row_of(step.final_obs, i) if done[i] else None for i in range(self.num_envs)],
+                                 dtype=object)
             final_info = infos
-            for i in np.flatnonzero(done).tolist():
-                self.reset_env(i, None, {})
-            obs = self.sim.observe()
             infos = _merge_rows(infos, self._infos(None), done)
             infos["final_obs"], infos["_final_obs"] = final_obs, done.copy()
             infos["final_info"], infos["_final_info"] = final_info, done.copy()
-            done[:] = False
-        self._ended = done
-        return obs, result.reward.astype(np.float64), result.terminated.copy(), result.truncated.copy(), infos
+        return step.obs, result.reward.astype(np.float64), result.terminated.copy(), result.truncated.copy(), infos
 
     def _infos(self, result: StepResult | None) -> dict[str, Any]:
         """The single env's info, key by key as arrays over the envs (after a reset if ``result`` is None)."""
-        every = np.ones(self.num_envs, dtype=np.bool_)
-        info: dict[str, Any] = {}
-        for key, value in info_columns(self.sim, result).items():
-            info[key], info[f"_{key}"] = value.copy(), every
-        return info
+        return _masked(self.batch.infos(result), self.num_envs)
 
     def render(self) -> np.ndarray | None:  # type: ignore[override]
         """An RGB picture of env 0."""
@@ -150,6 +136,15 @@ class SparusMSISVectorEnv(VectorEnv):
         if self.renderer is not None:
             self.renderer.close()
             self.renderer = None
+
+
+def _masked(columns: dict[str, np.ndarray], n: int) -> dict[str, Any]:
+    """The info columns of ``n`` envs with Gymnasium's ``_key`` masks: every env reports every key."""
+    every = np.ones(n, dtype=np.bool_)
+    info: dict[str, Any] = {}
+    for key, value in columns.items():
+        info[key], info[f"_{key}"] = value, every
+    return info
 
 
 def _merge_rows(step: dict[str, Any], reset: dict[str, Any], rows: np.ndarray) -> dict[str, Any]:

@@ -26,8 +26,22 @@ from sparus_gym.evaluation.metrics import OUTCOMES, classify, spl, wilson_interv
 from sparus_gym.maps import Map, Suite, load_map, load_suite, resolve_map, shortest_path_length
 from sparus_gym.workers import starting_workers, worker_init
 
-__all__ = ["BACKENDS", "BATCH", "EpisodeResult", "Target", "check_scorable", "env_mismatch", "evaluate", "make_policy", "reset_options",
-           "modes_of", "run_batched", "run_episode", "summarize", "trained_env"]
+__all__ = [
+    "BACKENDS",
+    "BATCH",
+    "EpisodeResult",
+    "Target",
+    "check_scorable",
+    "env_mismatch",
+    "evaluate",
+    "make_policy",
+    "modes_of",
+    "reset_options",
+    "run_batched",
+    "run_episode",
+    "summarize",
+    "trained_env",
+]
 
 
 @dataclass(frozen=True)
@@ -265,22 +279,24 @@ def run_episode(
     recorder: Recorder | None = None,
 ) -> EpisodeResult:
     """Run one episode of ``policy`` in ``env`` and measure it; ``recorder`` gets its rendered frames."""
+    from sparus_gym.baselines.base import Expert
+
     if hasattr(policy, "check_space"):  # a learned model reads one observation space only
         policy.check_space(env.observation_space)
     obs, info = env.reset(seed=seed, options=reset_options(target, episode))
     world_map: Map = env.unwrapped.map  # type: ignore[attr-defined]
     hull = env.unwrapped.config.vehicle.hull_radius  # type: ignore[attr-defined]
-    oracle = hasattr(policy, "use_true_map")  # dwa-oracle, the one baseline allowed the truth
-    if oracle:
-        policy.use_true_map(world_map, hull)
+    expert = policy if isinstance(policy, Expert) else None  # handed the truth, which only dwa-oracle reads
+    if expert is not None:
+        expert.use_true_map(world_map, hull)
     if recorder:
         recorder.step(env)
     run = _Episode(target, episode, seed, info, keep_trace)
     state, start = None, np.ones(1, dtype=bool)
     terminated = truncated = aborted = False
     while not (terminated or truncated or aborted):
-        if oracle:
-            policy.use_true_pose(info["pose"])
+        if expert is not None:
+            expert.use_true_pose(info["pose"])
         tick = time.perf_counter()
         action, state = policy.predict(obs, state=state, episode_start=start, deterministic=True)
         decision = (time.perf_counter() - tick) * 1e3
@@ -309,28 +325,47 @@ def run_batched(
     A decision's time is its batch call's divided by the episodes in it.
     """
     from sparus_gym import MAX_EPISODE_STEPS
-    from sparus_gym.envs.sparus_msis import check_actions, step_infos
+    from sparus_gym.envs.sparus_msis import check_actions
+    from sparus_gym.envs.stepping import Step
     from sparus_gym.envs.vector import SparusMSISVectorEnv
 
     n = max(1, min(batch, len(episodes)))
     venv = SparusMSISVectorEnv(n, config=env_config, max_episode_steps=MAX_EPISODE_STEPS,
                                **modes_of(policy), **target.env_kwargs())
     policy.check_space(venv.single_observation_space)
-    sim, hull = venv.sim, venv.config.vehicle.hull_radius
+    envs, sim, hull = venv.batch, venv.sim, venv.config.vehicle.hull_radius
     queue = list(episodes)
     slots: list[_Episode | None] = [None] * n
     results: dict[int, EpisodeResult] = {}
     starts = np.ones(n, dtype=bool)
+    decision = 0.0
 
     def begin(i: int) -> None:
+        """The next episode in env ``i``; none left, it stays ended and sits out the steps."""
         if not queue:
             slots[i] = None
             return
         episode = queue.pop(0)
-        venv.reset_env(i, seed + episode, reset_options(target, episode))
-        first = step_infos(sim, None, [i])[0]
+        envs.reset(i, seed + episode, reset_options(target, episode))
+        first = envs.info_rows(rows=[i])[0]
         slots[i] = _Episode(target, episode, seed + episode, first, episode in (keep_trace or ()))
         starts[i] = True
+
+    def record(i: int, step: Step, info: dict[str, Any]) -> _Episode:
+        run = slots[i]
+        assert run is not None
+        run.record(float(step.result.reward[i]), info, decision, _sensed(sim, i) if run.trace is not None else None)
+        return run
+
+    def finish(i: int, step: Step) -> None:
+        """Env ``i``'s episode ended at ``step``: its last step and its result, taken before the next
+        episode starts there."""
+        info = step.info_rows([i])[0]
+        run, world_map = record(i, step, info), sim.maps[i]
+        assert world_map is not None
+        results[run.episode] = run.result(policy, policy_name, world_map, hull, info, bool(step.result.truncated[i]),
+                                          False)
+        begin(i)
 
     for i in range(n):
         begin(i)
@@ -342,17 +377,11 @@ def run_batched(
         actions, state = policy.predict(obs, state=state, episode_start=starts.copy(), deterministic=True)
         decision = (time.perf_counter() - tick) * 1e3 / live.sum()
         starts[:] = False
-        result = sim.step(check_actions(actions, n), live=live)
-        rows = np.flatnonzero(live).tolist()
-        for i, info in zip(rows, step_infos(sim, result, rows), strict=True):
-            run = slots[i]
-            assert run is not None and sim.maps[i] is not None
-            run.record(float(result.reward[i]), info, decision, _sensed(sim, i) if run.trace is not None else None)
-            if result.terminated[i] or result.truncated[i]:
-                results[run.episode] = run.result(policy, policy_name, sim.maps[i], hull, info,  # type: ignore[arg-type]
-                                                  bool(result.truncated[i]), False)
-                begin(i)
-        obs = sim.observe()
+        step = envs.step(check_actions(actions, n), live=live, restart=finish)
+        going = np.flatnonzero(live & ~step.ended).tolist()
+        for i, info in zip(going, step.info_rows(going), strict=True):
+            record(i, step, info)
+        obs = step.obs
     venv.close()
     return [results[e] for e in episodes]
 

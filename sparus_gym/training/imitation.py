@@ -20,7 +20,6 @@ fit) and ``pretrain.csv``; an interrupted pretraining goes on after its last com
 from __future__ import annotations
 
 import csv
-import dataclasses
 import math
 import multiprocessing
 import time
@@ -64,17 +63,17 @@ def collect(job: CollectJob) -> dict[str, np.ndarray]:
     """
     from sparus_gym import MAX_EPISODE_STEPS
     from sparus_gym.baselines import make_baseline
-    from sparus_gym.envs.observation import make_observation
+    from sparus_gym.baselines.base import Expert
+    from sparus_gym.envs.actions import expert_view
     from sparus_gym.envs.sparus_msis import check_actions, row_of
     from sparus_gym.envs.vector import SparusMSISVectorEnv
     from sparus_gym.evaluation.models import load_policy
 
     n = job.n_envs
     venv = SparusMSISVectorEnv(n, max_episode_steps=MAX_EPISODE_STEPS, **job.env_kwargs)
-    sim = venv.sim
-    experts = [make_baseline(job.expert, venv.config) for _ in range(n)]
-    view = make_observation(dataclasses.replace(venv.config, obs_mode=experts[0].obs_mode), sim.max_beams)
-    oracle = hasattr(experts[0], "use_true_map")  # dwa-oracle plans on the true map and pose
+    envs, sim = venv.batch, venv.sim
+    experts: list[Expert] = [make_baseline(job.expert, venv.config) for _ in range(n)]
+    view = expert_view(venv.config, sim.max_beams, experts[0].obs_mode)
     learner = None if job.beta >= 1 else load_policy(job.learner or "", vecnormalize=job.stats or False)
     hull = venv.config.vehicle.hull_radius
     rng = np.random.default_rng((job.seed, job.first))
@@ -83,22 +82,22 @@ def collect(job: CollectJob) -> dict[str, np.ndarray]:
     def begin(i: int, seed: int | None) -> None:
         g = job.first + i
         options = {"map": job.families[g % len(job.families)]} if job.families else None
-        venv.reset_env(i, seed, options)
+        envs.reset(i, seed, options)
         starts[i] = True
-        if oracle:
-            experts[i].use_true_map(sim.maps[i], hull)
+        world_map = sim.maps[i]
+        assert world_map is not None
+        experts[i].use_true_map(world_map, hull)  # dwa-oracle plans on it (and on the true pose)
 
     for i in range(n):
         begin(i, job.seed + job.first + i)
     out: dict[str, list[Any]] = {"action": [], "reward": [], "done": [], "expert": []}
     observations: list[Any] = []
+    obs = sim.observe()
     for _ in range(job.steps):
-        snap = sim.snapshot()
-        obs, seen = sim.observation.observe(snap), view.observe(snap)
+        seen, poses = view.observe(sim.snapshot()), envs.poses()
         labels = np.empty((n, 2), dtype=np.float32)
         for i in range(n):
-            if oracle:
-                experts[i].use_true_pose((sim.world.x[i], sim.world.y[i], sim.world.yaw[i]))
+            experts[i].use_true_pose(poses[i])
             labels[i] = experts[i].predict(row_of(seen, i), episode_start=starts[i : i + 1], deterministic=True)[0]
         expert_drives = rng.random(n) < job.beta
         actions = labels.copy()
@@ -106,14 +105,13 @@ def collect(job: CollectJob) -> dict[str, np.ndarray]:
             own, _ = learner.predict(obs, episode_start=starts.copy(), deterministic=True)
             actions[~expert_drives] = own[~expert_drives]
         starts[:] = False
-        result = sim.step(check_actions(actions, n))
-        gave_up = np.array([e.gave_up for e in experts])
-        done = result.terminated | result.truncated | gave_up
         observations.append(obs)
-        for key, value in zip(out, (labels, result.reward.astype(np.float32), done, expert_drives), strict=True):
+        gave_up = np.array([e.gave_up for e in experts])
+        step = envs.step(check_actions(actions, n), end=gave_up, restart=lambda i, _: begin(i, None))
+        for key, value in zip(out, (labels, step.result.reward.astype(np.float32), step.ended, expert_drives),
+                              strict=True):
             out[key].append(value)
-        for i in np.flatnonzero(done).tolist():
-            begin(i, None)
+        obs = step.obs
     venv.close()
     data = {key: np.stack(values) for key, values in out.items()}
     if isinstance(observations[0], dict):

@@ -45,7 +45,7 @@ from stable_baselines3.common.vec_env.base_vec_env import (
 
 from sparus_gym import MAX_EPISODE_STEPS
 from sparus_gym.envs import warm_up
-from sparus_gym.envs.sparus_msis import SparusMSISEnv, check_actions, row_of, step_infos
+from sparus_gym.envs.sparus_msis import SparusMSISEnv, check_actions, row_of
 from sparus_gym.envs.vector import SparusMSISVectorEnv
 from sparus_gym.workers import ignore_ctrl_c, starting_workers
 
@@ -147,16 +147,17 @@ class BatchedVecEnv(VecEnv):
         self.venv = SparusMSISVectorEnv(num_envs, render_mode=render_mode, max_episode_steps=max_episode_steps,
                                         autoreset_mode=AutoresetMode.DISABLED, **env_kwargs)
         self.sim = self.venv.sim
+        self.batch = self.venv.batch
         super().__init__(num_envs, self.venv.single_observation_space, self.venv.single_action_space)
         self.metadata = _metadata()
         self._actions: np.ndarray | None = None
 
     def reset(self) -> VecEnvObs:
         for i in range(self.num_envs):
-            self.venv.reset_env(i, self._seeds[i], self._options[i])
+            self.batch.reset(i, self._seeds[i], self._options[i])
         self._reset_seeds()
         self._reset_options()
-        self.reset_infos = step_infos(self.sim, None)
+        self.reset_infos = self.batch.info_rows()
         return self.sim.observe()
 
     def step_async(self, actions: np.ndarray) -> None:
@@ -165,19 +166,17 @@ class BatchedVecEnv(VecEnv):
     def step_wait(self) -> VecEnvStepReturn:
         if self._actions is None:
             raise RuntimeError("step_async() must come before step_wait()")
-        result = self.sim.step(self._actions)
+        # An ended env starts over within the step; its info is its last step's, as in SB3.
+        step = self.batch.step(self._actions, restart=self.batch.restart, final_obs=True)
         self._actions = None
-        obs = self.sim.observe()
-        infos = step_infos(self.sim, result)
-        done = result.terminated | result.truncated
-        if done.any():
-            for i in np.flatnonzero(done).tolist():
+        result, infos = step.result, step.info_rows()
+        if step.ended.any():
+            rows = np.flatnonzero(step.ended).tolist()
+            for i, first in zip(rows, self.batch.info_rows(rows=rows), strict=True):
                 infos[i]["TimeLimit.truncated"] = bool(result.truncated[i] and not result.terminated[i])
-                infos[i]["terminal_observation"] = row_of(obs, i)
-                self.venv.reset_env(i)
-                self.reset_infos[i] = step_infos(self.sim, None, [i])[0]
-            obs = self.sim.observe()
-        return obs, result.reward.astype(np.float32), done, infos
+                infos[i]["terminal_observation"] = row_of(step.final_obs, i)
+                self.reset_infos[i] = first
+        return step.obs, result.reward.astype(np.float32), step.ended, infos
 
     def close(self) -> None:
         self.venv.close()
