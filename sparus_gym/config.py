@@ -18,15 +18,10 @@ from sparus_gym.resources import shipped_file, shipped_names
 
 __all__ = [
     "ACTION_MODES",
-    "ARC_MODES",
-    "COSTMAP_MODES",
-    "DRIFT_MODES",
-    "GRID_MODES",
     "MAP_KEYS",
     "MAX_SUBSTEPS",
     "OBS_MODES",
     "PROGRESS_METRICS",
-    "ROUTE_MODES",
     "ConfigError",
     "CurrentConfig",
     "DetectorConfig",
@@ -45,16 +40,9 @@ __all__ = [
 ]
 
 
-#: The observation modes (``obs_mode``); the env card describes each.
+#: The observation modes (``obs_mode``); the env card describes each, and each names an observation type
+#: (``sparus_gym.envs.observation.OBSERVATION_TYPES``) that declares what it needs of the simulation.
 OBS_MODES = ("sectors", "image", "dict", "costmap", "costmap-drift", "sectors-route", "sectors-route-arcs")
-#: The modes that show a view of the occupancy grid.
-COSTMAP_MODES = ("costmap", "costmap-drift")
-#: The modes that read the occupancy grid, the route planned on it, and the current's estimate: the
-#: simulation keeps each only for them.
-GRID_MODES = (*COSTMAP_MODES, "sectors-route", "sectors-route-arcs")
-ROUTE_MODES = ("sectors-route", "sectors-route-arcs")
-ARC_MODES = ("sectors-route-arcs",)
-DRIFT_MODES = ("costmap-drift", *ROUTE_MODES)
 
 #: What the action is (``action_mode``): the command itself, or a correction added to the DWA's command
 #: (``sparus_gym.envs.actions``).

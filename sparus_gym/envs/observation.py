@@ -1,4 +1,5 @@
-"""Observation types, selected by ``obs_mode``; each has ``space()`` and ``observe(snapshot)``.
+"""Observation types, one per ``obs_mode`` (:data:`OBSERVATION_TYPES`); each has ``space()`` and
+``observe(snapshot)``, and declares in ``needs`` what it reads beyond what every simulation keeps.
 
 Everything here comes from what the vehicle itself knows: the navigation estimate, the sonar and
 the detector. Nothing reads the true map, so a scripted baseline that uses an observation sees
@@ -10,13 +11,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import Any, ClassVar, Protocol
 
 import numpy as np
 from gymnasium import spaces
 from numba import njit
 
-from sparus_gym.config import ARC_MODES, COSTMAP_MODES, DRIFT_MODES, ROUTE_MODES, EnvConfig
+from sparus_gym.config import EnvConfig
 from sparus_gym.planning.arcs import Arcs
 from sparus_gym.planning.route import ROUTE_FIELDS, RoutePlanner
 from sparus_gym.sim.memory import FREE, OCCUPIED, DetectionMemory, OccupancyGrid
@@ -27,10 +28,15 @@ __all__ = [
     "DETECTION_FIELDS",
     "DRIFT_FIELDS",
     "NAV_FIELDS",
+    "OBSERVATION_TYPES",
+    "CostmapDriftObservation",
     "CostmapObservation",
     "DictObservation",
     "ImageObservation",
+    "Needs",
     "Observation",
+    "ObservationType",
+    "RouteArcsObservation",
     "RouteObservation",
     "SectorsObservation",
     "Snapshot",
@@ -94,6 +100,42 @@ class Observation(Protocol):
         ...
 
 
+@dataclass(frozen=True)
+class Needs:
+    """What an observation type reads of the simulation beyond what every simulation keeps: the
+    simulation builds each only for a type that asks for it, as each costs time every step."""
+
+    grid: bool = False  # the occupancy grid the beams paint (Snapshot.occupancy)
+    route: bool = False  # the route planned on that grid (Snapshot.route); needs the grid
+    drift: bool = False  # the current's estimate from the DVL (Snapshot.current_est)
+
+    def __post_init__(self) -> None:
+        if self.route and not self.grid:
+            raise ValueError("the route is planned on the occupancy grid: a type that needs it needs the grid")
+
+
+class ObservationType:
+    """Base of the observation types: what a type needs (:class:`Needs`), and how the simulation makes one."""
+
+    needs: ClassVar[Needs] = Needs()
+
+    def __init__(self, config: EnvConfig) -> None:
+        self.config = config
+
+    @classmethod
+    def make(cls, config: EnvConfig, max_beams: int) -> ObservationType:
+        """The type for ``config``, whose steps hold up to ``max_beams`` pings."""
+        return cls(config)
+
+    def space(self) -> spaces.Space:
+        """The observation space of one env."""
+        raise NotImplementedError
+
+    def observe(self, snap: Snapshot) -> Any:
+        """The observations of the batch ``snap``, with a leading env axis."""
+        raise NotImplementedError
+
+
 class _Nav:
     def __init__(self, config: EnvConfig, drift: bool = False) -> None:
         self.scales = np.array([config.observation.goal_scale, config.vehicle.max_surge, config.vehicle.max_yaw_rate])
@@ -137,7 +179,7 @@ def _nav(pose, goal, velocity, head_angle, prev_action, scales, out):  # pragma:
     np.clip(out, -1.0, 1.0, out)
 
 
-class SectorsObservation:
+class SectorsObservation(ObservationType):
     """Flat vector for ``MlpPolicy``: nearest remembered obstacle per bearing sector, then navigation.
 
     Sector ``i`` covers bearings ``[(i - 0.5) w, (i + 0.5) w)`` with ``w = 360° / sectors``, counter-
@@ -145,6 +187,7 @@ class SectorsObservation:
     """
 
     def __init__(self, config: EnvConfig) -> None:
+        super().__init__(config)
         self.n = config.observation.sectors
         self.range = config.sonar.range
         self.nav = _Nav(config)
@@ -183,10 +226,11 @@ def _sectors(xy, time, oldest, pose, max_range, out):  # pragma: no cover - comp
             out[i, k] = min(out[i, k], min(math.hypot(dx, dy) / max_range, 1.0))
 
 
-class ImageObservation:
+class ImageObservation(ObservationType):
     """Dict for ``MultiInputPolicy``: the polar sonar image (1, head positions, bins) and navigation."""
 
     def __init__(self, config: EnvConfig) -> None:
+        super().__init__(config)
         self.shape = (1, len(config.sonar.head_positions), config.sonar.bins)
         self.nav = _Nav(config)
 
@@ -197,7 +241,7 @@ class ImageObservation:
         return {"image": snap.image[:, None].copy(), "nav": self.nav.observe(snap)}
 
 
-class DictObservation:
+class DictObservation(ObservationType):
     """Everything: sectors, navigation, image, the padded detection list and the last step's beams.
 
     Also carries ``pose`` (estimated x, y [m], yaw [rad]), ``goal`` (x, y, radius [m]) and ``area``
@@ -207,6 +251,7 @@ class DictObservation:
     """
 
     def __init__(self, config: EnvConfig, max_beams: int) -> None:
+        super().__init__(config)
         self.sectors = SectorsObservation(config)
         self.image = ImageObservation(config)
         self.max_det = config.observation.max_detections
@@ -214,6 +259,10 @@ class DictObservation:
         self.mount = config.vehicle.sonar_mount
         self.range = config.sonar.range
         self.centres = (np.arange(config.sonar.bins) + 0.5) * config.sonar.bin_length  # range of each bin [m]
+
+    @classmethod
+    def make(cls, config: EnvConfig, max_beams: int) -> ObservationType:
+        return cls(config, max_beams)
 
     def space(self) -> spaces.Dict:
         big = 1e5
@@ -281,7 +330,7 @@ class DictObservation:
         return out
 
 
-class CostmapObservation:
+class CostmapObservation(ObservationType):
     """Dict for ``MultiInputPolicy``: a heading-up view of the occupancy grid around the vehicle, and
     navigation. The grid keeps everything the sonar has seen this episode (:class:`~sparus_gym.sim.memory.
     OccupancyGrid`), where the detection memory of the other modes forgets after ``memory.lifetime``:
@@ -294,16 +343,16 @@ class CostmapObservation:
     the far edge, column 0 to port; the vehicle is at the centre. Each view cell reads the grid at four
     points, a quarter of a cell from its centre, so that a pile smaller than it still shows.
 
-    The ``costmap-drift`` mode appends :data:`DRIFT_FIELDS` to ``nav``: the current estimated from the
-    DVL's sway over ground over the last ``observation.drift_time_constant`` seconds
-    (:class:`~sparus_gym.sim.navigation.CurrentEstimator`, the DWA's estimate), which one reading of the
-    DVL does not give.
+    The ``costmap-drift`` mode (:class:`CostmapDriftObservation`) appends :data:`DRIFT_FIELDS` to ``nav``.
     """
 
+    needs = Needs(grid=True)
+
     def __init__(self, config: EnvConfig) -> None:
+        super().__init__(config)
         o = config.observation
         self.cells, self.resolution = o.costmap_cells, o.costmap_resolution
-        self.nav = _Nav(config, drift=config.obs_mode in DRIFT_MODES)
+        self.nav = _Nav(config, drift=self.needs.drift)
 
     def space(self) -> spaces.Dict:
         return spaces.Dict({"costmap": spaces.Box(0, 255, (2, self.cells, self.cells), np.uint8),
@@ -315,6 +364,15 @@ class CostmapObservation:
         out = np.empty((len(snap.time), 2, self.cells, self.cells), dtype=np.uint8)
         _view(grid.cells, grid.shape, grid.resolution, snap.pose_est, snap.area, self.resolution, out)
         return {"costmap": out, "nav": self.nav.observe(snap)}
+
+
+class CostmapDriftObservation(CostmapObservation):
+    """The ``costmap`` observation with :data:`DRIFT_FIELDS` appended to ``nav``: the current estimated
+    from the DVL's sway over ground over the last ``observation.drift_time_constant`` seconds
+    (:class:`~sparus_gym.sim.navigation.CurrentEstimator`, the DWA's estimate), which one reading of the
+    DVL does not give."""
+
+    needs = Needs(grid=True, drift=True)
 
 
 @njit(cache=True)
@@ -342,12 +400,12 @@ def _view(cells, shape, grid_res, pose, area, res, out):  # pragma: no cover - c
                 out[e, 1, r, k] = 255 if seen and not occupied else 0
 
 
-class RouteObservation:
+class RouteObservation(ObservationType):
     """Dict for ``MultiInputPolicy``: the ``sectors`` mode's sectors, the navigation vector with the
     current's estimate (:data:`DRIFT_FIELDS`), and ``route`` (:data:`ROUTE_FIELDS`): where the way to
     the goal through what the sonar has seen leads, ``observation.route_lookahead`` metres along it;
-    in ``sectors-route-arcs`` also ``arcs``: the free share of each arc of a fan of turns
-    (:mod:`sparus_gym.planning.arcs`), starboard to port.
+    in ``sectors-route-arcs`` (:class:`RouteArcsObservation`) also ``arcs``: the free share of each arc
+    of a fan of turns (:mod:`sparus_gym.planning.arcs`), starboard to port.
 
     The route is planned on the occupancy grid of the ``costmap`` modes (:mod:`sparus_gym.planning.route`: navfn's
     Dijkstra with costmap_2d's inflation, unknown cells free unless beside an obstacle, as the DWA plans),
@@ -357,10 +415,15 @@ class RouteObservation:
     forget after ``memory.lifetime``; the route and the arcs do not.
     """
 
+    needs = Needs(grid=True, route=True, drift=True)
+    #: Whether the observation shows the fan of arcs too.
+    with_arcs: ClassVar[bool] = False
+
     def __init__(self, config: EnvConfig) -> None:
+        super().__init__(config)
         self.sectors = SectorsObservation(config)
-        self.nav = _Nav(config, drift=True)
-        self.arcs = Arcs(config.observation, config.vehicle.max_yaw_rate) if config.obs_mode in ARC_MODES else None
+        self.nav = _Nav(config, drift=self.needs.drift)
+        self.arcs = Arcs(config.observation, config.vehicle.max_yaw_rate) if self.with_arcs else None
 
     def space(self) -> spaces.Dict:
         parts: dict[str, spaces.Space] = {
@@ -383,6 +446,12 @@ class RouteObservation:
         return obs
 
 
+class RouteArcsObservation(RouteObservation):
+    """The ``sectors-route`` observation with ``arcs``, the free share of each arc of a fan of turns."""
+
+    with_arcs = True
+
+
 def _relative(xy: np.ndarray, pose: np.ndarray) -> np.ndarray:
     """Points ``xy`` in the body frame of ``pose`` (x forward, y to port)."""
     d = xy - pose[:2]
@@ -390,14 +459,18 @@ def _relative(xy: np.ndarray, pose: np.ndarray) -> np.ndarray:
     return np.stack([c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1]], axis=1)
 
 
-def make_observation(config: EnvConfig, max_beams: int) -> Observation:
-    """The observation type named by ``config.obs_mode``."""
-    if config.obs_mode == "sectors":
-        return SectorsObservation(config)
-    if config.obs_mode == "image":
-        return ImageObservation(config)
-    if config.obs_mode in COSTMAP_MODES:
-        return CostmapObservation(config)
-    if config.obs_mode in ROUTE_MODES:
-        return RouteObservation(config)
-    return DictObservation(config, max_beams)
+#: The observation type of each ``obs_mode`` (the modes of ``sparus_gym.config.OBS_MODES``, in their order).
+OBSERVATION_TYPES: dict[str, type[ObservationType]] = {
+    "sectors": SectorsObservation,
+    "image": ImageObservation,
+    "dict": DictObservation,
+    "costmap": CostmapObservation,
+    "costmap-drift": CostmapDriftObservation,
+    "sectors-route": RouteObservation,
+    "sectors-route-arcs": RouteArcsObservation,
+}
+
+
+def make_observation(config: EnvConfig, max_beams: int) -> ObservationType:
+    """The observation type named by ``config.obs_mode``, for steps of up to ``max_beams`` pings."""
+    return OBSERVATION_TYPES[config.obs_mode].make(config, max_beams)

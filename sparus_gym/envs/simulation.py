@@ -13,15 +13,15 @@ from __future__ import annotations
 import math
 from collections import OrderedDict
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from numba import njit
 
 from sparus_gym.checks import check_keys
-from sparus_gym.config import DRIFT_MODES, GRID_MODES, ROUTE_MODES, ConfigError, EnvConfig
+from sparus_gym.config import ConfigError, EnvConfig
 from sparus_gym.envs.actions import Assist, AssistedObservation
-from sparus_gym.envs.observation import Snapshot, make_observation
+from sparus_gym.envs.observation import Observation, Snapshot, make_observation
 from sparus_gym.maps import FAMILIES, TRAIN_SEED_RANGE, Map, generate_map, map_params, resolve_map
 from sparus_gym.planning.progress import GoalDistance
 from sparus_gym.planning.route import RoutePlanner
@@ -84,6 +84,46 @@ class RenderState:
     status: str  # "under way", "goal reached", "collision" or "out of bounds"
 
 
+class _Step(NamedTuple):
+    """One step of the batch as :func:`_physics` reads and writes it: constants, then one row per env."""
+
+    dt: float  # physics period [s]
+    substeps: int  # physics steps per agent step
+    gains: tuple[float, float, float]  # the current's over a control period (OceanCurrent.gains)
+    normals: np.ndarray  # (n, 2 + 2 substeps) the step's standard normals: the current's, then the DVL's per substep
+    u_ref: np.ndarray  # surge set-point [m/s]
+    r_ref: np.ndarray  # yaw-rate set-point [rad/s]
+    cx: np.ndarray  # the current's velocity during the step [m/s]
+    cy: np.ndarray
+    active: np.ndarray  # bool: still moving (stepped, and neither collided nor out of the area)
+    substep: np.ndarray  # physics steps done
+    outside: np.ndarray  # bool: left the operating area
+    step_start: np.ndarray  # ticks at the start of the step
+    poses: np.ndarray  # (n, substeps + 1, 6) true then estimated x, y, yaw at each tick of the step
+
+
+class _Episodes(NamedTuple):
+    """Each env's episode as the kernels read and write it: one row per env."""
+
+    goal: np.ndarray  # (n, 3) x, y, radius [m]
+    size: np.ndarray  # (n, 2) map width and height [m]
+    ticks: np.ndarray  # physics steps since the episode start
+    steps: np.ndarray  # agent steps since the episode start
+    prev_action: np.ndarray  # (n, 2) float32
+    goal_distance: np.ndarray  # straight to the goal's centre [m]
+    progress_left: np.ndarray  # the distance left by the progress reward's metric [m]
+    status: np.ndarray  # index into _STATUS
+
+
+class _Rules(NamedTuple):
+    """How :func:`_outcome` scores a step."""
+
+    weights: np.ndarray  # progress, success, collision, out of bounds, time and proximity per step,
+    # proximity distance, action change
+    limit: int  # truncate at this many steps (-1: never)
+    geodesic: bool  # the progress metric is looked up (else the straight distance, which the kernel measures)
+
+
 class _ObstacleCache:
     """Ray-casting arrays of recently used maps, so a map met again costs nothing to set up.
 
@@ -139,9 +179,9 @@ class Simulation:
         self.mount = c.vehicle.sonar_mount
         # The residual action modes' planner, whose command the observation shows and the action corrects.
         self.assist = None if c.action_mode == "direct" else Assist(c, n, self.max_beams)
-        self.observation = make_observation(c, self.max_beams)
-        if self.assist is not None:
-            self.observation = AssistedObservation(self.observation, self.assist)
+        base = make_observation(c, self.max_beams)
+        needs = base.needs
+        self.observation: Observation = base if self.assist is None else AssistedObservation(base, self.assist)
         self.detector = make_detector(c.detector, c.sonar.bin_length)
         self._obstacle_sets = _ObstacleCache(c.vehicle.hull_radius)
         self.vehicle = SparusII(c.vehicle, n)
@@ -152,43 +192,43 @@ class Simulation:
         self.sonar = Sonar(c.sonar, n)
         self.schedule = PingSchedule(c.sonar, n)
         self.memory = DetectionMemory(c.memory, n)
-        # Only the modes that read the grid, or plan on it, pay for painting it and planning.
-        self.occupancy = OccupancyGrid(c.observation.grid_resolution, n) if c.obs_mode in GRID_MODES else None
-        self.route = (RoutePlanner(c.observation, c.observation.grid_resolution, n)
-                      if c.obs_mode in ROUTE_MODES else None)
-        # Likewise the current's estimate (the DWA makes its own).
+        # Only an observation type that reads the grid, or plans on it, pays for painting it and planning;
+        # likewise for the current's estimate (the DWA makes its own).
         o = c.observation
+        self.occupancy = OccupancyGrid(o.grid_resolution, n) if needs.grid else None
+        self.route = RoutePlanner(o, o.grid_resolution, n) if needs.route else None
         self.drift = (CurrentEstimator(n, c.control_period, o.drift_time_constant, o.drift_turn_rate)
-                      if c.obs_mode in DRIFT_MODES else None)
+                      if needs.drift else None)
         self.image = np.zeros((n, len(self.head_positions), c.sonar.bins), dtype=np.uint8)
         self.maps: list[Map | None] = [None] * n
         self.rngs: list[np.random.Generator | None] = [None] * n
         self.trails: list[list[tuple[float, float]]] = [[] for _ in range(n)]
-        self.ticks = np.zeros(n, dtype=np.int64)  # physics steps since the episode start
-        self.steps = np.zeros(n, dtype=np.int64)  # agent steps since the episode start
-        self.prev_action = np.zeros((n, 2), dtype=np.float32)
-        self.goal = np.zeros((n, 3))  # x, y, radius [m]
-        self.size = np.zeros((n, 2))  # map width and height [m]
-        self.goal_distance = np.zeros(n)  # straight to the goal's centre [m]
+        self._episodes = _Episodes(goal=np.zeros((n, 3)), size=np.zeros((n, 2)), ticks=np.zeros(n, dtype=np.int64),
+                                   steps=np.zeros(n, dtype=np.int64), prev_action=np.zeros((n, 2), dtype=np.float32),
+                                   goal_distance=np.zeros(n), progress_left=np.zeros(n),
+                                   status=np.zeros(n, dtype=np.int64))
+        # Each also under its own name (see _Episodes).
+        (self.goal, self.size, self.ticks, self.steps, self.prev_action, self.goal_distance, self.progress_left,
+         self._status) = self._episodes
         self.progress = GoalDistance(c.reward.progress_metric, c.vehicle.hull_radius, n)
-        self.progress_left = np.zeros(n)  # the distance left by the progress reward's metric [m]
         self.clearance = np.zeros(n)
         self.next_head_angle = np.zeros(n)  # where each head points for its next ping, from the bow [rad]
         self.last_pings: Pings | None = None
         self.last_detections = (np.zeros(0, dtype=np.int64), np.zeros((0, 2)))  # env and xy of the last step's
-        # Poses during the last step, at each physics tick: true x, y, yaw then estimated x, y, yaw.
-        self._poses = np.zeros((n, c.substeps + 1, 6))
-        self._status = np.zeros(n, dtype=np.int64)  # index into _STATUS
         self._everyone = np.ones(n, dtype=np.bool_)  # the live mask of a step of all envs (never written)
         # Uniforms each env draws per step: current and DVL innovations, then per ping speckle and noise.
         self._uniforms = np.empty((n, 2 + 2 * c.substeps + self.max_beams * 2 * c.sonar.bins))
         #: The pings' part of each env's draws: a block (speckle, noise) of uniforms per ping.
         self._blocks = self._uniforms[:, 2 + 2 * c.substeps :].reshape(n, self.max_beams, 2, c.sonar.bins)
-        self._step_start = np.zeros(n, dtype=np.int64)  # ticks at the start of the last step
-        # Scratch of _simulate, kept to spare allocations: substeps done and whether still moving, then
-        # the current's and the DVL's innovations, the set-points and the current velocity.
-        self._substep, self._active = np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.bool_)
-        self._step_buffers = (np.empty((n, 2 + 2 * c.substeps)), np.empty(n), np.empty(n), np.empty(n), np.empty(n))
+        # What _physics reads and writes besides the components, kept to spare allocations.
+        self._step = _Step(dt=c.physics_period, substeps=c.substeps, gains=self.current.gains(c.control_period),
+                           normals=np.empty((n, 2 + 2 * c.substeps)), u_ref=np.empty(n), r_ref=np.empty(n),
+                           cx=np.empty(n), cy=np.empty(n), active=np.zeros(n, dtype=np.bool_),
+                           substep=np.zeros(n, dtype=np.int64), outside=np.zeros(n, dtype=np.bool_),
+                           step_start=np.zeros(n, dtype=np.int64), poses=np.zeros((n, c.substeps + 1, 6)))
+        self._step_start = self._step.step_start  # ticks at the start of the last step
+        # Poses during the last step, at each physics tick: true x, y, yaw then estimated x, y, yaw.
+        self._poses = self._step.poses
         r = c.reward  # the weights _outcome reads, in its order
         self._weights = np.array([r.progress, r.success, r.collision, r.out_of_bounds, r.time * c.control_period,
                                   r.proximity * c.control_period, r.proximity_distance, r.action_change])
@@ -302,7 +342,7 @@ class Simulation:
             actions = np.clip(self.assist.commands(self.snapshot()) + actions, -1.0, 1.0)
             self.assist.advance(live)
         uniforms = self._draw(live)
-        collided, outside = self._simulate(actions, live, uniforms)
+        _, outside = self._simulate(actions, live, uniforms)
         if self.drift is not None:
             self.drift.update(self.nav.yaw, self.nav.v, self.nav.r, live)
         self._scan(live)
@@ -316,9 +356,8 @@ class Simulation:
         geodesic, left = self.progress.geodesic, self.progress_left
         to_go = self.progress.measure(self.world.x, self.world.y, left) if geodesic else left
         limit = -1 if self.max_episode_steps is None else self.max_episode_steps
-        _outcome(actions, live, self.prev_action, self.world.x, self.world.y, self.goal, self.goal_distance, geodesic,
-                 to_go, left, self.clearance, collided, outside, self.steps, limit, self._weights, terms,
-                 outcome, self._status)
+        _outcome(actions, live, self._episodes, self.world.state, outside, self.clearance, to_go,
+                 _Rules(self._weights, limit, geodesic), terms, outcome)
         success, terminated, truncated = outcome[:, 0], outcome[:, 3], outcome[:, 4]
         return StepResult(terms[:, -1], terms[:, :-1], success, outcome[:, 1], outcome[:, 2], terminated, truncated)
 
@@ -334,28 +373,19 @@ class Simulation:
 
     def _simulate(self, actions: np.ndarray, live: np.ndarray, uniforms: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Run the controllers and physics for one control period; record the poses for the sonar."""
-        c = self.config
-        world, nav, vehicle, flow = self.world, self.nav, self.vehicle, self.current
-        n = self.n
-        outside = np.zeros(n, dtype=np.bool_)
-        substep, active = self._substep, self._active
-        substep[:] = 0
-        active[:] = live
-        normals, u_ref, r_ref, cx, cy = self._step_buffers
+        world, vehicle, step = self.world, self.vehicle, self._step
+        step.substep[:] = 0
+        step.active[:] = live
+        step.outside[:] = False
         # Far from obstacles every substep of every env runs in one call; an env whose hull may touch
         # something stops there until pymunk has stepped it, then the call resumes where it stopped.
-        while _physics(c.physics_period, c.substeps, actions, vehicle.limits, flow.gains(c.control_period),
-                       uniforms, normals, u_ref, r_ref, cx, cy, active, substep, outside, self.ticks, self._step_start,
-                       self.size, self._poses, vehicle.params, vehicle.u, vehicle.v, vehicle.r, vehicle.thrust,
-                       vehicle.integral, flow.mean_speed, flow.mean_direction, flow.speed_dev, flow.direction_dev,
-                       world.reach, world.x, world.y, world.yaw, world.free, world.vx, world.vy,
-                       world.yaw_start, world.near, world.collided, world.steps, nav.noise, nav.heading_bias,
-                       nav.scale, nav.x, nav.y, nav.yaw, nav.u, nav.v, nav.r):
-            world.step_near(c.physics_period, vehicle.r)
-        for i, on, x, y in zip(range(n), live.tolist(), world.x.tolist(), world.y.tolist(), strict=True):
+        while _physics(actions, uniforms, step, self._episodes, vehicle.params, vehicle.state, self.current.state,
+                       world.reach, world.state, self.nav.state):
+            world.step_near(step.dt, vehicle.r)
+        for i, on, x, y in zip(range(self.n), live.tolist(), world.x.tolist(), world.y.tolist(), strict=True):
             if on:
                 self.trails[i].append((x, y))
-        return world.collided, outside
+        return world.collided, step.outside.copy()
 
     def _scan(self, live: np.ndarray) -> None:
         """Fire the pings due in the last control period, detect, and remember."""
@@ -439,30 +469,37 @@ def _box_muller(u, out):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
-def _physics(dt, substeps, actions, limits, gains, uniforms, normals, u_ref, r_ref, cx, cy, active, substep, outside,
-             ticks, step_start, size, poses, p, u, v, r, thrust, integral, mean_speed, mean_direction, speed_dev,
-             direction_dev, reach, x, y, yaw, free, vx, vy, yaw_start, near, collided, steps, dvl_noise, bias, scale,
-             x_est, y_est, yaw_est, u_est, v_est, r_est):  # pragma: no cover - compiled
-    """The step of the active envs: set-points, current, then each substep's controller and vehicle,
-    hull motion and dead reckoning.
+def _physics(actions, uniforms, run, episodes, p, vehicle_state, flow, reach, hull, nav):  # pragma: no cover - compiled
+    """The step of the active envs (``run``: :class:`_Step`): set-points, current, then each substep's
+    controller and vehicle, hull motion and dead reckoning. ``p`` and ``vehicle_state`` are the vehicles'
+    parameters and :class:`~sparus_gym.sim.vehicle.VehicleState`, ``flow`` the
+    :class:`~sparus_gym.sim.current.CurrentState`, ``reach`` and ``hull`` the hulls' farthest point from
+    their centre and :class:`~sparus_gym.sim.world.HullState`, ``nav`` the
+    :class:`~sparus_gym.sim.navigation.NavState`.
 
     An env whose hull must be stepped in pymunk stops before its dead reckoning, marked ``near``;
     the next call, after pymunk, resumes it there. Returns how many envs are waiting for pymunk.
     """
+    dt, normals, u_ref, r_ref, cx, cy = run.dt, run.normals, run.u_ref, run.r_ref, run.cx, run.cy
+    active, substep, outside, step_start, poses = run.active, run.substep, run.outside, run.step_start, run.poses
+    ticks, size = episodes.ticks, episodes.size
+    u, v, r = vehicle_state.u, vehicle_state.v, vehicle_state.r
+    x, y, yaw, vx, vy, yaw_start = hull.x, hull.y, hull.yaw, hull.vx, hull.vy, hull.yaw_start
+    near, collided, steps = hull.near, hull.collided, hull.steps
     waiting = 0
     for i in range(u.shape[0]):
         if substep[i] == 0 and active[i] and not near[i]:  # the env's step begins
             _box_muller(uniforms[i, : normals.shape[1]], normals[i])
-            u_ref[i], r_ref[i] = vehicle.setpoint_one(actions[i, 0], actions[i, 1], limits[0], limits[1], limits[2])
+            u_ref[i], r_ref[i] = vehicle.setpoint_one(actions[i, 0], actions[i, 1], p.max_surge, p.max_reverse,
+                                                      p.max_yaw_rate)
             # The current varies over minutes: one Gauss–Markov step per control period is exact enough.
-            cx[i], cy[i] = current.advance_one(i, gains, normals[i, 0], normals[i, 1], mean_speed, mean_direction,
-                                               speed_dev, direction_dev)
+            cx[i], cy[i] = current.advance_one(i, run.gains, normals[i, 0], normals[i, 1], flow)
             step_start[i] = ticks[i]
-            _keep_pose(poses, i, 0, x, y, yaw, x_est, y_est, yaw_est)
-        while active[i] and substep[i] < substeps:
+            _keep_pose(poses, i, 0, hull, nav)
+        while active[i] and substep[i] < run.substeps:
             if not near[i]:  # near: pymunk has just moved the hull
-                vehicle.step_one(i, dt, u_ref[i], r_ref[i], u_est[i], r_est[i], p, u, v, r, thrust, integral)
-                if world.move_one(i, dt, u[i], v[i], r[i], cx[i], cy[i], reach, x, y, yaw, free, vx, vy, yaw_start):
+                vehicle.step_one(i, dt, u_ref[i], r_ref[i], nav.u[i], nav.r[i], p, vehicle_state)
+                if world.move_one(i, dt, u[i], v[i], r[i], cx[i], cy[i], reach, hull):
                     near[i] = True
                     waiting += 1
                     steps[0] += 1
@@ -471,21 +508,20 @@ def _physics(dt, substeps, actions, limits, gains, uniforms, normals, u_ref, r_r
             near[i] = False
             k = substep[i]
             navigation.update_one(i, dt, yaw_start[i], yaw[i], vx[i], vy[i], r[i], normals[i, 2 + 2 * k],
-                                  normals[i, 3 + 2 * k], dvl_noise, bias, scale, x_est, y_est, yaw_est, u_est, v_est,
-                                  r_est)
+                                  normals[i, 3 + 2 * k], nav)
             ticks[i] += 1
             substep[i] += 1
-            _keep_pose(poses, i, substep[i], x, y, yaw, x_est, y_est, yaw_est)
+            _keep_pose(poses, i, substep[i], hull, nav)
             outside[i] = not (0.0 <= x[i] <= size[i, 0] and 0.0 <= y[i] <= size[i, 1])
             active[i] = not (outside[i] or collided[i])
     return waiting
 
 
 @njit(cache=True)
-def _keep_pose(poses, i, tick, x, y, yaw, x_est, y_est, yaw_est):  # pragma: no cover - compiled
-    """Keep env ``i``'s true and estimated poses at physics tick ``tick`` of the step."""
-    poses[i, tick, 0], poses[i, tick, 1], poses[i, tick, 2] = x[i], y[i], yaw[i]
-    poses[i, tick, 3], poses[i, tick, 4], poses[i, tick, 5] = x_est[i], y_est[i], yaw_est[i]
+def _keep_pose(poses, i, tick, hull, nav):  # pragma: no cover - compiled
+    """Keep env ``i``'s true (``hull``) and estimated (``nav``) poses at physics tick ``tick`` of the step."""
+    poses[i, tick, 0], poses[i, tick, 1], poses[i, tick, 2] = hull.x[i], hull.y[i], hull.yaw[i]
+    poses[i, tick, 3], poses[i, tick, 4], poses[i, tick, 5] = nav.x[i], nav.y[i], nav.yaw[i]
 
 
 @njit(cache=True)
@@ -518,17 +554,21 @@ def _ping_poses(t, env, position, head_positions, start_tick, end_tick, dt, pose
 
 
 @njit(cache=True)
-def _outcome(actions, live, prev_action, x, y, goal, goal_distance, geodesic, to_go, progress_left, clearance,
-             collided, outside, steps, limit, w, terms, outcome, status):  # pragma: no cover - compiled
-    """Rewards and episode ends of the live envs (see the env card). ``progress_left`` is the distance
-    left by the progress metric, the straight one unless ``geodesic`` (then ``to_go`` holds the new
-    one). ``w`` holds the reward weights:
+def _outcome(actions, live, episodes, hull, outside, clearance, to_go, rules, terms, outcome):  # pragma: no cover
+    """Rewards and episode ends of the live envs (see the env card), by the :class:`_Rules` ``rules``.
+    ``episodes.progress_left`` is the distance left by the progress metric, the straight one unless
+    ``rules.geodesic`` (then ``to_go`` holds the new one). ``rules.weights`` are the reward weights:
     progress, success, collision, out of bounds, time and proximity per step, proximity distance,
     action change. The last column of ``terms`` is the reward, their sum in order (as numpy sums a
     row of seven).
 
     ``outcome`` columns: success, collision, out of bounds, terminated, truncated.
     """
+    x, y, collided = hull.x, hull.y, hull.collided
+    goal, goal_distance, progress_left, prev_action = (episodes.goal, episodes.goal_distance, episodes.progress_left,
+                                                       episodes.prev_action)
+    steps, status = episodes.steps, episodes.status
+    w, limit, geodesic = rules
     for i in range(x.shape[0]):
         if not live[i]:
             terms[i, :] = 0.0

@@ -3,13 +3,23 @@
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
 from sparus_gym.config import CurrentConfig
 
-__all__ = ["OceanCurrent"]
+__all__ = ["CurrentState", "OceanCurrent"]
+
+
+class CurrentState(NamedTuple):
+    """The current of ``n`` envs as its kernels read and write it: one row per env."""
+
+    mean_speed: np.ndarray  # [m/s]
+    mean_direction: np.ndarray  # direction the water flows to [rad]
+    speed_dev: np.ndarray  # Gauss–Markov deviation of the speed [m/s]
+    direction_dev: np.ndarray  # and of the direction [rad]
 
 
 class OceanCurrent:
@@ -26,10 +36,9 @@ class OceanCurrent:
     def __init__(self, config: CurrentConfig, n: int = 1) -> None:
         self.tau = config.time_constant
         self.sigma = (config.speed_sigma, math.radians(config.direction_sigma))
-        self.mean_speed = np.zeros(n)  # [m/s]
-        self.mean_direction = np.zeros(n)  # direction the water flows to [rad]
-        self.speed_dev = np.zeros(n)
-        self.direction_dev = np.zeros(n)
+        #: The arrays of :class:`CurrentState`, also each under its own name.
+        self.state = CurrentState(np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n))
+        self.mean_speed, self.mean_direction, self.speed_dev, self.direction_dev = self.state
 
     def reset(self, row: int, speed: float, direction: float, rng: np.random.Generator) -> None:
         """Env ``row``'s current: mean ``speed`` [m/s] towards ``direction`` [rad]; ``rng`` draws the
@@ -61,8 +70,7 @@ class OceanCurrent:
         """
         rows = np.ones(len(self.speed_dev), dtype=np.bool_) if rows is None else rows
         vx, vy = np.empty(len(rows)), np.empty(len(rows))
-        _advance(self.gains(dt), n_speed, n_direction, rows, self.mean_speed, self.mean_direction, self.speed_dev,
-                 self.direction_dev, vx, vy)
+        _advance(self.gains(dt), n_speed, n_direction, rows, self.state, vx, vy)
         return vx, vy
 
     def gains(self, dt: float) -> tuple[float, float, float]:
@@ -74,24 +82,22 @@ class OceanCurrent:
 
 
 @njit(cache=True)
-def _advance(gains, n_speed, n_direction, rows, mean_speed, mean_direction, speed_dev, direction_dev, vx,
-             vy):  # pragma: no cover - compiled
+def _advance(gains, n_speed, n_direction, rows, s, vx, vy):  # pragma: no cover - compiled
     for i in range(rows.shape[0]):
         if rows[i]:
-            vx[i], vy[i] = advance_one(i, gains, n_speed[i], n_direction[i], mean_speed, mean_direction, speed_dev,
-                                       direction_dev)
+            vx[i], vy[i] = advance_one(i, gains, n_speed[i], n_direction[i], s)
         else:
-            vx[i], vy[i] = velocity(mean_speed[i] + speed_dev[i], mean_direction[i] + direction_dev[i])
+            vx[i], vy[i] = velocity(s.mean_speed[i] + s.speed_dev[i], s.mean_direction[i] + s.direction_dev[i])
 
 
 @njit(cache=True)
-def advance_one(i, gains, n_speed, n_direction, mean_speed, mean_direction, speed_dev,
-                direction_dev):  # pragma: no cover - compiled
-    """Step env ``i``'s processes with ``gains`` (:meth:`OceanCurrent.gains`); returns its velocity."""
+def advance_one(i, gains, n_speed, n_direction, s):  # pragma: no cover - compiled
+    """Step env ``i``'s processes (``s``: :class:`CurrentState`) with ``gains`` (:meth:`OceanCurrent.gains`);
+    returns its velocity."""
     phi, sigma_speed, sigma_direction = gains
-    speed_dev[i] = phi * speed_dev[i] + sigma_speed * n_speed
-    direction_dev[i] = phi * direction_dev[i] + sigma_direction * n_direction
-    return velocity(mean_speed[i] + speed_dev[i], mean_direction[i] + direction_dev[i])
+    s.speed_dev[i] = phi * s.speed_dev[i] + sigma_speed * n_speed
+    s.direction_dev[i] = phi * s.direction_dev[i] + sigma_direction * n_direction
+    return velocity(s.mean_speed[i] + s.speed_dev[i], s.mean_direction[i] + s.direction_dev[i])
 
 
 @njit(cache=True)

@@ -4,6 +4,7 @@ the occupancy grid its beams paint (what the ``costmap`` observation shows)."""
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -11,10 +12,20 @@ from numba import njit
 from sparus_gym.config import ConfigError, MemoryConfig
 from sparus_gym.sim.sonar import Pings
 
-__all__ = ["FREE", "OCCUPIED", "UNKNOWN", "DetectionMemory", "OccupancyGrid"]
+__all__ = ["FREE", "OCCUPIED", "UNKNOWN", "DetectionMemory", "GridState", "MemoryState", "OccupancyGrid"]
 
 UNKNOWN, FREE, OCCUPIED = 0, 1, 2
 MAX_GRID_CELLS = 4_000_000  # per env: 1000 m x 1000 m at 0.5 m
+
+
+class MemoryState(NamedTuple):
+    """The ring buffers of a :class:`DetectionMemory` as the kernels read and write them: one row per env."""
+
+    xy: np.ndarray  # (n, capacity, 2) navigation-frame position [m]
+    origin: np.ndarray  # (n, capacity, 2) where the sonar saw it from [m]
+    time: np.ndarray  # (n, capacity) ping time [s], -inf in a slot never filled
+    intensity: np.ndarray  # (n, capacity) uint8
+    next: np.ndarray  # (n,) slot the next detection goes to
 
 
 class DetectionMemory:
@@ -38,6 +49,8 @@ class DetectionMemory:
         self.time = np.full((n, config.capacity), -np.inf)  # ping time [s]
         self.intensity = np.zeros((n, config.capacity), dtype=np.uint8)
         self.next = np.zeros(n, dtype=np.int64)  # slot the next detection goes to
+        #: The arrays above as the kernels take them.
+        self.state = MemoryState(self.xy, self.origin, self.time, self.intensity, self.next)
 
     def reset(self, row: int) -> None:
         """Forget everything env ``row`` saw."""
@@ -56,7 +69,7 @@ class DetectionMemory:
         from [m], ping times [s], intensities, and the env of each (all env 0 if None)."""
         if env is None:
             env = np.zeros(len(time), dtype=np.int64)
-        _add(env, xy, origin, time, intensity, self.xy, self.origin, self.time, self.intensity, self.next)
+        _add(env, xy, origin, time, intensity, self.state)
 
     def add_detections(self, pings: Pings, ranges: np.ndarray, mount: float) -> np.ndarray:
         """Place and store the detections of ``pings`` (ping ``beam`` and range bin ``bin`` of each),
@@ -67,8 +80,8 @@ class DetectionMemory:
             The detections' positions [m].
         """
         xy = np.empty((len(pings.beam), 2))
-        _place(pings.env, pings.pose_est, pings.angle, pings.time, pings.intensity, pings.beam, pings.bin, ranges,
-               mount, xy, self.xy, self.origin, self.time, self.intensity, self.next)
+        _place(pings.env, pings.pose_est, pings.angle, pings.time, pings.intensity, (pings.beam, pings.bin), ranges,
+               mount, xy, self.state)
         return xy
 
     def _live(self, now: float, row: int) -> np.ndarray:
@@ -86,8 +99,10 @@ class DetectionMemory:
 
 
 @njit(cache=True)
-def _place(env, pose, angle, time, intensity, beam, bins, ranges, mount, xy, m_xy, m_origin, m_time, m_intensity,
-           m_next):  # pragma: no cover - compiled
+def _place(env, pose, angle, time, intensity, detections, ranges, mount, xy, memory):  # pragma: no cover - compiled
+    """Place the ``detections`` (ping and range bin of each) of the pings ``env`` … ``intensity`` into
+    ``xy`` and store them in ``memory`` (:class:`MemoryState`); see :meth:`DetectionMemory.add_detections`."""
+    beam, bins = detections
     origin = np.empty((beam.shape[0], 2))
     for j in range(beam.shape[0]):
         p = beam[j]
@@ -95,11 +110,13 @@ def _place(env, pose, angle, time, intensity, beam, bins, ranges, mount, xy, m_x
         origin[j, 0], origin[j, 1] = pose[p, 0] + mount * c, pose[p, 1] + mount * s
         c, s = math.cos(pose[p, 2] + angle[p]), math.sin(pose[p, 2] + angle[p])
         xy[j, 0], xy[j, 1] = origin[j, 0] + ranges[bins[j]] * c, origin[j, 1] + ranges[bins[j]] * s
-    _add(env[beam], xy, origin, time[beam], intensity[beam, bins], m_xy, m_origin, m_time, m_intensity, m_next)
+    _add(env[beam], xy, origin, time[beam], intensity[beam, bins], memory)
 
 
 @njit(cache=True)
-def _add(env, xy, origin, time, intensity, m_xy, m_origin, m_time, m_intensity, m_next):  # pragma: no cover
+def _add(env, xy, origin, time, intensity, memory):  # pragma: no cover - compiled
+    """Store detections in ``memory`` (:class:`MemoryState`); see :meth:`DetectionMemory.add`."""
+    m_xy, m_origin, m_time, m_intensity, m_next = memory
     capacity = m_time.shape[1]
     for j in range(env.shape[0]):
         e = env[j]
@@ -108,6 +125,15 @@ def _add(env, xy, origin, time, intensity, m_xy, m_origin, m_time, m_intensity, 
         m_origin[e, slot, 0], m_origin[e, slot, 1] = origin[j, 0], origin[j, 1]
         m_time[e, slot], m_intensity[e, slot] = time[j], intensity[j]
         m_next[e] = (slot + 1) % capacity
+
+
+class GridState(NamedTuple):
+    """An :class:`OccupancyGrid` as the kernels read and write it: one row per env."""
+
+    resolution: float  # cell size [m]
+    cells: np.ndarray  # (n, rows, columns) uint8: UNKNOWN, FREE or OCCUPIED
+    shape: np.ndarray  # (n, 2) each env's own rows and columns
+    changes: np.ndarray  # (n,) cells whose state changed, counted over the grid's life
 
 
 class OccupancyGrid:
@@ -131,6 +157,11 @@ class OccupancyGrid:
         self.shape = np.ones((n, 2), dtype=np.int64)  # each env's own rows and columns (the array fits the largest)
         self.changes = np.zeros(n, dtype=np.int64)  # cells whose state changed, counted over the grid's life
 
+    @property
+    def state(self) -> GridState:
+        """The grid's arrays as the kernels take them (``cells`` grows with the largest area)."""
+        return GridState(self.resolution, self.cells, self.shape, self.changes)
+
     def reset(self, row: int, area: tuple[float, float]) -> None:
         """Forget env ``row``'s grid and size it to an operating area ``(width, height)`` [m]."""
         ny, nx = (max(1, math.ceil(v / self.resolution - 1e-9)) for v in (area[1], area[0]))
@@ -152,11 +183,14 @@ class OccupancyGrid:
         detections at bins whose centres lie ``ranges`` metres out, ``sonar_range`` the full range) and
         mark their ``detections`` (positions [m], one per entry of ``pings.beam``)."""
         _paint(pings.env, pings.pose_est, pings.angle, pings.free_ranges(ranges, sonar_range), mount,
-               pings.env[pings.beam], detections, self.resolution, self.cells, self.shape, self.changes)
+               pings.env[pings.beam], detections, self.state)
 
 
 @njit(cache=True)
-def _paint(env, pose, angle, free, mount, det_env, det_xy, res, cells, shape, changes):  # pragma: no cover
+def _paint(env, pose, angle, free, mount, det_env, det_xy, grid):  # pragma: no cover - compiled
+    """Paint the beams and mark the detections into ``grid`` (:class:`GridState`); see
+    :meth:`OccupancyGrid.add_pings`."""
+    res, cells, shape, changes = grid
     for p in range(env.shape[0]):
         e = env[p]
         ny, nx = shape[e, 0], shape[e, 1]

@@ -4,13 +4,29 @@ the current estimated from the DVL's sway over ground."""
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
 from sparus_gym.config import NavigationConfig
 
-__all__ = ["CurrentEstimator", "DeadReckoning"]
+__all__ = ["CurrentEstimator", "DeadReckoning", "NavState"]
+
+
+class NavState(NamedTuple):
+    """The navigators of ``n`` vehicles as the kernels read and write them: the DVL's noise, then one row
+    per vehicle."""
+
+    noise: float  # standard deviation of the DVL's white noise [m/s]
+    heading_bias: np.ndarray  # the AHRS's heading error this episode [rad]
+    scale: np.ndarray  # the DVL's scale factor this episode
+    x: np.ndarray  # estimated pose [m]
+    y: np.ndarray  # [m]
+    yaw: np.ndarray  # [rad]
+    u: np.ndarray  # measured body velocity over ground [m/s]
+    v: np.ndarray  # [m/s]
+    r: np.ndarray  # measured yaw rate [rad/s]
 
 
 class DeadReckoning:
@@ -37,6 +53,9 @@ class DeadReckoning:
         # Column views, so the kernels update single values and observers read whole rows for free.
         self.x, self.y, self.yaw = self.estimate.T
         self.u, self.v, self.r = self.velocity.T
+        #: The arrays above as the kernels take them.
+        self.state = NavState(self.noise, self.heading_bias, self.scale, self.x, self.y, self.yaw, self.u, self.v,
+                              self.r)
 
     def reset(self, row: int, pose: tuple[float, float, float], rng: np.random.Generator) -> None:
         """Start vehicle ``row`` from a known fix ``pose`` (its true pose), with new drift errors."""
@@ -77,23 +96,21 @@ class DeadReckoning:
         """
         if active is None:
             active = np.ones(len(self.x), dtype=np.bool_)
-        _update(dt, yaw_start, yaw_end, vx, vy, r, n_u, n_v, active, self.noise, self.heading_bias, self.scale,
-                self.x, self.y, self.yaw, self.u, self.v, self.r)
+        _update(dt, yaw_start, yaw_end, vx, vy, r, n_u, n_v, active, self.state)
 
 
 @njit(cache=True)
-def _update(dt, yaw_start, yaw_end, vx, vy, r, n_u, n_v, active, noise, bias, scale, x, y, yaw, u, v,
-            r_meas):  # pragma: no cover - compiled
-    for i in range(x.shape[0]):
+def _update(dt, yaw_start, yaw_end, vx, vy, r, n_u, n_v, active, nav):  # pragma: no cover - compiled
+    for i in range(nav.x.shape[0]):
         if active[i]:
-            update_one(i, dt, yaw_start[i], yaw_end[i], vx[i], vy[i], r[i], n_u[i], n_v[i], noise, bias, scale, x, y,
-                       yaw, u, v, r_meas)
+            update_one(i, dt, yaw_start[i], yaw_end[i], vx[i], vy[i], r[i], n_u[i], n_v[i], nav)
 
 
 @njit(cache=True)
-def update_one(i, dt, yaw_start, yaw_end, vx, vy, r, n_u, n_v, noise, bias, scale, x, y, yaw, u, v,
-               r_meas):  # pragma: no cover - compiled
-    """Integrate vehicle ``i``'s DVL and AHRS readings of one step (see :meth:`DeadReckoning.update`)."""
+def update_one(i, dt, yaw_start, yaw_end, vx, vy, r, n_u, n_v, nav):  # pragma: no cover - compiled
+    """Integrate vehicle ``i``'s DVL and AHRS readings of one step into ``nav`` (:class:`NavState`; see
+    :meth:`DeadReckoning.update`)."""
+    noise, bias, scale, x, y, yaw, u, v, r_meas = nav
     # The DVL sees the velocity over ground in the body frame of the step.
     c, s = math.cos(yaw_start), math.sin(yaw_start)
     u_ground = c * vx + s * vy + noise * n_u

@@ -12,13 +12,14 @@ pymunk shapes (:mod:`~sparus_gym.sim.world`).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
 from sparus_gym.maps import Circle, Map, Polygon
 
-__all__ = ["ObstacleBatch", "ObstacleSet", "RayHits"]
+__all__ = ["ObstacleArrays", "ObstacleBatch", "ObstacleSet", "RayHits"]
 
 
 @dataclass(frozen=True)
@@ -35,6 +36,21 @@ class RayHits:
     cos_incidence: np.ndarray  # cosine between the reversed ray and the surface normal at entry
     height: np.ndarray  # obstacle height above the seabed [m]
     start: np.ndarray  # (rays + 1,) offsets of each ray's crossings
+
+
+class ObstacleArrays(NamedTuple):
+    """The padded element arrays of a batch (:class:`ObstacleBatch`) as the kernels read them: row ``i``
+    holds env ``i``'s elements, ``n_elem[i]`` of them real."""
+
+    n_elem: np.ndarray  # (n,) elements of each row (ObstacleBatch.count)
+    kind: np.ndarray  # (n, m) 0 circle, 1 convex part
+    bound: np.ndarray  # (n, m, 3) bounding circle x, y, r [m]
+    height: np.ndarray  # (n, m) above the seabed [m]
+    collidable: np.ndarray  # (n, m) bool: the keel can touch it
+    n_vert: np.ndarray  # (n, m) vertices of a part
+    vertex: np.ndarray  # (n, m, v, 2) counter-clockwise vertices of a part
+    normal: np.ndarray  # (n, m, v, 2) outward unit normal of the edge from vertex k to k + 1
+    offset: np.ndarray  # (n, m, v) normal · vertex
 
 
 class ObstacleSet:
@@ -114,6 +130,9 @@ class ObstacleBatch:
                 getattr(self, name)[:, :m0] = old[name]
             for name in ("vertex", "normal", "offset"):
                 getattr(self, name)[:, :m0, :v0] = old[name]
+        #: The arrays above as the kernels take them (renewed when they grow).
+        self.arrays = ObstacleArrays(self.count, self.kind, self.bound, self.height, self.collidable, self.n_vert,
+                                     self.vertex, self.normal, self.offset)
 
     def set(self, row: int, obstacles: ObstacleSet) -> None:
         """Make row ``row`` hold ``obstacles``."""
@@ -139,9 +158,7 @@ class ObstacleBatch:
         while True:
             out = _empty_hits(capacity)
             start = np.zeros(n_rays + 1, dtype=np.int64)
-            found = cast_rays(env, ox, oy, np.cos(angle), np.sin(angle), max_range,  # type: ignore[call-arg]
-                              self.count, self.kind, self.bound, self.n_vert, self.normal, self.offset, self.height,
-                              *out, start)
+            found = cast_rays(env, ox, oy, np.cos(angle), np.sin(angle), max_range, self.arrays, out, start)
             if found >= 0:
                 return RayHits(out[0][:found], out[1][:found], out[2][:found], out[3][:found], out[4][:found], start)
             capacity *= 4  # more crossings than room: rare (dense fields at long range), cast again
@@ -153,14 +170,18 @@ def _empty_hits(capacity: int) -> tuple[np.ndarray, ...]:
 
 
 @njit(cache=True)
-def cast_rays(env, ox, oy, dx, dy, max_range, count, kind, bound, n_vert, normal, offset, height,
-              out_ray, out_in, out_out, out_cos, out_h, start):  # pragma: no cover - compiled
-    """Crossings of every ray with the obstacles of its env, sorted per ray by entry distance.
+def cast_rays(env, ox, oy, dx, dy, max_range, o, out, start):  # pragma: no cover - compiled
+    """Crossings of every ray with the obstacles ``o`` (:class:`ObstacleArrays`) of its env, sorted per
+    ray by entry distance, into ``out``: the arrays ray, entry and exit distance, cos(incidence) and
+    height of :class:`RayHits`, and ``start``.
 
     Per env, the axis-aligned box around its rays keeps the few elements any of them can reach; each
     ray then tests those elements' bounding circles before the exact crossing. Returns the number
     of crossings, or -1 if the output arrays are too short.
     """
+    count, kind, bound, n_vert, height = o.n_elem, o.kind, o.bound, o.n_vert, o.height
+    normal, offset = o.normal, o.offset
+    out_ray, out_in, out_out, out_cos, out_h = out
     n_rays = env.shape[0]
     capacity = out_ray.shape[0]
     candidates = np.empty(count.max() if count.shape[0] else 0, dtype=np.int64)

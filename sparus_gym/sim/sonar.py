@@ -27,6 +27,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -35,7 +36,7 @@ from sparus_gym.config import SonarConfig
 from sparus_gym.sim import raycast
 from sparus_gym.sim.raycast import ObstacleBatch
 
-__all__ = ["PingSchedule", "Pings", "QuantileTable", "Sonar"]
+__all__ = ["Echoes", "Intensities", "PingSchedule", "Pings", "QuantileTable", "Sonar", "Tabulated"]
 
 _FOUR_LN2 = 4.0 * math.log(2.0)
 
@@ -154,6 +155,41 @@ class Pings:
                      self.pose_est[rows], self.intensity[rows], self.beam[det] - lo, self.bin[det], self.echo_end[rows])
 
 
+class Tabulated(NamedTuple):
+    """A :class:`QuantileTable`'s arrays as the kernels read them."""
+
+    bulk: np.ndarray  # the quantile at 2¹² + 1 evenly spaced points of u
+    upper: np.ndarray  # the quantile of 1 - 2⁻ˢ, 64 points per unit of s from 12 on
+    lower: np.ndarray  # the quantile of 2⁻ˢ
+
+
+class Echoes(NamedTuple):
+    """How a batch's beams return, as the kernels read it: the beam's geometry and each env's seabed."""
+
+    offsets: np.ndarray  # bearing of each sub-ray from the beam's axis [rad]
+    max_range: float  # [m]
+    half_aperture: float  # half the vertical beam width [rad]
+    physical: bool  # the ``physical`` intensity model (else ``thesis``)
+    mu_obstacle: float  # the obstacles' backscatter strength
+    h_weight: np.ndarray  # each sub-ray's share of the beam
+    bin_length: float  # [m]
+    edges: np.ndarray  # (bins + 1,) slant ranges of the bins' edges [m]
+    altitude: np.ndarray  # (n,) each env's altitude over its seabed [m]
+    seabed: np.ndarray  # (n, 4, bins) its seabed's depression, horizontal range, weight and cos(incidence) per bin
+
+
+class Intensities(NamedTuple):
+    """How echoes become bytes in the ``physical`` model, as the kernels read it."""
+
+    loss: np.ndarray  # (bins,) two-way spreading and absorption
+    speckle: Tabulated  # Gamma speckle draws
+    noise: Tabulated  # exponential noise draws
+    noise_level: float  # the noise floor's intensity
+    slope: float  # bytes per neper of received intensity
+    offset: np.ndarray  # (bins,) bytes added at each bin: the time-varied gain less the AD range's low end
+    blanked: np.ndarray  # (bins,) bool: bins inside the minimum range read 0
+
+
 class QuantileTable:
     """A distribution's quantile function, tabulated so that a draw costs one uniform and a lookup.
 
@@ -175,6 +211,7 @@ class QuantileTable:
         octaves = self.TAIL_FROM + np.arange((self.TAIL_TO - self.TAIL_FROM) * self.PER_OCTAVE + 1) / self.PER_OCTAVE
         self.upper = isf(2.0**-octaves)  # quantile 1 - 2^-s, s from TAIL_FROM on
         self.lower = ppf(2.0**-octaves)  # quantile 2^-s
+        self.table = Tabulated(self.bulk, self.upper, self.lower)
 
     @classmethod
     def speckle(cls, looks: float) -> QuantileTable:
@@ -277,6 +314,11 @@ class Sonar:
         #: Per env and bin: seabed depression angle, horizontal range, weight and cos(incidence).
         self.seabed = np.zeros((n, 4, config.bins))
         self._altitudes: dict[float, np.ndarray] = {}
+        #: What the kernels read of all the above.
+        self.echoes = Echoes(self.offsets, config.range, self.half_aperture, self.physical, self.mu_obstacle,
+                             self.h_weight, config.bin_length, self.edges, self.altitude, self.seabed)
+        self.intensities = Intensities(self.loss, self.speckle.table, self.exponential.table, self.noise,
+                                       self.byte_slope / math.log(10.0), self.byte_offset, self.blanked)
 
     def set_altitude(self, row: int, altitude: float) -> None:
         """Env ``row`` flies at ``altitude`` above its seabed [m]."""
@@ -323,19 +365,14 @@ class Sonar:
         Returns:
             ``(P, bins)`` uint8 intensities.
         """
-        o, s, x = obstacles, self.speckle, self.exponential
-        return _ping(env, origins, bearings, uniforms, block, self.offsets, self.config.range, o.count, o.kind, o.bound,
-                     o.n_vert, o.normal, o.offset, o.height, self.altitude, self.seabed, self.half_aperture,
-                     self.physical, self.mu_obstacle, self.h_weight, self.config.bin_length, self.edges, self.loss,
-                     s.bulk, s.upper, s.lower, x.bulk, x.upper, x.lower, self.noise, self.byte_slope / math.log(10.0),
-                     self.byte_offset, self.blanked)
+        return _ping(env, origins, bearings, uniforms, block, obstacles.arrays, self.echoes, self.intensities)
 
 
 @njit(cache=True)
-def _ping(env, origins, bearings, uniforms, block, offsets, max_range, count, kind, bound, n_vert, normal, offset,
-          height, altitude, seabed, a, physical, mu_obstacle, h_weight, bin_length, edges, loss, s_bulk, s_upper,
-          s_lower, n_bulk, n_upper, n_lower, noise_level, slope, byte_offset, blanked):  # pragma: no cover - compiled
-    """Cast the sub-rays of every ping, gather the surfaces that return, and turn them into bytes."""
+def _ping(env, origins, bearings, uniforms, block, obstacles, echoes, intensities):  # pragma: no cover - compiled
+    """Cast the sub-rays of every ping, gather the surfaces that return (``echoes``: :class:`Echoes`), and
+    turn them into bytes (``intensities``: :class:`Intensities`)."""
+    offsets, max_range = echoes.offsets, echoes.max_range
     k = offsets.shape[0]
     n_rays = env.shape[0] * k
     ray_env = np.empty(n_rays, dtype=np.int64)
@@ -350,30 +387,29 @@ def _ping(env, origins, bearings, uniforms, block, offsets, max_range, count, ki
     while True:
         ray, t_in, t_out = np.empty(capacity, dtype=np.int64), np.empty(capacity), np.empty(capacity)
         cos_inc, hit_height = np.empty(capacity), np.empty(capacity)
-        found = raycast.cast_rays(ray_env, ox, oy, dx, dy, max_range, count, kind, bound, n_vert, normal, offset,
-                                  height, ray, t_in, t_out, cos_inc, hit_height, start)
+        found = raycast.cast_rays(ray_env, ox, oy, dx, dy, max_range, obstacles,
+                                  (ray, t_in, t_out, cos_inc, hit_height), start)
         if found >= 0:
             break
         capacity *= 4  # more crossings than room: rare (dense fields at long range), cast again
-    echo, area = _surfaces(t_in, t_out, cos_inc, hit_height, start, env, altitude, seabed, a, physical, mu_obstacle,
-                           h_weight, bin_length, edges)
+    echo, area = _surfaces(t_in, t_out, cos_inc, hit_height, start, env, echoes)
     out = np.empty(echo.shape, dtype=np.uint8)
-    if physical:
-        _physical_bytes(echo, loss, uniforms, env, block, s_bulk, s_upper, s_lower, n_bulk, n_upper, n_lower,
-                        noise_level, slope, byte_offset, blanked, out)
+    if echoes.physical:
+        _physical_bytes(echo, uniforms, env, block, intensities, out)
     else:
-        _thesis_bytes(echo, area, blanked, out)
+        _thesis_bytes(echo, area, intensities.blanked, out)
     return out
 
 
 @njit(cache=True)
-def _surfaces(t_in, t_out, cos_incidence, height, start, env, altitude, seabed, a, physical, mu_obstacle, h_weight,
-              bin_length, edges):  # pragma: no cover - compiled
+def _surfaces(t_in, t_out, cos_incidence, height, start, env, echoes):  # pragma: no cover - compiled
     """Open seabed everywhere, minus what the obstacles hide, plus what they return themselves.
 
     Along each sub-ray the crossings come nearest first; ``prev`` is the lowest elevation still open
     in front of a crossing (the highest block of the crossings before it, at least ``-a``).
     """
+    altitude, seabed, a, physical = echoes.altitude, echoes.seabed, echoes.half_aperture, echoes.physical
+    mu_obstacle, h_weight, bin_length, edges = echoes.mu_obstacle, echoes.h_weight, echoes.bin_length, echoes.edges
     n_pings = env.shape[0]
     k = h_weight.shape[0]
     n_bins = edges.shape[0] - 1
@@ -468,8 +504,11 @@ def _thesis_bytes(echo, area, blanked, out):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
-def _physical_bytes(echo, loss, uniforms, env, block, s_bulk, s_upper, s_lower, n_bulk, n_upper, n_lower,
-                    noise_level, slope, offset, blanked, out):  # pragma: no cover - compiled
+def _physical_bytes(echo, uniforms, env, block, intensities, out):  # pragma: no cover - compiled
+    loss, noise_level, slope, offset = intensities.loss, intensities.noise_level, intensities.slope, intensities.offset
+    blanked = intensities.blanked
+    s_bulk, s_upper, s_lower = intensities.speckle
+    n_bulk, n_upper, n_lower = intensities.noise
     for p in range(echo.shape[0]):
         u = uniforms[env[p], block[p]]
         for b in range(echo.shape[1]):

@@ -28,7 +28,7 @@ from numba import njit
 
 from sparus_gym.config import VehicleConfig
 
-__all__ = ["SparusII"]
+__all__ = ["SparusII", "VehicleState"]
 
 
 class _Params(NamedTuple):
@@ -53,6 +53,19 @@ class _Params(NamedTuple):
     surge_ki: float
     yaw_kp: float
     yaw_ki: float
+    max_surge: float  # the set-points of a full action: forward and reverse surge [m/s], yaw rate [rad/s]
+    max_reverse: float
+    max_yaw_rate: float
+
+
+class VehicleState(NamedTuple):
+    """The state of ``n`` vehicles as the kernels read and write it: one row per vehicle."""
+
+    u: np.ndarray  # velocity relative to the water, body frame [m/s]
+    v: np.ndarray  # [m/s]
+    r: np.ndarray  # [rad/s]
+    thrust: np.ndarray  # (n, 2) actual thrust of the left and right thrusters [N]
+    integral: np.ndarray  # (n, 2) PI integrators of the surge and yaw loops
 
 
 class SparusII:
@@ -70,14 +83,13 @@ class SparusII:
             c.mass_surge, c.mass_sway, c.inertia_yaw, *map(float, c.damping_linear), *map(float, c.damping_quadratic),
             c.thruster_x, c.thruster_sway_drag, c.thrust_forward, c.thrust_reverse, c.thruster_arm,
             c.thruster_time_constant, *map(float, c.surge_gains), *map(float, c.yaw_gains),
+            c.max_surge, c.max_reverse, c.max_yaw_rate,
         )
         #: What the set-points of a full action are: forward and reverse surge [m/s], yaw rate [rad/s].
         self.limits = (c.max_surge, c.max_reverse, c.max_yaw_rate)
-        self.u = np.zeros(n)  # velocity relative to the water, body frame [m/s]
-        self.v = np.zeros(n)  # [m/s]
-        self.r = np.zeros(n)  # [rad/s]
-        self.thrust = np.zeros((n, 2))  # actual thrust of the left and right thrusters [N]
-        self.integral = np.zeros((n, 2))  # PI integrators of the surge and yaw loops
+        #: The arrays of :class:`VehicleState`, also each under its own name.
+        self.state = VehicleState(np.zeros(n), np.zeros(n), np.zeros(n), np.zeros((n, 2)), np.zeros((n, 2)))
+        self.u, self.v, self.r, self.thrust, self.integral = self.state
 
     def reset(self, row: int) -> None:
         """Vehicle ``row`` at rest, thrusters off."""
@@ -113,7 +125,7 @@ class SparusII:
             active = np.ones(len(self.u), dtype=np.bool_)
         _step(dt, np.asarray(u_ref, dtype=np.float64), np.asarray(r_ref, dtype=np.float64),
               np.asarray(u_meas, dtype=np.float64), np.asarray(r_meas, dtype=np.float64), active, self.params,
-              self.u, self.v, self.r, self.thrust, self.integral)
+              self.state)
 
 
 @njit(cache=True)
@@ -129,15 +141,17 @@ def setpoint_one(surge, yaw_rate, max_surge, max_reverse, max_yaw_rate):  # prag
 
 
 @njit(cache=True)
-def _step(dt, u_ref, r_ref, u_meas, r_meas, active, p, u, v, r, thrust, integral):  # pragma: no cover - compiled
-    for i in range(u.shape[0]):
+def _step(dt, u_ref, r_ref, u_meas, r_meas, active, p, s):  # pragma: no cover - compiled
+    for i in range(s.u.shape[0]):
         if active[i]:
-            step_one(i, dt, u_ref[i], r_ref[i], u_meas[i], r_meas[i], p, u, v, r, thrust, integral)
+            step_one(i, dt, u_ref[i], r_ref[i], u_meas[i], r_meas[i], p, s)
 
 
 @njit(cache=True)
-def step_one(i, dt, u_ref, r_ref, u_meas, r_meas, p, u_, v_, r_, thrust, integral):  # pragma: no cover - compiled
-    """Advance vehicle ``i``'s controller, thrusters and rigid body by ``dt`` (see :meth:`SparusII.step`)."""
+def step_one(i, dt, u_ref, r_ref, u_meas, r_meas, p, s):  # pragma: no cover - compiled
+    """Advance vehicle ``i``'s controller, thrusters and rigid body (``s``: :class:`VehicleState`) by ``dt``
+    (see :meth:`SparusII.step`)."""
+    thrust, integral = s.thrust, s.integral
     # Feed-forward from the damping model, PI on the measured error.
     e_u, e_r = u_ref - u_meas, r_ref - r_meas
     tau_u = (p.x_u + p.x_uu * abs(u_ref)) * u_ref + p.surge_kp * e_u + p.surge_ki * integral[i, 0]
@@ -156,14 +170,14 @@ def step_one(i, dt, u_ref, r_ref, u_meas, r_meas, p, u_, v_, r_, thrust, integra
     t_r = thrust[i, 1] + alpha * (mean + diff - thrust[i, 1])
     thrust[i, 0], thrust[i, 1] = t_l, t_r
 
-    u, v, r = u_[i], v_[i], r_[i]
+    u, v, r = s.u[i], s.v[i], s.r[i]
     mu, mv = p.mass_surge, p.mass_sway
     v_t = v + p.thruster_x * r
     y_t = -2.0 * p.thruster_sway_drag * abs(v_t) * v_t
     du = (t_l + t_r + mv * v * r - (p.x_u + p.x_uu * abs(u)) * u) / mu
     dv = (-mu * u * r - (p.y_v + p.y_vv * abs(v)) * v + y_t) / mv
     dr = (p.arm * (t_r - t_l) - (mv - mu) * u * v - (p.n_r + p.n_rr * abs(r)) * r + p.thruster_x * y_t) / p.inertia_yaw
-    u_[i], v_[i], r_[i] = u + du * dt, v + dv * dt, r + dr * dt
+    s.u[i], s.v[i], s.r[i] = u + du * dt, v + dv * dt, r + dr * dt
 
 
 @njit(cache=True)

@@ -9,6 +9,7 @@ pymunk would (``p += v dt``, no forces act), for all envs at once, and no space 
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 import pymunk
@@ -17,11 +18,26 @@ from numba import njit
 from sparus_gym.config import VehicleConfig
 from sparus_gym.sim.raycast import ObstacleBatch, ObstacleSet
 
-__all__ = ["World"]
+__all__ = ["HullState", "World"]
 
 _VEHICLE, _OBSTACLE = 1, 2
 #: The clearance a sweep must leave, for rounding [m].
 _MARGIN = 0.01
+
+
+class HullState(NamedTuple):
+    """The hulls of ``n`` envs as the kernels read and write them: one row per env (``steps`` aside)."""
+
+    x: np.ndarray  # true pose [m]
+    y: np.ndarray  # [m]
+    yaw: np.ndarray  # [rad], continuous over an episode
+    free: np.ndarray  # distance each hull may still sweep without possibly touching anything [m]
+    vx: np.ndarray  # world velocity over ground during the last physics step [m/s]
+    vy: np.ndarray  # [m/s]
+    yaw_start: np.ndarray  # heading at the start of that step [rad]
+    near: np.ndarray  # bool: the last move needs a pymunk step
+    collided: np.ndarray  # bool: touched a collidable obstacle this episode
+    steps: np.ndarray  # (2,) physics steps taken in pymunk and in the free-space integration, for profiling
 
 
 class World:
@@ -41,18 +57,15 @@ class World:
         self.half = vehicle.length / 2 - self.radius  # half length of the capsule's axis
         self.reach = vehicle.length / 2  # farthest hull point from the centre, for rotation sweeps
         self.mass = vehicle.mass_surge
-        self.x, self.y, self.yaw = np.zeros(n), np.zeros(n), np.zeros(n)
-        #: Distance each hull may still sweep without possibly touching anything [m].
-        self.free = np.zeros(n)
-        self.collided = np.zeros(n, dtype=np.bool_)
+        #: The arrays of :class:`HullState`, also each under its own name.
+        self.state = HullState(x=np.zeros(n), y=np.zeros(n), yaw=np.zeros(n), free=np.zeros(n), vx=np.zeros(n),
+                               vy=np.zeros(n), yaw_start=np.zeros(n), near=np.zeros(n, dtype=np.bool_),
+                               collided=np.zeros(n, dtype=np.bool_), steps=np.zeros(2, dtype=np.int64))
+        (self.x, self.y, self.yaw, self.free, self.vx, self.vy, self.yaw_start, self.near, self.collided,
+         self.steps) = self.state
         self.spaces: list[pymunk.Space | None] = [None] * n
         self._bodies: list[pymunk.Body | None] = [None] * n
         self._obstacles: list[ObstacleSet | None] = [None] * n
-        #: Physics steps taken in pymunk and in the free-space integration, for profiling.
-        self.steps = np.zeros(2, dtype=np.int64)
-        # World velocity over ground and heading at the start of the last step, and who needs pymunk.
-        self.vx, self.vy, self.yaw_start = np.zeros(n), np.zeros(n), np.zeros(n)
-        self.near = np.zeros(n, dtype=np.bool_)  # hulls whose last move needs a pymunk step
 
     def reset(self, row: int, obstacles: ObstacleSet, pose: tuple[float, float, float]) -> None:
         """Env ``row`` starts over among the collidable ``obstacles`` with the hull at ``pose``; its
@@ -111,18 +124,18 @@ class World:
         """Exact distance from each hull's surface (env ``row``'s alone if given: the others keep their
         values) to the nearest collidable obstacle, capped at ``cap``; renews the hulls' sweep budgets."""
         out = np.empty(len(self.x))
-        _clearance(self.x, self.y, self.yaw, self.half, self.radius, cap, obstacles.count, obstacles.kind,
-                   obstacles.bound, obstacles.collidable, obstacles.n_vert, obstacles.vertex, obstacles.normal,
-                   obstacles.offset, row, out, self.free, _MARGIN)
+        _clearance(self.state, self.half, self.radius, cap, obstacles.arrays, row, out, _MARGIN)
         return out
 
 
 @njit(cache=True)
-def move_one(i, dt, u, v, r, cx, cy, reach, x, y, yaw, free, vx, vy, yaw_start):  # pragma: no cover - compiled
-    """World velocity of hull ``i``; integrate its pose if its sweep stays inside its budget.
+def move_one(i, dt, u, v, r, cx, cy, reach, hull):  # pragma: no cover - compiled
+    """World velocity of hull ``i`` (of ``hull``, a :class:`HullState`); integrate its pose if its sweep
+    stays inside its budget.
 
     Returns whether the hull must be stepped in pymunk instead.
     """
+    x, y, yaw, free, vx, vy, yaw_start = hull.x, hull.y, hull.yaw, hull.free, hull.vx, hull.vy, hull.yaw_start
     yaw_start[i] = yaw[i]
     c, s = math.cos(yaw[i]), math.sin(yaw[i])
     vx[i] = c * u - s * v + cx
@@ -175,8 +188,12 @@ def _segment_convex(ax, ay, bx, by, n, vertex, normal, offset):  # pragma: no co
 
 
 @njit(cache=True)
-def _clearance(x, y, yaw, half, radius, cap, count, kind, bound, collidable, n_vert, vertex, normal, offset, row,
-               out, free, margin):  # pragma: no cover - compiled
+def _clearance(hull, half, radius, cap, o, row, out, margin):  # pragma: no cover - compiled
+    """Each hull's clearance (``hull``: :class:`HullState`) among the obstacles ``o``
+    (:class:`~sparus_gym.sim.raycast.ObstacleArrays`) into ``out``; see :meth:`World.clearance`."""
+    x, y, yaw, free = hull.x, hull.y, hull.yaw, hull.free
+    count, kind, bound, collidable, n_vert = o.n_elem, o.kind, o.bound, o.collidable, o.n_vert
+    vertex, normal, offset = o.vertex, o.normal, o.offset
     for i in range(x.shape[0]):
         if row >= 0 and i != row:
             continue
