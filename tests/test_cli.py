@@ -78,8 +78,8 @@ def test_show_prints_what_is_wrong_with_a_malformed_map(tmp_path, capsys):
 
 
 def test_one_sweep_sees_the_columns_in_range(tmp_path):
-    from sparus_gym.evaluation.show import one_sweep
     from sparus_gym.envs.sparus_msis import SparusMSISEnv
+    from sparus_gym.evaluation.show import one_sweep
 
     env = SparusMSISEnv(obs_mode="dict", map="breakwater", navigation={"drift": 0.0}, current={"speed": 0.0},
                         sonar={"range": 60.0})
