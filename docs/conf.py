@@ -7,6 +7,7 @@ Build it with ``.venv/bin/sphinx-build -W --keep-going -b html docs docs/_build/
 from __future__ import annotations
 
 import importlib
+import importlib.util
 import pkgutil
 import re
 from typing import Any
@@ -41,6 +42,11 @@ html_static_path = ["_static"]
 # The docstrings are written for `help()` and for a plain reader: a single backtick pair is code, as
 # in Markdown, and the env card's Gymnasium-style "## Section" lines are headings.
 default_role = "literal"
+# The packages of the optional extras (train, render, ray) that a module imports at its top, mocked
+# where they are not installed, so that `pip install -e ".[docs]"` alone builds every page.
+autodoc_mock_imports = [m for m in ("stable_baselines3", "sb3_contrib", "torch", "ray", "optuna", "pygame",
+                                    "matplotlib", "PIL", "moviepy", "tensorboard", "tqdm", "rich")
+                        if importlib.util.find_spec(m) is None]
 autodoc_member_order = "bysource"
 autodoc_default_options = {"members": True, "show-inheritance": True}
 autodoc_typehints = "signature"
