@@ -198,6 +198,21 @@ def test_dwa_backs_out_of_a_dead_end_too_narrow_to_turn_in_and_goes_round():
     assert poses[turn][0] < 20.5  # it backed out to the mouth before it turned
 
 
+@pytest.mark.xfail(strict=True, reason="the global plan still threads the gaps, a few metres wide, between "
+                   "the side walls' grazing-incidence detections, and drift carries the hull onto a wall's end")
+@pytest.mark.parametrize("seed", [6])
+def test_dwa_does_not_enter_a_bay_it_has_seen_closed(seed):
+    # The sonar sees the end wall through the mouth from 50 m and picks the side walls out at grazing
+    # incidence, a few metres apart: the plan must not thread the gaps between those detections.
+    world = blind_bay()
+    policy = make_baseline("dwa")
+    env = gym.make("SparusMSIS-v0", obs_mode="dict")
+    result = run_episode(policy, env, "dwa", Target("map", world.name, world), 0, seed, keep_trace=True)
+    assert result.outcome == "success"
+    inside = [x for x, y, _ in result.trace["pose"] if 37.0 < y < 43.0 and x > 50.0 and x < 76.0]
+    assert max(inside, default=0.0) <= 56.0
+
+
 def test_dwa_hull_clearance_is_the_distance_from_the_hull_axis_and_the_plan_check_its_inscribed_disc():
     policy = make_baseline("dwa")
     policy._start(np.array([40.0, 20.0]), 5.0, 5.0)
