@@ -216,7 +216,7 @@ def _baselines(names: list[str]) -> list[Source]:
 
 SHIPPED = [
     Source(policy="ppo-dwa-residual", label="ppo-dwa-residual", agent="ppo-dwa-residual",
-           machines=(("0.12.0", TWO_CORES),)),
+           machines=(("0.12.0", TWO_CORES), ("0.13.0.dev0", TWO_CORES))),
     Source(policy="ppo-mixed", label="ppo-mixed", agent="ppo-mixed", machines=(("0.13.0.dev0", TWO_CORES),)),
 ]
 DWA_NOW = [

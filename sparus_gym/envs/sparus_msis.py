@@ -164,50 +164,21 @@ class SparusMSISEnv(gym.Env, EzPickle):
 
     ## Version History
 
-    - v0 (after sparus-gym 0.12.0): `info` holds numbers and poses only, the same keys at reset as at
-      every step: the reward's terms as `reward_<term>` (they were a nested `rewards` dict, empty
-      after a reset), `pose` and `pose_est` as float64 arrays (they were tuples), and no `map_name`
-      (a string; TorchRL cannot batch one). A beam clears the occupancy grid (`costmap`, `costmap-drift`,
-      the route modes) only as far as it showed open water: to its nearest detection, or to where its
-      echo fell into shadow (a wall at grazing incidence or inside the ring-down gives no detection and
-      had been cleared through); `dict`'s `beams` gain the detection range. Episodes in `sectors` and
-      `image` are unchanged.
-    - v0 (sparus-gym 0.12.0): the DWA that `action_mode="dwa-residual"` runs decides 3.7× faster (its
-      searches compiled); where its global plan meets two exactly equal predecessors it may take the
-      other, equally cheap path, so a rare episode of a given seed differs from 0.11.0's (4 of the
-      DWA's 600 benchmark episodes, by 2–4 steps). With the default `"direct"` every episode is 0.11.0's.
-    - v0 (sparus-gym 0.11.0): `action_mode="dwa-residual"`, the action added to the DWA's command;
-      with the default `"direct"` every episode of a given seed is 0.10.0's.
-    - v0 (sparus-gym 0.10.0): `map_weights` weighs the families that `map="random"` draws from, and
-      `reward.progress_metric="geodesic"` measures progress along the true map's shortest path; with
-      neither, the maps, rewards and every episode of a given seed are 0.9.0's.
-    - v0 (sparus-gym 0.9.0): a seventh observation mode, `sectors-route-arcs`; the other modes, the
-      dynamics, the sonar and the maps are unchanged.
-    - v0 (sparus-gym 0.8.0): a sixth observation mode, `sectors-route`; the other modes, the dynamics,
-      the sonar and the maps are unchanged.
-    - v0 (sparus-gym 0.7.0): a fifth observation mode, `costmap-drift`; the other modes, the dynamics,
-      the sonar and the maps are unchanged.
-    - v0 (sparus-gym 0.6.0): a fourth observation mode, `costmap`; the other modes, the dynamics, the
-      sonar and the maps are unchanged.
-    - v0 (sparus-gym 0.5.0): the same dynamics, sonar, maps and observations; `config=` also takes a
-      shipped env config's name or a YAML path, and an unknown keyword raises `UnknownKeyError`, a
-      `ValueError` and a `TypeError` ("unexpected keyword argument").
-    - v0 (sparus-gym 0.4.0): the velocity controller stops each PI integrator only while its own
-      request is cut (it stopped both whenever either was, so at speed the vehicle turned up to 30 %
-      faster than asked); episodes of a given seed differ from 0.3.0's. The reward term paid on leaving
-      the operating area is its own, `out_of_bounds`, with its own weight (`reward.out_of_bounds`, the
-      collision's -50 by default, so default rewards are unchanged); `collision` counted both. The
-      `currents` family's maps changed (their line rocks also block the drifted track).
-    - v0 (sparus-gym 0.3.0): four new map families (`traps`, `currents`, `clutter`, `decoys`) and a
-      new `columns` (1–3 rows drawn per map, closed but for staggered openings anywhere along them,
-      at an angle to the route); `map="random"`, the default, draws from all six, so the default
-      distribution of maps changed. The `dict` observation gains `area`, the operating area's size.
-    - v0 (sparus-gym 0.2.0): one batched simulation core (numba kernels) under the single and the
-      vector env; the clearance is exact (it was sampled at 5 points of the hull's axis); the speckle
-      and noise are drawn through tabulated quantile functions and every random number of a step comes
-      from one draw per env, so an episode of a given seed differs from 0.1.0's (same models, same
-      maps).
-    - v0 (sparus-gym 0.1.0): initial release.
+    The id stays `v0` below sparus-gym 1.0; `CHANGELOG.md` has each release's changes in full.
+
+    - 0.13.0: `info` holds numbers and poses only, the same keys at reset (`reward_<term>`); beams
+      clear the occupancy grid only as far as they saw open water; `dict`'s `beams` gain the
+      detection range.
+    - 0.12.0: the DWA under `action_mode="dwa-residual"` may take another equally cheap plan.
+    - 0.11.0: `action_mode="dwa-residual"`.
+    - 0.10.0: `map_weights`; `reward.progress_metric="geodesic"`.
+    - 0.9.0, 0.8.0, 0.7.0, 0.6.0: the observation modes `sectors-route-arcs`, `sectors-route`,
+      `costmap-drift`, `costmap`.
+    - 0.5.0: `config=` takes a shipped env config's name or a YAML path; unknown keywords raise.
+    - 0.4.0: the velocity controller's anti-windup per axis; an `out_of_bounds` reward term.
+    - 0.3.0: four new map families and a new `columns`; `dict` gains `area`.
+    - 0.2.0: one batched simulation core; exact clearance.
+    - 0.1.0: initial release.
     """
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 10}
