@@ -1,4 +1,4 @@
-"""numba's cache for the simulation core, kept consistent across modules.
+"""numba's cache for the simulation core, kept consistent across modules; how state bundles enter the kernels.
 
 numba checks a cached kernel only against the file that defines it (its content since numba 0.62,
 its modification time before), yet the step kernels of :mod:`sparus_gym.envs.simulation` compile in
@@ -7,6 +7,11 @@ edit to one of those, or an upgrade that changes one of them, would leave a stal
 that still runs the old physics. :func:`drop_stale_kernels`, run as numba is imported in a process
 that imported the package (or with the package, if numba came first), before any kernel is loaded,
 deletes every cached kernel of these modules when any of them differs from what the cache was built from.
+
+The components hand their kernels their state as bundles, NamedTuples of arrays (``SparusII.state``…).
+A bundle passes from Python into a kernel as a plain tuple (:func:`plain`), which the kernel names again
+on entry (``s = VehicleState(*s)``): numba types a NamedTuple argument by its class and field names on
+every call, some 1.5 µs each, a plain tuple by its items alone, as cheaply as that many arguments.
 """
 
 from __future__ import annotations
@@ -14,7 +19,7 @@ from __future__ import annotations
 import hashlib
 from pathlib import Path
 
-__all__ = ["KERNEL_MODULES", "drop_stale_kernels"]
+__all__ = ["KERNEL_MODULES", "drop_stale_kernels", "plain"]
 
 #: The modules whose numba kernels call one another.
 KERNEL_MODULES = ("sim/vehicle", "sim/current", "sim/navigation", "sim/world", "sim/raycast", "sim/sonar",
@@ -65,3 +70,7 @@ def drop_stale_kernels(folder: Path | None = None, modules: tuple[str, ...] = KE
         except OSError:  # a read-only cache is never written by this install either
             pass
 
+
+def plain(bundle: tuple) -> tuple:
+    """``bundle`` (a NamedTuple) as the plain tuple of its fields, the form a kernel takes it in from Python."""
+    return tuple(bundle)

@@ -124,7 +124,7 @@ class ObservationType:
 
     @classmethod
     def make(cls, config: EnvConfig, max_beams: int) -> ObservationType:
-        """The type for ``config``, whose steps hold up to ``max_beams`` pings."""
+        """An observation of this type for ``config``, whose steps hold up to ``max_beams`` pings."""
         return cls(config)
 
     def space(self) -> spaces.Space:

@@ -22,18 +22,19 @@ from sparus_gym.checks import check_keys
 from sparus_gym.config import ConfigError, EnvConfig
 from sparus_gym.envs.actions import Assist, AssistedObservation
 from sparus_gym.envs.observation import Observation, Snapshot, make_observation
+from sparus_gym.jit import plain
 from sparus_gym.maps import FAMILIES, TRAIN_SEED_RANGE, Map, generate_map, map_params, resolve_map
 from sparus_gym.planning.progress import GoalDistance
 from sparus_gym.planning.route import RoutePlanner
 from sparus_gym.sim import current, navigation, vehicle, world
-from sparus_gym.sim.current import OceanCurrent
+from sparus_gym.sim.current import CurrentState, OceanCurrent
 from sparus_gym.sim.detector import echo_ends, make_detector
 from sparus_gym.sim.memory import DetectionMemory, OccupancyGrid
-from sparus_gym.sim.navigation import CurrentEstimator, DeadReckoning
+from sparus_gym.sim.navigation import CurrentEstimator, DeadReckoning, NavState
 from sparus_gym.sim.raycast import ObstacleBatch, ObstacleSet
 from sparus_gym.sim.sonar import Pings, PingSchedule, Sonar
-from sparus_gym.sim.vehicle import SparusII
-from sparus_gym.sim.world import World
+from sparus_gym.sim.vehicle import SparusII, VehicleParams, VehicleState
+from sparus_gym.sim.world import HullState, World
 
 __all__ = ["CLEARANCE_CAP", "RESET_OPTIONS", "REWARD_TERMS", "RenderState", "Simulation", "StepResult"]
 
@@ -356,8 +357,8 @@ class Simulation:
         geodesic, left = self.progress.geodesic, self.progress_left
         to_go = self.progress.measure(self.world.x, self.world.y, left) if geodesic else left
         limit = -1 if self.max_episode_steps is None else self.max_episode_steps
-        _outcome(actions, live, self._episodes, self.world.state, outside, self.clearance, to_go,
-                 _Rules(self._weights, limit, geodesic), terms, outcome)
+        _outcome(actions, live, plain(self._episodes), plain(self.world.state), outside, self.clearance, to_go,
+                 (self._weights, limit, geodesic), terms, outcome)
         success, terminated, truncated = outcome[:, 0], outcome[:, 3], outcome[:, 4]
         return StepResult(terms[:, -1], terms[:, :-1], success, outcome[:, 1], outcome[:, 2], terminated, truncated)
 
@@ -379,8 +380,9 @@ class Simulation:
         step.outside[:] = False
         # Far from obstacles every substep of every env runs in one call; an env whose hull may touch
         # something stops there until pymunk has stepped it, then the call resumes where it stopped.
-        while _physics(actions, uniforms, step, self._episodes, vehicle.params, vehicle.state, self.current.state,
-                       world.reach, world.state, self.nav.state):
+        while _physics(actions, uniforms, plain(step), plain(self._episodes), plain(vehicle.params),
+                       plain(vehicle.state), plain(self.current.state), world.reach, plain(world.state),
+                       plain(self.nav.state)):
             world.step_near(step.dt, vehicle.r)
         for i, on, x, y in zip(range(self.n), live.tolist(), world.x.tolist(), world.y.tolist(), strict=True):
             if on:
@@ -470,16 +472,19 @@ def _box_muller(u, out):  # pragma: no cover - compiled
 
 @njit(cache=True)
 def _physics(actions, uniforms, run, episodes, p, vehicle_state, flow, reach, hull, nav):  # pragma: no cover - compiled
-    """The step of the active envs (``run``: :class:`_Step`): set-points, current, then each substep's
-    controller and vehicle, hull motion and dead reckoning. ``p`` and ``vehicle_state`` are the vehicles'
-    parameters and :class:`~sparus_gym.sim.vehicle.VehicleState`, ``flow`` the
-    :class:`~sparus_gym.sim.current.CurrentState`, ``reach`` and ``hull`` the hulls' farthest point from
-    their centre and :class:`~sparus_gym.sim.world.HullState`, ``nav`` the
-    :class:`~sparus_gym.sim.navigation.NavState`.
+    """The step of the active envs: set-points, current, then each substep's controller and vehicle,
+    hull motion and dead reckoning.
+
+    The state comes in bundles, each a plain tuple (:mod:`sparus_gym.jit`): ``run`` (:class:`_Step`),
+    ``episodes`` (:class:`_Episodes`), the vehicles' ``p`` (``VehicleParams``) and ``vehicle_state``
+    (``VehicleState``), the current's ``flow`` (``CurrentState``), the hulls' ``hull`` (``HullState``, with
+    ``reach`` their farthest point from the centre [m]) and the navigators' ``nav`` (``NavState``).
 
     An env whose hull must be stepped in pymunk stops before its dead reckoning, marked ``near``;
     the next call, after pymunk, resumes it there. Returns how many envs are waiting for pymunk.
     """
+    run, episodes, p, vehicle_state = _Step(*run), _Episodes(*episodes), VehicleParams(*p), VehicleState(*vehicle_state)
+    flow, hull, nav = CurrentState(*flow), HullState(*hull), NavState(*nav)
     dt, normals, u_ref, r_ref, cx, cy = run.dt, run.normals, run.u_ref, run.r_ref, run.cx, run.cy
     active, substep, outside, step_start, poses = run.active, run.substep, run.outside, run.step_start, run.poses
     ticks, size = episodes.ticks, episodes.size
@@ -555,20 +560,21 @@ def _ping_poses(t, env, position, head_positions, start_tick, end_tick, dt, pose
 
 @njit(cache=True)
 def _outcome(actions, live, episodes, hull, outside, clearance, to_go, rules, terms, outcome):  # pragma: no cover
-    """Rewards and episode ends of the live envs (see the env card), by the :class:`_Rules` ``rules``.
-    ``episodes.progress_left`` is the distance left by the progress metric, the straight one unless
-    ``rules.geodesic`` (then ``to_go`` holds the new one). ``rules.weights`` are the reward weights:
-    progress, success, collision, out of bounds, time and proximity per step, proximity distance,
-    action change. The last column of ``terms`` is the reward, their sum in order (as numpy sums a
-    row of seven).
+    """Rewards and episode ends of the live envs (see the env card), by the :class:`_Rules` ``rules``; the
+    bundles ``episodes``, ``hull`` and ``rules`` come as plain tuples. ``episodes.progress_left`` is the
+    distance left by the progress metric, the straight one unless ``rules.geodesic`` (then ``to_go``
+    holds the new one). ``rules.weights`` are the reward weights: progress, success, collision, out of
+    bounds, time and proximity per step, proximity distance, action change. The last column of
+    ``terms`` is the reward, their sum in order (as numpy sums a row of seven).
 
     ``outcome`` columns: success, collision, out of bounds, terminated, truncated.
     """
+    episodes, hull, rules = _Episodes(*episodes), HullState(*hull), _Rules(*rules)
     x, y, collided = hull.x, hull.y, hull.collided
     goal, goal_distance, progress_left, prev_action = (episodes.goal, episodes.goal_distance, episodes.progress_left,
                                                        episodes.prev_action)
     steps, status = episodes.steps, episodes.status
-    w, limit, geodesic = rules
+    w, limit, geodesic = rules.weights, rules.limit, rules.geodesic
     for i in range(x.shape[0]):
         if not live[i]:
             terms[i, :] = 0.0

@@ -9,6 +9,7 @@ import numpy as np
 from numba import njit
 
 from sparus_gym.config import CurrentConfig
+from sparus_gym.jit import plain
 
 __all__ = ["CurrentState", "OceanCurrent"]
 
@@ -70,7 +71,7 @@ class OceanCurrent:
         """
         rows = np.ones(len(self.speed_dev), dtype=np.bool_) if rows is None else rows
         vx, vy = np.empty(len(rows)), np.empty(len(rows))
-        _advance(self.gains(dt), n_speed, n_direction, rows, self.state, vx, vy)
+        _advance(self.gains(dt), n_speed, n_direction, rows, plain(self.state), vx, vy)
         return vx, vy
 
     def gains(self, dt: float) -> tuple[float, float, float]:
@@ -83,6 +84,7 @@ class OceanCurrent:
 
 @njit(cache=True)
 def _advance(gains, n_speed, n_direction, rows, s, vx, vy):  # pragma: no cover - compiled
+    s = CurrentState(*s)
     for i in range(rows.shape[0]):
         if rows[i]:
             vx[i], vy[i] = advance_one(i, gains, n_speed[i], n_direction[i], s)

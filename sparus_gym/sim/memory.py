@@ -10,6 +10,7 @@ import numpy as np
 from numba import njit
 
 from sparus_gym.config import ConfigError, MemoryConfig
+from sparus_gym.jit import plain
 from sparus_gym.sim.sonar import Pings
 
 __all__ = ["FREE", "OCCUPIED", "UNKNOWN", "DetectionMemory", "GridState", "MemoryState", "OccupancyGrid"]
@@ -69,7 +70,7 @@ class DetectionMemory:
         from [m], ping times [s], intensities, and the env of each (all env 0 if None)."""
         if env is None:
             env = np.zeros(len(time), dtype=np.int64)
-        _add(env, xy, origin, time, intensity, self.state)
+        _add(env, xy, origin, time, intensity, plain(self.state))
 
     def add_detections(self, pings: Pings, ranges: np.ndarray, mount: float) -> np.ndarray:
         """Place and store the detections of ``pings`` (ping ``beam`` and range bin ``bin`` of each),
@@ -81,7 +82,7 @@ class DetectionMemory:
         """
         xy = np.empty((len(pings.beam), 2))
         _place(pings.env, pings.pose_est, pings.angle, pings.time, pings.intensity, (pings.beam, pings.bin), ranges,
-               mount, xy, self.state)
+               mount, xy, plain(self.state))
         return xy
 
     def _live(self, now: float, row: int) -> np.ndarray:
@@ -116,7 +117,8 @@ def _place(env, pose, angle, time, intensity, detections, ranges, mount, xy, mem
 @njit(cache=True)
 def _add(env, xy, origin, time, intensity, memory):  # pragma: no cover - compiled
     """Store detections in ``memory`` (:class:`MemoryState`); see :meth:`DetectionMemory.add`."""
-    m_xy, m_origin, m_time, m_intensity, m_next = memory
+    memory = MemoryState(*memory)
+    m_xy, m_origin, m_time, m_intensity, m_next = memory.xy, memory.origin, memory.time, memory.intensity, memory.next
     capacity = m_time.shape[1]
     for j in range(env.shape[0]):
         e = env[j]
@@ -183,14 +185,15 @@ class OccupancyGrid:
         detections at bins whose centres lie ``ranges`` metres out, ``sonar_range`` the full range) and
         mark their ``detections`` (positions [m], one per entry of ``pings.beam``)."""
         _paint(pings.env, pings.pose_est, pings.angle, pings.free_ranges(ranges, sonar_range), mount,
-               pings.env[pings.beam], detections, self.state)
+               pings.env[pings.beam], detections, plain(self.state))
 
 
 @njit(cache=True)
 def _paint(env, pose, angle, free, mount, det_env, det_xy, grid):  # pragma: no cover - compiled
     """Paint the beams and mark the detections into ``grid`` (:class:`GridState`); see
     :meth:`OccupancyGrid.add_pings`."""
-    res, cells, shape, changes = grid
+    grid = GridState(*grid)
+    res, cells, shape, changes = grid.resolution, grid.cells, grid.shape, grid.changes
     for p in range(env.shape[0]):
         e = env[p]
         ny, nx = shape[e, 0], shape[e, 1]

@@ -10,6 +10,7 @@ import numpy as np
 from numba import njit
 
 from sparus_gym.config import NavigationConfig
+from sparus_gym.jit import plain
 
 __all__ = ["CurrentEstimator", "DeadReckoning", "NavState"]
 
@@ -96,11 +97,12 @@ class DeadReckoning:
         """
         if active is None:
             active = np.ones(len(self.x), dtype=np.bool_)
-        _update(dt, yaw_start, yaw_end, vx, vy, r, n_u, n_v, active, self.state)
+        _update(dt, yaw_start, yaw_end, vx, vy, r, n_u, n_v, active, plain(self.state))
 
 
 @njit(cache=True)
 def _update(dt, yaw_start, yaw_end, vx, vy, r, n_u, n_v, active, nav):  # pragma: no cover - compiled
+    nav = NavState(*nav)
     for i in range(nav.x.shape[0]):
         if active[i]:
             update_one(i, dt, yaw_start[i], yaw_end[i], vx[i], vy[i], r[i], n_u[i], n_v[i], nav)
@@ -110,7 +112,8 @@ def _update(dt, yaw_start, yaw_end, vx, vy, r, n_u, n_v, active, nav):  # pragma
 def update_one(i, dt, yaw_start, yaw_end, vx, vy, r, n_u, n_v, nav):  # pragma: no cover - compiled
     """Integrate vehicle ``i``'s DVL and AHRS readings of one step into ``nav`` (:class:`NavState`; see
     :meth:`DeadReckoning.update`)."""
-    noise, bias, scale, x, y, yaw, u, v, r_meas = nav
+    bias, scale, x, y, yaw, u, v, r_meas = nav.heading_bias, nav.scale, nav.x, nav.y, nav.yaw, nav.u, nav.v, nav.r
+    noise = nav.noise
     # The DVL sees the velocity over ground in the body frame of the step.
     c, s = math.cos(yaw_start), math.sin(yaw_start)
     u_ground = c * vx + s * vy + noise * n_u

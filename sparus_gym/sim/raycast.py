@@ -17,6 +17,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from sparus_gym.jit import plain
 from sparus_gym.maps import Circle, Map, Polygon
 
 __all__ = ["ObstacleArrays", "ObstacleBatch", "ObstacleSet", "RayHits"]
@@ -158,7 +159,7 @@ class ObstacleBatch:
         while True:
             out = _empty_hits(capacity)
             start = np.zeros(n_rays + 1, dtype=np.int64)
-            found = cast_rays(env, ox, oy, np.cos(angle), np.sin(angle), max_range, self.arrays, out, start)
+            found = cast_rays(env, ox, oy, np.cos(angle), np.sin(angle), max_range, plain(self.arrays), out, start)
             if found >= 0:
                 return RayHits(out[0][:found], out[1][:found], out[2][:found], out[3][:found], out[4][:found], start)
             capacity *= 4  # more crossings than room: rare (dense fields at long range), cast again
@@ -179,6 +180,7 @@ def cast_rays(env, ox, oy, dx, dy, max_range, o, out, start):  # pragma: no cove
     ray then tests those elements' bounding circles before the exact crossing. Returns the number
     of crossings, or -1 if the output arrays are too short.
     """
+    o = ObstacleArrays(*o)
     count, kind, bound, n_vert, height = o.n_elem, o.kind, o.bound, o.n_vert, o.height
     normal, offset = o.normal, o.offset
     out_ray, out_in, out_out, out_cos, out_h = out

@@ -33,6 +33,7 @@ import numpy as np
 from numba import njit
 
 from sparus_gym.config import SonarConfig
+from sparus_gym.jit import plain
 from sparus_gym.sim import raycast
 from sparus_gym.sim.raycast import ObstacleBatch
 
@@ -182,8 +183,8 @@ class Intensities(NamedTuple):
     """How echoes become bytes in the ``physical`` model, as the kernels read it."""
 
     loss: np.ndarray  # (bins,) two-way spreading and absorption
-    speckle: Tabulated  # Gamma speckle draws
-    noise: Tabulated  # exponential noise draws
+    speckle: tuple[np.ndarray, np.ndarray, np.ndarray]  # the Gamma speckle's Tabulated, as a plain tuple
+    noise: tuple[np.ndarray, np.ndarray, np.ndarray]  # the exponential noise's Tabulated, as a plain tuple
     noise_level: float  # the noise floor's intensity
     slope: float  # bytes per neper of received intensity
     offset: np.ndarray  # (bins,) bytes added at each bin: the time-varied gain less the AD range's low end
@@ -317,8 +318,8 @@ class Sonar:
         #: What the kernels read of all the above.
         self.echoes = Echoes(self.offsets, config.range, self.half_aperture, self.physical, self.mu_obstacle,
                              self.h_weight, config.bin_length, self.edges, self.altitude, self.seabed)
-        self.intensities = Intensities(self.loss, self.speckle.table, self.exponential.table, self.noise,
-                                       self.byte_slope / math.log(10.0), self.byte_offset, self.blanked)
+        self.intensities = Intensities(self.loss, plain(self.speckle.table), plain(self.exponential.table),
+                                       self.noise, self.byte_slope / math.log(10.0), self.byte_offset, self.blanked)
 
     def set_altitude(self, row: int, altitude: float) -> None:
         """Env ``row`` flies at ``altitude`` above its seabed [m]."""
@@ -365,13 +366,15 @@ class Sonar:
         Returns:
             ``(P, bins)`` uint8 intensities.
         """
-        return _ping(env, origins, bearings, uniforms, block, obstacles.arrays, self.echoes, self.intensities)
+        return _ping(env, origins, bearings, uniforms, block, plain(obstacles.arrays), plain(self.echoes),
+                     plain(self.intensities))
 
 
 @njit(cache=True)
 def _ping(env, origins, bearings, uniforms, block, obstacles, echoes, intensities):  # pragma: no cover - compiled
     """Cast the sub-rays of every ping, gather the surfaces that return (``echoes``: :class:`Echoes`), and
     turn them into bytes (``intensities``: :class:`Intensities`)."""
+    echoes, intensities = Echoes(*echoes), Intensities(*intensities)
     offsets, max_range = echoes.offsets, echoes.max_range
     k = offsets.shape[0]
     n_rays = env.shape[0] * k
@@ -507,8 +510,9 @@ def _thesis_bytes(echo, area, blanked, out):  # pragma: no cover - compiled
 def _physical_bytes(echo, uniforms, env, block, intensities, out):  # pragma: no cover - compiled
     loss, noise_level, slope, offset = intensities.loss, intensities.noise_level, intensities.slope, intensities.offset
     blanked = intensities.blanked
-    s_bulk, s_upper, s_lower = intensities.speckle
-    n_bulk, n_upper, n_lower = intensities.noise
+    speckle, noise = Tabulated(*intensities.speckle), Tabulated(*intensities.noise)
+    s_bulk, s_upper, s_lower = speckle.bulk, speckle.upper, speckle.lower
+    n_bulk, n_upper, n_lower = noise.bulk, noise.upper, noise.lower
     for p in range(echo.shape[0]):
         u = uniforms[env[p], block[p]]
         for b in range(echo.shape[1]):

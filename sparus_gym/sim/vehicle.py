@@ -27,11 +27,12 @@ import numpy as np
 from numba import njit
 
 from sparus_gym.config import VehicleConfig
+from sparus_gym.jit import plain
 
-__all__ = ["SparusII", "VehicleState"]
+__all__ = ["SparusII", "VehicleParams", "VehicleState"]
 
 
-class _Params(NamedTuple):
+class VehicleParams(NamedTuple):
     """The model's constants in the form the kernel reads them (see :class:`VehicleConfig`)."""
 
     mass_surge: float
@@ -79,7 +80,7 @@ class SparusII:
     def __init__(self, config: VehicleConfig, n: int = 1) -> None:
         self.config = config
         c = config
-        self.params = _Params(  # type: ignore[call-arg]
+        self.params = VehicleParams(  # type: ignore[call-arg]
             c.mass_surge, c.mass_sway, c.inertia_yaw, *map(float, c.damping_linear), *map(float, c.damping_quadratic),
             c.thruster_x, c.thruster_sway_drag, c.thrust_forward, c.thrust_reverse, c.thruster_arm,
             c.thruster_time_constant, *map(float, c.surge_gains), *map(float, c.yaw_gains),
@@ -124,8 +125,8 @@ class SparusII:
         if active is None:
             active = np.ones(len(self.u), dtype=np.bool_)
         _step(dt, np.asarray(u_ref, dtype=np.float64), np.asarray(r_ref, dtype=np.float64),
-              np.asarray(u_meas, dtype=np.float64), np.asarray(r_meas, dtype=np.float64), active, self.params,
-              self.state)
+              np.asarray(u_meas, dtype=np.float64), np.asarray(r_meas, dtype=np.float64), active, plain(self.params),
+              plain(self.state))
 
 
 @njit(cache=True)
@@ -142,6 +143,7 @@ def setpoint_one(surge, yaw_rate, max_surge, max_reverse, max_yaw_rate):  # prag
 
 @njit(cache=True)
 def _step(dt, u_ref, r_ref, u_meas, r_meas, active, p, s):  # pragma: no cover - compiled
+    p, s = VehicleParams(*p), VehicleState(*s)
     for i in range(s.u.shape[0]):
         if active[i]:
             step_one(i, dt, u_ref[i], r_ref[i], u_meas[i], r_meas[i], p, s)

@@ -16,7 +16,8 @@ import pymunk
 from numba import njit
 
 from sparus_gym.config import VehicleConfig
-from sparus_gym.sim.raycast import ObstacleBatch, ObstacleSet
+from sparus_gym.jit import plain
+from sparus_gym.sim.raycast import ObstacleArrays, ObstacleBatch, ObstacleSet
 
 __all__ = ["HullState", "World"]
 
@@ -124,7 +125,7 @@ class World:
         """Exact distance from each hull's surface (env ``row``'s alone if given: the others keep their
         values) to the nearest collidable obstacle, capped at ``cap``; renews the hulls' sweep budgets."""
         out = np.empty(len(self.x))
-        _clearance(self.state, self.half, self.radius, cap, obstacles.arrays, row, out, _MARGIN)
+        _clearance(plain(self.state), self.half, self.radius, cap, plain(obstacles.arrays), row, out, _MARGIN)
         return out
 
 
@@ -191,6 +192,7 @@ def _segment_convex(ax, ay, bx, by, n, vertex, normal, offset):  # pragma: no co
 def _clearance(hull, half, radius, cap, o, row, out, margin):  # pragma: no cover - compiled
     """Each hull's clearance (``hull``: :class:`HullState`) among the obstacles ``o``
     (:class:`~sparus_gym.sim.raycast.ObstacleArrays`) into ``out``; see :meth:`World.clearance`."""
+    hull, o = HullState(*hull), ObstacleArrays(*o)
     x, y, yaw, free = hull.x, hull.y, hull.yaw, hull.free
     count, kind, bound, collidable, n_vert = o.n_elem, o.kind, o.bound, o.collidable, o.n_vert
     vertex, normal, offset = o.vertex, o.normal, o.offset
