@@ -1,8 +1,11 @@
-# The recipe of configs/ppo/route-bc.yaml on `sectors-route-arcs`: the route observation and the fan
-# of arcs rolled out on the occupancy grid (sparus_gym.planning.arcs): which turns are clear for the DWA's 6 s
-# horizon. The learner gets the DWA's plan, its current and what its trajectory scoring sees, and learns
-# which turn to take: behaviour cloning and DAgger from the DWA, then PPO.
-# sparus-gym train --config configs/ppo/arcs-bc.yaml
+# Trains the shipped agent ppo-mixed (agents/ppo-mixed.md): behaviour cloning from the DWA, six DAgger
+# rounds with the DWA labelling in shadow the states the learner reaches, then PPO with the DWA's
+# likelihood fading out, on every map family. The `sectors-route-arcs` observation gives the learner
+# the sectors, the DWA's current estimate, the bearing of the route the DWA plans on the sonar's
+# occupancy grid (sparus_gym.planning.route) and the fan of arcs rolled out on that grid
+# (sparus_gym.planning.arcs): which turns stay clear for the DWA's 6 s horizon. ppo-mixed is this run's
+# best validation model, at 3.5M PPO steps (the run was stopped at 4.21M).
+# sparus-gym train --config arcs-bc            # writes runs/ppo-arcs-bc-0/
 algo: ppo
 env_id: sparus_gym:SparusMSIS-v0
 env_kwargs: {obs_mode: sectors-route-arcs}

@@ -1,8 +1,9 @@
-# The shipped ppo-dwa-residual (configs/ppo/dwa-residual.yaml with currents maps 3x, lr 5e-5, log std -2)
-# trained on where the DWA is weakest, strong currents, with a proximity penalty twice the default's:
-# with the default's, residual PPO learns to pass rocks ever closer, and a following current carries
-# the hull into a rock it passes close to.
-# sparus-gym train --config configs/ppo/dwa-residual-finetune.yaml
+# Fine-tuning the shipped ppo-dwa-residual (its weights and statistics, init_from) where the DWA is weakest,
+# strong currents, with a proximity penalty twice the default's: with the default's, residual PPO learns
+# to pass rocks ever closer, and a following current carries the hull into a rock it passes close to.
+# The recipe of "ppo-dwa-residual trained on with a doubled proximity penalty" in docs/experiments.md:
+# 98.3 % validation success at 150k steps and 96.7 % at 300k, against its start's 97.5 %; not shipped.
+# sparus-gym train --config dwa-residual-finetune --total-timesteps 300000
 algo: ppo
 env_id: sparus_gym:SparusMSIS-v0
 env_kwargs:

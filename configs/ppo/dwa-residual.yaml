@@ -2,7 +2,14 @@
 # DWA's command plus the agent's action, so a zero action is the DWA, and PPO learns where to depart
 # from it. The agent reads `sectors-route-arcs` and the DWA's command (`assist`).
 # The DWA's decisions dominate the step: both cores run envs.
-# sparus-gym train --config configs/ppo/dwa-residual.yaml
+# Trains the shipped agent ppo-dwa-residual (agents/ppo-dwa-residual.md) with its card's overrides:
+# currents maps 3x as often, learning rate 5e-5 and a smaller exploration noise (log std -2.0); the agent
+# is the run's best validation model, at 100k steps (the run was stopped at 108k):
+# sparus-gym train --config dwa-residual --env-kwargs 'map_weights={currents: 3}' \
+#     --hyperparams learning_rate=5e-5 policy_kwargs.log_std_init=-2.0 --eval freq=100000 --name ppo-dwa-res-1
+# As it stands, without the overrides, it is residual PPO from scratch on evenly drawn maps: 93 % and 95 %
+# validation success at 50k and 100k steps against the DWA's 97.5 %; not shipped (docs/experiments.md).
+# sparus-gym train --config dwa-residual
 algo: ppo
 env_id: sparus_gym:SparusMSIS-v0
 env_kwargs:

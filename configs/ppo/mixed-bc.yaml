@@ -1,6 +1,8 @@
-# PPO on every map family, started from the DWA: behaviour cloning, then DAgger rounds with the DWA
-# labelling in shadow the states the learner reaches (sparus_gym.training.imitation), then PPO fine-tuning.
-# sparus-gym train --config configs/ppo/mixed-bc.yaml
+# Behaviour cloning from the DWA, DAgger rounds with the DWA labelling in shadow the states the learner
+# reaches (sparus_gym.training.imitation), then PPO, on every map family and the `sectors` observation:
+# the recipe of ppo-mixed from 0.5.0 to 0.8.0 (docs/experiments.md: 77.5 % validation success at 2.44M
+# PPO steps) and the Training page's example of starting from the planner.
+# sparus-gym train --config mixed-bc
 algo: ppo
 env_id: sparus_gym:SparusMSIS-v0
 env_kwargs: {}                  # default env: map family drawn per episode, obs_mode sectors

@@ -1,5 +1,7 @@
-# PPO on every map family (one drawn each episode, the env's default), default `sectors` observation.
-# sparus-gym train --config configs/ppo/mixed.yaml
+# PPO from scratch on every map family (one drawn each episode, the env's default), default `sectors`
+# observation: the recipe "PPO from scratch" of docs/experiments.md (47.5 % validation success at 500k
+# steps, 44 % at 1M) and the Training page's first example; the base config of configs/tune/mixed.yaml.
+# sparus-gym train --config mixed
 algo: ppo
 env_id: sparus_gym:SparusMSIS-v0
 env_kwargs: {}                  # default env: map family drawn per episode, obs_mode sectors

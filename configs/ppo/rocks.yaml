@@ -1,5 +1,6 @@
-# PPO on the rocks family only, default `sectors` observation.
-# sparus-gym train --config configs/ppo/rocks.yaml
+# PPO from scratch on the rocks family only, default `sectors` observation: the Training page's example
+# of a run on one family (docs/training.md).
+# sparus-gym train --config rocks
 algo: ppo
 env_id: sparus_gym:SparusMSIS-v0
 env_kwargs: {map: rocks}
