@@ -231,25 +231,28 @@ LEARNED = [
 ]
 #: The benchmark scores of agents that were trained and not shipped (or shipped and since replaced).
 TRIED = [
-    Source(policy="ppo-mixed", label="(b) behaviour cloning + DAgger + PPO on `sectors`, 2.44M PPO steps (v3)",
+    Source(policy="ppo-mixed",
+           label="ppo-mixed of 0.6.0–0.8.0: behaviour cloning + DAgger + PPO on `sectors`, 2.44M PPO steps",
            folder="ppo-mixed-v3-100", version="0.6.0"),
     Source(policy="/work/runs/ppo-arcs-ft-0/best_model.zip",
-           label="(i) v4 trained on, columns and currents maps 3× as often", folder="ppo-arcs-ft-0-100",
+           label="ppo-mixed trained on, columns and currents maps 3× as often", folder="ppo-arcs-ft-0-100",
            version="0.10.0", machine=TWO_CORES),
-    Source(policy="/work/runs/ppo-arcs-geo-0/best_model.zip", label="(j) (i) with the geodesic progress reward",
+    Source(policy="/work/runs/ppo-arcs-geo-0/best_model.zip",
+           label=("ppo-mixed trained on, columns and currents maps 3× as often, progress along the true map's"
+                  " shortest path"),
            folder="ppo-arcs-geo-0-100", version="0.10.0", machine=TWO_CORES),
     Source(policy="/work/runs/ppo-route-bc-0/best_model.zip",
-           label="(g) behaviour cloning + DAgger + PPO on `sectors-route`, 2M PPO steps", folder="ppo-route-100",
+           label="behaviour cloning + DAgger + PPO on `sectors-route`, 2M PPO steps", folder="ppo-route-100",
            version="0.8.0", machine=TWO_CORES),
     Source(policy="/work/runs/ppo-costmap-drift-bc-0/best_model.zip",
-           label="(f) behaviour cloning + DAgger + PPO on `costmap-drift`, 1M PPO steps",
+           label="behaviour cloning + DAgger + PPO on `costmap-drift`, 1M PPO steps",
            folder="ppo-costmap-drift-100", version="0.7.0", machine=TWO_CORES),
     Source(policy="/work/runs/ppo-mixed-bc-1/best_model.zip",
-           label="(b) at 500k PPO steps (v2)", folder="agents-benchmark-100",
-           version="0.5.0"),
-    Source(policy="/work/runs/ppo-mixed-0/best_model.zip", label="(a) PPO from scratch (`mixed`), 1.24M steps",
+           label="ppo-mixed of 0.5.0: behaviour cloning + DAgger + PPO on `sectors`, 500k PPO steps",
            folder="agents-benchmark-100", version="0.5.0"),
-    Source(policy="ppo-mixed", label="v1, trained on rocks and columns only",
+    Source(policy="/work/runs/ppo-mixed-0/best_model.zip", label="PPO from scratch on `sectors` (`mixed`), 1.24M steps",
+           folder="agents-benchmark-100", version="0.5.0"),
+    Source(policy="ppo-mixed", label="the first ppo-mixed (0.1.0), trained on rocks and columns only",
            folder="agents-benchmark-100", version="0.5.0"),
 ]
 
@@ -261,7 +264,8 @@ TABLES: dict[str, Callable[[], str]] = {
     "baselines": lambda: suite_table(_baselines(BASELINE_NAMES)),
     "dwa-0.12": lambda: suite_table(DWA_NOW[:1]),
     "current": lambda: suite_table([
-        Source(policy="ppo-dwa-residual", label="ppo-dwa-residual", folder="ppo-dwa-residual-100-0.13"),
+        Source(policy="ppo-dwa-residual", label="ppo-dwa-residual", folder="ppo-dwa-residual-100-0.13",
+               machine=TWO_CORES),
         Source(policy="ppo-mixed", label="ppo-mixed", folder="ppo-mixed-100-0.13", machine=TWO_CORES),
         Source(policy="dwa", label="dwa", folder="dwa-traps-eval-v2", machine=TWO_CORES)]),
     "learned": lambda: grid_table([*LEARNED, *_baselines(["dwa", "dwa-oracle", "vfh", "reactive"])],
