@@ -1,4 +1,4 @@
-"""Floors of the benchmark: head straight for the goal, or act at random."""
+"""The lower bounds of the benchmark, which any policy should clear: head straight for the goal, or act at random."""
 
 from __future__ import annotations
 
