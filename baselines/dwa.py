@@ -39,10 +39,9 @@ class DWAOraclePolicy(DWAPolicy):
     The one baseline that reads the truth, as an upper bound showing what sensing by sonar and dead
     reckoning cost; the evaluation and the imitation's collection hand it the map through
     :meth:`use_true_map` at each reset and the true pose through :meth:`use_true_pose` before each
-    decision (the :class:`~sparus_gym.baselines.base.Expert` protocol). (With the true map but the
-    estimated pose it did worse than ``dwa``: the map stays where it is while the estimate drifts by
-    about 1 % of the distance run, whereas a sonar costmap drifts with the estimate that placed its
-    detections.)
+    decision (the :class:`~sparus_gym.baselines.base.Expert` protocol). It needs the true pose too:
+    the true map stays where it is while the estimate drifts (about 1 % of the distance run), whereas a
+    sonar costmap drifts with the estimate that placed its detections.
     """
 
     true_pose: Pose | None = None

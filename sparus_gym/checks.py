@@ -10,7 +10,7 @@ from typing import Any, TypeVar, get_args, get_origin, get_type_hints
 
 import yaml
 
-__all__ = ["check_keys", "check_parameters", "check_type", "finite", "located", "show", "yaml_mapping"]
+__all__ = ["check_keys", "check_parameters", "check_type", "finite", "located", "merged", "show", "yaml_mapping"]
 
 
 def yaml_mapping(text: str, source: str, error: type[Exception] = ValueError, empty: bool = False) -> dict[str, Any]:
@@ -124,3 +124,14 @@ def check_parameters(cls: type[P], name: str, values: dict[str, Any]) -> P:
         if isinstance(v, int | float) and not isinstance(v, bool) and not low <= v <= high:
             raise ValueError(f"{name}.{key} must be within [{low:g}, {high:g}], got {v!r}")
     return cls(**typed)
+
+
+def merged(base: dict[str, Any], over: dict[str, Any], whole: Iterable[str] = ()) -> dict[str, Any]:
+    """``base`` with ``over`` on top: nested mappings are merged key by key, except under the keys in
+    ``whole``, whose value ``over`` replaces as it is (a map given inline is one map, not a patch)."""
+    whole = frozenset(whole)
+    out = dict(base)
+    for k, v in over.items():
+        nested = isinstance(v, dict) and isinstance(out.get(k), dict) and k not in whole
+        out[k] = merged(out[k], v, whole) if nested else v
+    return out

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any, TypeVar, get_type_hints
 
-from sparus_gym.checks import check_keys, check_type, yaml_mapping
+from sparus_gym.checks import check_keys, check_type, merged, yaml_mapping
 from sparus_gym.resources import shipped_file, shipped_names
 
 __all__ = [
@@ -508,16 +508,6 @@ def config_differences(a: EnvConfig, b: EnvConfig, ignore: tuple[str, ...] = ())
     return {k: (fa[k], fb[k]) for k in fa if k not in ignore and not k.startswith(skipped) and fa[k] != fb[k]}
 
 
-def _merge(base: dict[str, Any], override: dict[str, Any]) -> dict[str, Any]:
-    out = dict(base)
-    for k, v in override.items():
-        if isinstance(v, dict) and isinstance(out.get(k), dict) and k not in MAP_KEYS:
-            out[k] = _merge(out[k], v)
-        else:
-            out[k] = v
-    return out
-
-
 def make_config(config: EnvConfig | dict[str, Any] | str | Path | None = None, **overrides: Any) -> EnvConfig:
     """Merge ``config`` and keyword ``overrides`` (applied last) into the defaults and validate.
 
@@ -536,7 +526,7 @@ def make_config(config: EnvConfig | dict[str, Any] | str | Path | None = None, *
     else:
         raise ConfigError(f"config must be a mapping, an EnvConfig, or an env config's name or path, got "
                           f"{type(config).__name__}")
-    return _build(EnvConfig, _merge(base, overrides), "")
+    return _build(EnvConfig, merged(base, overrides, MAP_KEYS), "")
 
 
 def load_config(spec: str | Path) -> EnvConfig:

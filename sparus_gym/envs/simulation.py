@@ -173,7 +173,7 @@ class Simulation:
         weights = np.array([float(c.map_weights.get(f, 1.0)) for f in FAMILIES])
         if not weights.sum() > 0:
             raise ConfigError(f"map_weights leave no family to draw: {c.map_weights!r}")
-        # Unweighted, a family is one integer draw, as before weights existed; weighted, one uniform draw.
+        # Unweighted, a family is one integer draw (the maps' distribution without weights); weighted, a uniform.
         self._family_shares = None if not c.map_weights else weights / weights.sum()
         self.head_positions = np.array(c.sonar.head_positions)  # angles of one sweep's head positions [rad]
         self.max_beams = math.ceil(c.control_period / c.sonar.ping_period) + 1
@@ -342,7 +342,7 @@ class Simulation:
         if self.assist is not None:  # the action corrects the planner's command for the state stepped from
             actions = np.clip(self.assist.commands(self.snapshot()) + actions, -1.0, 1.0)
             self.assist.advance(live)
-        uniforms = self._draw(live)
+        uniforms = self._random_numbers(live)
         _, outside = self._simulate(actions, live, uniforms)
         if self.drift is not None:
             self.drift.update(self.nav.yaw, self.nav.v, self.nav.r, live)
@@ -362,7 +362,7 @@ class Simulation:
         success, terminated, truncated = outcome[:, 0], outcome[:, 3], outcome[:, 4]
         return StepResult(terms[:, -1], terms[:, :-1], success, outcome[:, 1], outcome[:, 2], terminated, truncated)
 
-    def _draw(self, live: np.ndarray) -> np.ndarray:
+    def _random_numbers(self, live: np.ndarray) -> np.ndarray:
         """Every random number of a step, per live env in one call of its own generator (as a lone env
         draws them): the current's and the DVL's innovations, then the speckle and the noise of the
         pings that fit in a step, unused ones left over."""

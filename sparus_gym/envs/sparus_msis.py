@@ -48,11 +48,11 @@ class SparusMSISEnv(gym.Env, EzPickle):
     rate at 0.36 rad/s.
 
     With `action_mode="dwa-residual"` (default `"direct"`) the action is a correction: each env runs
-    the thesis's DWA stack (`baselines/dwa.py`) on what it would observe driving alone, the vehicle is
+    the thesis's DWA stack (`sparus_gym.planning.move_base`) on what it would observe driving alone, the vehicle is
     sent the DWA's command plus the action, clipped to [-1, 1], and the observation shows the DWA's
     command under `assist=Box(-1, 1, (2,))` (residual policy learning, `sparus_gym.envs.actions`). A zero
     action drives exactly as the DWA does. It needs a dict `obs_mode`, and costs the DWA's decision
-    (3.3 ms on average over the six families' validation maps) per step.
+    per step.
 
     ## Observation Space
 

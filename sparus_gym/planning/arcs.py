@@ -4,7 +4,7 @@ observation reads.
 
 From the estimated pose, each arc holds the measured surge (no slower than ``min_speed``) and one of
 ``count`` yaw rates spread evenly over ``[-max_yaw_rate, max_yaw_rate]``, for ``horizon`` seconds,
-and drifts with the current's estimate, as the DWA's rollouts do (``baselines/dwa.py``). It is sampled
+and drifts with the current's estimate, as the DWA's rollouts do (:mod:`sparus_gym.planning.move_base`). It is sampled
 every ``step`` seconds and blocked at the first sample within ``clearance`` of an occupied cell's
 centre of the occupancy grid (:class:`~sparus_gym.sim.memory.OccupancyGrid`) or outside the operating
 area. The arcs are geometric: the yaw rate holds from the first instant, where the vehicle needs some

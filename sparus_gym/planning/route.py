@@ -9,10 +9,10 @@ cells, ``252 exp(-k (d - r_inscribed))`` out to the inflation radius (costmap_2d
 the route keeps off obstacles where it can. Cells within the inscribed radius of an occupied cell, or
 within the edge margin of the operating area's edge, are impassable; so are unknown cells within
 ``unknown_distance`` of an occupied one: a hole between the columns the sonar has picked out of a
-breakwater is a gap it has not seen through, not an opening (the DWA's rule, ``baselines/dwa.py``).
+breakwater is a gap it has not seen through, not an opening (the DWA's rule, :mod:`sparus_gym.planning.move_base`).
 
-A search over the whole grid (Dial's buckets, exact) costs a few milliseconds, against some 0.1 ms for
-the rest of a step, so an env replans only when its grid has changed since its last plan, and at most
+A search over the whole grid (Dial's buckets, exact) costs far more than the rest of a step, so an env
+replans only when its grid has changed since its last plan, and at most
 every ``period`` seconds; the field of the last plan stays valid wherever the vehicle has moved since.
 """
 
@@ -123,7 +123,7 @@ def distance_field(passable: np.ndarray, rows: np.ndarray, cols: np.ndarray, res
     """Length [m] of the shortest 8-connected path from each cell centre to the nearest of the source
     cells ``(rows, cols)`` over the ``passable`` cells (inf where none can be reached); a source cell
     counts as passable. The lengths are those of scipy's Dijkstra on the same grid graph, bit for bit
-    (:func:`_search`), some twenty times faster on a DWA's local window.
+    (:func:`_search`), and much faster on a DWA's local window.
     """
     weight = np.where(passable, 1.0, np.inf)
     weight[rows, cols] = 1.0

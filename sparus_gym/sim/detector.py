@@ -44,7 +44,7 @@ class Detector(Protocol):
 def _grown(found, n, size):
     """A copy of ``found``'s first ``n`` detections with room for ``size``."""
     bigger = np.empty((2, max(size, 2 * found.shape[1])), dtype=np.int64)
-    for k in range(n):  # a loop compiles in a tenth of the time of a 2-d slice assignment
+    for k in range(n):  # a loop compiles much faster than a 2-d slice assignment
         bigger[0, k] = found[0, k]
         bigger[1, k] = found[1, k]
     return bigger

@@ -194,7 +194,7 @@ class Intensities(NamedTuple):
 class QuantileTable:
     """A distribution's quantile function, tabulated so that a draw costs one uniform and a lookup.
 
-    Drawing Gamma and exponential variates one by one was half the cost of a step. The quantile is
+    Drawing Gamma and exponential variates one by one would cost more than the rest of a ping. The quantile is
     tabulated at ``2¹²`` points of ``u`` and interpolated linearly; the tails beyond ``2⁻¹²`` from
     either end are tabulated in ``-log2`` of the tail probability, 64 points per halving, down to
     ``2⁻⁴⁰``; beyond that (one draw in 10¹²) the draw is clamped.
@@ -526,5 +526,5 @@ def _physical_bytes(echo, uniforms, env, block, intensities, out):  # pragma: no
             if noise < 0.0:
                 noise = _tail(u[1, b], n_upper, n_lower)
             received += noise_level * noise
-            level = slope * math.log(received + 1e-30) + offset[b]  # slope per neper: log is 2x log10's speed
+            level = slope * math.log(received + 1e-30) + offset[b]  # slope per neper: log is cheaper than log10
             out[p, b] = 0 if blanked[b] else np.uint8(min(max(level, 0.0), 255.0))

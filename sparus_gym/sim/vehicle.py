@@ -161,8 +161,8 @@ def step_one(i, dt, u_ref, r_ref, u_meas, r_meas, p, s):  # pragma: no cover - c
     mean_req, diff_req = 0.5 * tau_u, tau_r / (2 * p.arm)
     mean, diff = _allocate(mean_req, diff_req, p.thrust_forward, p.thrust_reverse)
     # Conditional integration, loop by loop: a loop's integrator stops only while its own request is
-    # cut and its error asks for more in that direction. Freezing both whenever either saturated left
-    # the yaw loop on feed-forward alone at speed, where surge is given up to turn: it overshot by 30 %.
+    # cut and its error asks for more in that direction. Freezing both whenever either saturates leaves
+    # the yaw loop on feed-forward alone at speed, where surge is given up to turn, and it overshoots.
     if e_u * (mean_req - mean) <= 0.0:
         integral[i, 0] += e_u * dt
     if e_r * (diff_req - diff) <= 0.0:

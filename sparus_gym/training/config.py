@@ -23,7 +23,7 @@ from typing import Any
 
 import yaml
 
-from sparus_gym.checks import check_keys, check_type, yaml_mapping
+from sparus_gym.checks import check_keys, check_type, merged, yaml_mapping
 from sparus_gym.evaluation.models import ALGOS, algo_class
 from sparus_gym.maps import FAMILIES
 from sparus_gym.resources import shipped_file, shipped_names
@@ -253,13 +253,6 @@ def nest(assignments: dict[str, Any], what: str) -> dict[str, Any]:
     return out
 
 
-def _merge(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
-    out = copy.deepcopy(base)
-    for k, v in over.items():
-        out[k] = _merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
-    return out
-
-
 def integral(value: Any) -> Any:
     """Counts written as ``2e6`` or ``2000000.0`` are integers; anything else is left to validation."""
     if isinstance(value, float) and value.is_integer():
@@ -345,9 +338,9 @@ def apply_overrides(
     """``data`` with the overrides applied in the documented order: kwargs mappings, then flags."""
     out = copy.deepcopy(data)
     if env_kwargs:
-        out["env_kwargs"] = _merge(out.get("env_kwargs") or {}, env_kwargs)
+        out["env_kwargs"] = merged(copy.deepcopy(out.get("env_kwargs") or {}), env_kwargs)
     if hyperparams:
-        out["hyperparams"] = _merge(out.get("hyperparams") or {}, hyperparams)
+        out["hyperparams"] = merged(copy.deepcopy(out.get("hyperparams") or {}), hyperparams)
     out.update({k: as_numbers(v) for k, v in flags.items() if v is not None})
     return out
 
@@ -357,5 +350,5 @@ def load_train_config(spec: str | Path, settings: dict[str, Any] | None = None, 
     it (a sweep's values) and then ``overrides`` (see :func:`apply_overrides`)."""
     data, source = _read_yaml(spec)
     if settings:
-        data = _merge(data, as_numbers(settings))
+        data = merged(copy.deepcopy(data), as_numbers(settings))
     return _from_dict(apply_overrides(data, **overrides), source)
