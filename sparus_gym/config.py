@@ -22,6 +22,7 @@ __all__ = [
     "MAX_SUBSTEPS",
     "OBS_MODES",
     "PROGRESS_METRICS",
+    "SHIPPED_ENV_KINDS",
     "ConfigError",
     "CurrentConfig",
     "DetectorConfig",
@@ -54,6 +55,9 @@ MAP_KEYS = ("map", "map_params", "map_weights")
 
 #: Most physics steps per agent step (``control_period / physics_period``).
 MAX_SUBSTEPS = 10_000
+#: The folders of ``configs/`` whose files :func:`load_config` finds by name: env configs, then the
+#: condition presets (``sparus_gym.conditions``).
+SHIPPED_ENV_KINDS = ("env", "conditions")
 
 
 class ConfigError(ValueError):
@@ -74,6 +78,13 @@ def _positive(name: str, value: float) -> None:
 def _non_negative(name: str, value: float) -> None:
     if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):
         raise ConfigError(f"{name} must be a non-negative finite number, got {value!r}")
+
+
+def _fraction(name: str, value: float, closed: bool) -> None:
+    """``value`` in [0, 1] (``closed``) or [0, 1)."""
+    inside = isinstance(value, int | float) and math.isfinite(value) and 0 <= value
+    if not (inside and (value <= 1 if closed else value < 1)):
+        raise ConfigError(f"{name} must be a number in [0, 1{']' if closed else ')'}, got {value!r}")
 
 
 def _choice(name: str, value: str, choices: tuple[str, ...]) -> None:
@@ -186,10 +197,18 @@ class SonarConfig:
     noise_level: float = -110.0  # noise floor before TVG, referred to 1 m [dB]; grows with range after TVG
     ad_low: float = -62.0  # level mapped to intensity 0 [dB]
     ad_span: float = 45.0  # level span mapped to 0..255 [dB]
+    # spurious echoes (fish, bubbles, a surface return): off at rate 0
+    spurious_rate: float = 0.0  # probability that a ping returns one, at a uniformly drawn range [0..1]
+    spurious_strength: float = -20.0  # its backscatter strength μ, over the whole vertical aperture [dB]
+    spurious_length: float = 1.0  # its extent along the beam [m]
 
     def __post_init__(self) -> None:
-        for f in ("range", "beam_width", "beam_height", "step", "sound_speed", "speckle_looks", "ad_span"):
+        for f in ("range", "beam_width", "beam_height", "step", "sound_speed", "speckle_looks", "ad_span",
+                  "spurious_length"):
             _positive(f"sonar.{f}", getattr(self, f))
+        _fraction("sonar.spurious_rate", self.spurious_rate, closed=True)
+        if not (isinstance(self.spurious_strength, int | float) and math.isfinite(self.spurious_strength)):
+            raise ConfigError(f"sonar.spurious_strength must be a finite number, got {self.spurious_strength!r}")
         for f in ("range_min", "ping_overhead", "motor_step_time", "absorption", "tvg_spreading"):
             _non_negative(f"sonar.{f}", getattr(self, f))
         if not isinstance(self.bins, int) or isinstance(self.bins, bool) or self.bins < 2:
@@ -198,6 +217,9 @@ class SonarConfig:
             raise ConfigError(f"sonar.sub_rays must be a positive integer, got {self.sub_rays!r}")
         if self.range_min >= self.range:
             raise ConfigError(f"sonar.range_min ({self.range_min}) must be below sonar.range ({self.range})")
+        if self.range_min + self.spurious_length >= self.range:
+            raise ConfigError(f"sonar.spurious_length ({self.spurious_length} m) must fit between sonar.range_min "
+                              f"({self.range_min} m) and sonar.range ({self.range} m)")
         if self.beam_height >= 180:
             raise ConfigError(f"sonar.beam_height must be below 180 deg, got {self.beam_height}")
         _choice("sonar.scan", self.scan, ("sector", "continuous"))
@@ -284,25 +306,37 @@ class NavigationConfig:
 
     drift: float = 0.01  # RMS position error per distance travelled (0.01 = 1 %); 0 disables drift
     velocity_noise: float = 0.0015  # DVL white noise [m/s] (Stonefish Sparus II model)
+    # DVL bottom-lock dropouts, a two-state Markov process: off at fraction 0
+    dropout_fraction: float = 0.0  # long-run fraction of the time without bottom lock [0..1)
+    dropout_length: float = 10.0  # mean length of a dropout [s]
 
     def __post_init__(self) -> None:
         _non_negative("navigation.drift", self.drift)
         _non_negative("navigation.velocity_noise", self.velocity_noise)
+        _fraction("navigation.dropout_fraction", self.dropout_fraction, closed=False)
+        _positive("navigation.dropout_length", self.dropout_length)
 
 
 @dataclass(frozen=True)
 class CurrentConfig:
-    """Ocean current: uniform mean plus a slow first-order Gauss–Markov variation."""
+    """Ocean current: uniform mean plus a slow first-order Gauss–Markov variation, its mean direction
+    turning at ``veer_rate``."""
 
     speed: float | None = None  # mean speed [m/s]; None: the map's current, else 0.1 m/s
     direction: float | None = None  # direction the water flows to [deg]; None: the map's, else random
     speed_sigma: float = 0.02  # stationary standard deviation of the speed variation [m/s]
     direction_sigma: float = 10.0  # stationary standard deviation of the direction variation [deg]
     time_constant: float = 120.0  # correlation time of the variation [s]
+    # added to the mean speed, whichever sets it (``speed``, the map, or 0.1 m/s) [m/s]
+    extra_speed: float = 0.0
+    # steady rotation of the mean direction, clockwise or counter-clockwise as drawn each episode [deg/min]
+    veer_rate: float = 0.0
 
     def __post_init__(self) -> None:
         if self.speed is not None:
             _non_negative("current.speed", self.speed)
+        _non_negative("current.extra_speed", self.extra_speed)
+        _non_negative("current.veer_rate", self.veer_rate)
         if self.direction is not None and not math.isfinite(self.direction):
             raise ConfigError(f"current.direction must be finite, got {self.direction!r}")
         _non_negative("current.speed_sigma", self.speed_sigma)
@@ -532,14 +566,20 @@ def make_config(config: EnvConfig | dict[str, Any] | str | Path | None = None, *
 def load_config(spec: str | Path) -> EnvConfig:
     """Load an env config from a YAML file of (partial) overrides, or a shipped one by name.
 
-    Shipped configs live in ``configs/env/`` (e.g. ``thesis``, ``stress-current``).
+    Shipped configs live in ``configs/env/`` (e.g. ``thesis``, ``stress-current``) and, the condition
+    presets of :mod:`sparus_gym.conditions`, in ``configs/conditions/`` (e.g. ``current-3``).
     """
-    shipped = shipped_file("env", str(spec)) if not Path(spec).suffix and not Path(spec).exists() else None
-    source = f"configs/env/{spec}.yaml" if shipped is not None else str(spec)
+    shipped, source = None, str(spec)
+    if not Path(spec).suffix and not Path(spec).exists():
+        for kind in SHIPPED_ENV_KINDS:
+            shipped = shipped_file(kind, str(spec))
+            if shipped is not None:
+                source = f"configs/{kind}/{spec}.yaml"
+                break
     try:
         text = shipped.read_text() if shipped is not None else Path(spec).read_text()
     except OSError as exc:
-        names = shipped_names("env")
+        names = [name for kind in SHIPPED_ENV_KINDS for name in shipped_names(kind)]
         raise ConfigError(f"{source}: cannot read env config ({exc.strerror}); shipped: {names}") from exc
     data = yaml_mapping(text, source, ConfigError, empty=True)
     try:

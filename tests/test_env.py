@@ -214,8 +214,10 @@ def test_info_carries_the_documented_fields():
     # 0.1 m/s current acts at once), far from the columns.
     assert set(info) == {"is_success", "collision", "out_of_bounds", "distance_to_goal", "clearance", "cost",
                          "reward_progress", "reward_success", "reward_collision", "reward_out_of_bounds",
-                         "reward_time", "reward_proximity", "reward_action_change", "pose", "pose_est", "time"}
+                         "reward_time", "reward_proximity", "reward_action_change", "pose", "pose_est", "dvl_lock",
+                         "time"}
     assert not (info["is_success"] or info["collision"] or info["out_of_bounds"])
+    assert info["dvl_lock"] is True  # no dropouts by default
     m = env.unwrapped.map
     x, y, yaw = info["pose"]
     assert math.hypot(x - m.start.x, y - m.start.y) < 0.2 and abs(yaw - m.start.heading) < 0.1

@@ -256,3 +256,85 @@ def test_the_dwa_estimates_the_current_the_costmap_drift_mode_observes():
     body = np.array([[math.cos(yaw), math.sin(yaw)], [-math.sin(yaw), math.cos(yaw)]]) @ dwa.current
     assert np.abs(body).max() > 0.1  # a current was seen
     assert drift_obs["nav"][len(NAV_FIELDS):] == pytest.approx(body / envs[1].config.vehicle.max_surge, abs=1e-4)
+
+
+@pytest.mark.parametrize("clockwise", [False, True])
+def test_the_veer_turns_the_mean_direction_at_its_rate(clockwise):
+    # 6 deg/min for 150 s: the mean direction ends 15 deg from where it began, on the drawn side, and
+    # the flow (no variation) points along it.
+    current = OceanCurrent(CurrentConfig(veer_rate=6.0, speed_sigma=0.0, direction_sigma=0.0))
+    current.reset(0, 0.3, 1.0, np.random.default_rng(0), clockwise=clockwise)
+    zero = np.zeros(1)
+    for _ in range(300):
+        vx, vy = current.advance(0.5, zero, zero)
+    turned = math.radians(15.0) * (-1 if clockwise else 1)
+    assert current.mean_direction[0] == pytest.approx(1.0 + turned, abs=1e-12)
+    assert math.atan2(vy[0], vx[0]) == pytest.approx(1.0 + turned, abs=1e-12)
+    assert math.hypot(vx[0], vy[0]) == pytest.approx(0.3, abs=1e-12)
+
+
+def test_each_episode_draws_the_veers_sense():
+    env = SparusMSISEnv(current={"veer_rate": 10.0})
+    senses = []
+    for seed in range(40):
+        env.reset(seed=seed)
+        senses.append(np.sign(env.sim.current.veer[0]))
+    assert set(senses) == {-1.0, 1.0} and 10 <= senses.count(1.0) <= 30
+    assert abs(env.sim.current.veer[0]) == pytest.approx(math.radians(10.0) / 60)
+
+
+def test_dvl_dropouts_take_the_configured_share_of_time_and_last_as_long_as_configured():
+    # 400 vehicles for 300 s of 0.1 s readings, started from the stationary share: the time without
+    # lock is 20 % within 1 point, and a dropout lasts 5 s (5.06 s at 0.1 s readings) within 5 %.
+    n, f, length, dt = 400, 0.2, 5.0, 0.1
+    rng = np.random.default_rng(7)
+    nav = DeadReckoning(NavigationConfig(dropout_fraction=f, dropout_length=length), n, period=dt)
+    for row in range(n):
+        nav.reset(row, (0.0, 0.0, 0.0), rng, lock=bool(rng.random() >= f))
+    unlocked = ends = 0
+    for _ in range(3000):
+        before = nav.lock.copy()
+        nav.step_locks(rng.random(n))
+        unlocked += int((~nav.lock).sum())
+        ends += int((~before & nav.lock).sum())
+    assert unlocked / (n * 3000) == pytest.approx(f, abs=0.01)
+    settle = -math.expm1(-dt / ((1 - f) * length))
+    assert dt / ((1 - f) * settle) == pytest.approx(5.06, abs=0.005)  # the sampled process's mean length
+    assert unlocked * dt / ends == pytest.approx(5.06, rel=0.05)
+
+
+def test_during_a_dropout_the_estimate_integrates_the_held_velocity():
+    nav = DeadReckoning(NavigationConfig(drift=0.0, velocity_noise=0.0, dropout_fraction=0.1))
+    nav.reset(0, (0.0, 0.0, 0.0), np.random.default_rng(0))
+    one, zero = np.ones(1), np.zeros(1)
+    for _ in range(10):  # 1 m/s ahead, locked: 1 m
+        nav.update(0.1, zero, zero, one, zero, zero, zero, zero)
+    assert (nav.x[0], nav.y[0], nav.u[0]) == pytest.approx((1.0, 0.0, 1.0))
+    nav.lock[0] = False
+    # Without lock the vehicle really goes 0.3 m/s sideways while it turns a quarter circle in 2 s; the
+    # navigator keeps its last reading, 1 m/s ahead, and turns it with the AHRS heading.
+    x, y = 1.0, 0.0
+    for k in range(20):
+        yaw = np.array([k * math.pi / 40]), np.array([(k + 1) * math.pi / 40])
+        nav.update(0.1, yaw[0], yaw[1], zero, np.full(1, 0.3), np.full(1, math.pi / 4), zero, zero)
+        x, y = x + math.cos(yaw[0][0]) * 0.1, y + math.sin(yaw[0][0]) * 0.1
+    assert (nav.x[0], nav.y[0]) == pytest.approx((x, y), abs=1e-12)
+    assert (nav.u[0], nav.v[0], nav.r[0]) == pytest.approx((1.0, 0.0, math.pi / 4))  # the gyro still reads
+    nav.lock[0] = True
+    nav.update(0.1, np.zeros(1), np.zeros(1), zero, np.full(1, 0.3), zero, zero, zero)
+    assert (nav.u[0], nav.v[0]) == pytest.approx((0.0, 0.3))  # locked again, the DVL reads the truth
+
+
+def test_the_env_reports_the_dvls_lock_and_its_estimate_drifts_without_it():
+    navigation = {"drift": 0.0, "velocity_noise": 0.0, "dropout_fraction": 0.5, "dropout_length": 3.0}
+    env = SparusMSISEnv(obs_mode="dict", current={"speed_sigma": 0.0}, navigation=navigation)
+    env.reset(seed=0, options={"map": Map(name="open", size=(200.0, 100.0), altitude=4.0, start=Start(20.0, 50.0, 0.0),
+                                          goal=Goal(190.0, 50.0, 2.0), obstacles=(), current=Current(0.0, 0.0))})
+    locks, errors = [], []
+    for k in range(160):  # 80 s, turning now and then: a held reading puts the estimate off
+        obs, _, terminated, _, info = env.step(np.array([0.6, 0.4 if k % 20 < 5 else 0.0]))
+        assert obs["dvl_lock"][0] == float(info["dvl_lock"]) and not terminated
+        locks.append(info["dvl_lock"])
+        errors.append(math.dist(info["pose"][:2], info["pose_est"][:2]))
+    assert 0.25 < np.mean(locks) < 0.75
+    assert errors[-1] > 0.1  # exact navigation but for the dropouts

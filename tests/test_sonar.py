@@ -264,3 +264,52 @@ def test_tabulated_draws_follow_their_distribution(table, dist):
     # Quantiles from the bulk to deep in both tails, against scipy's.
     q = np.array([2.0**-38, 1e-6, 1e-3, 0.01, 0.25, 0.5, 0.75, 0.99, 1 - 1e-3, 1 - 1e-6, 1 - 2.0**-38])
     assert table(q) == pytest.approx(dist.ppf(q), rel=1e-3)
+
+
+def _spurious_pings(model: str, rate: float, n: int = 3000, **kw) -> tuple[OneWorld, np.ndarray, np.ndarray]:
+    """``n`` pings dead ahead over the open seabed at 4 m altitude with spurious echoes at ``rate``, and
+    the draws that placed them."""
+    w = sonar_for(world(), model, spurious_rate=rate, **kw)
+    rng = np.random.default_rng(11)
+    uniforms, spurious = rng.random((1, n, 2, w.config.bins)), rng.random((1, n, 2))
+    image = w.sonar.ping(w.obstacles, np.zeros(n, dtype=np.int64), np.tile([100.0, 100.0], (n, 1)), np.zeros(n),
+                         uniforms, np.arange(n), spurious)
+    return w, image, spurious[0]
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_spurious_echoes_come_at_the_configured_rate_per_beam_and_nowhere_else(model):
+    rate, n = 0.06, 3000
+    _, clean, _ = _spurious_pings(model, 0.0, n)
+    w, image, draws = _spurious_pings(model, rate, n)
+    changed = (image != clean).any(axis=1)
+    assert np.array_equal(changed, draws[:, 0] < rate)  # the beams whose draw fell under the rate, exactly
+    assert changed.mean() == pytest.approx(rate, abs=4 * math.sqrt(rate * (1 - rate) / n))
+    # Each lies where its second draw put it, 1 m long, as bright as a rock face.
+    near = w.config.range_min + draws[:, 1] * (w.config.range - w.config.spurious_length - w.config.range_min)
+    for p in np.flatnonzero(changed):
+        bins = np.flatnonzero(image[p] != clean[p])
+        assert near[p] - w.config.bin_length <= w.centres[bins].min() <= near[p] + w.config.bin_length
+        assert w.centres[bins].max() <= near[p] + w.config.spurious_length + w.config.bin_length
+    brightest = np.array([image[p].max() for p in np.flatnonzero(changed)])
+    assert np.mean(brightest > DetectorConfig().min_height) > 0.95
+
+
+def test_the_detectors_take_spurious_echoes_for_obstacles():
+    w, image, draws = _spurious_pings("physical", 1.0, 2000)
+    config = w.config
+    near = config.range_min + draws[:, 1] * (config.range - config.spurious_length - config.range_min)
+
+    def found(detector) -> np.ndarray:
+        beam, b = detector.detect(image)
+        hit = np.zeros(len(image), dtype=bool)
+        hit[beam[np.abs(w.centres[b] - near[beam] - 0.5) <= 1.0]] = True
+        return hit
+
+    # The threshold detector reports every one; the thesis's wants a shadow after the echo, which it
+    # finds short of the seabed's echo (it begins at 4 m / sin 20 deg = 11.7 m).
+    assert found(ThresholdDetector(DetectorConfig(), config.bin_length)).mean() > 0.98
+    thesis = found(ThesisDetector(DetectorConfig(), config.bin_length))
+    before_seabed = (near > DetectorConfig().min_range) & (near + config.spurious_length < 10.0)
+    assert thesis[before_seabed].mean() > 0.9
+    assert 0.05 < thesis.mean() < 0.9

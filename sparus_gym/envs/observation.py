@@ -86,6 +86,7 @@ class Snapshot:
     occupancy: OccupancyGrid | None = None  # what the beams painted (kept for the costmap modes only)
     current_est: np.ndarray | None = None  # (N, 2) world-frame current estimate [m/s] (the drift modes only)
     route: RoutePlanner | None = None  # cost-to-goal fields planned on the occupancy grid (``sectors-route`` only)
+    dvl_lock: np.ndarray | None = None  # (N,) bool: the DVL has bottom lock (None: always)
 
 
 class Observation(Protocol):
@@ -247,7 +248,8 @@ class DictObservation(ObservationType):
     Also carries ``pose`` (estimated x, y [m], yaw [rad]), ``goal`` (x, y, radius [m]) and ``area``
     (the operating area's width and height: leaving ``[0, w] x [0, h]`` ends the episode) in the
     navigation frame, so a planner can keep its own map. Goal and area are mission knowledge, given
-    to the vehicle before it starts; the obstacles are not.
+    to the vehicle before it starts; the obstacles are not. ``dvl_lock`` is 1 while the DVL has bottom
+    lock and 0 while the navigator dead-reckons on its last reading (``navigation.dropout_fraction``).
     """
 
     def __init__(self, config: EnvConfig, max_beams: int) -> None:
@@ -277,6 +279,7 @@ class DictObservation(ObservationType):
                 "pose": spaces.Box(-big, big, (3,), np.float32),
                 "goal": spaces.Box(-big, big, (3,), np.float32),
                 "area": spaces.Box(0.0, big, (2,), np.float32),
+                "dvl_lock": spaces.Box(0.0, 1.0, (1,), np.float32),
             }
         )
 
@@ -307,6 +310,8 @@ class DictObservation(ObservationType):
             "pose": pose,
             "goal": snap.goal.astype(np.float32),
             "area": snap.area.astype(np.float32),
+            "dvl_lock": (np.ones((n, 1), dtype=np.float32) if snap.dvl_lock is None
+                         else snap.dvl_lock.astype(np.float32)[:, None]),
         }
 
     def _beams(self, pings: Pings | None, n: int) -> np.ndarray:

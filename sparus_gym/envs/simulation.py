@@ -10,6 +10,7 @@ follows exactly the trajectory of a single env seeded alike.
 
 from __future__ import annotations
 
+import hashlib
 import math
 from collections import OrderedDict
 from dataclasses import dataclass
@@ -90,8 +91,9 @@ class _Step(NamedTuple):
 
     dt: float  # physics period [s]
     substeps: int  # physics steps per agent step
-    gains: tuple[float, float, float]  # the current's over a control period (OceanCurrent.gains)
+    gains: tuple[float, float, float, float]  # the current's over a control period (OceanCurrent.gains)
     normals: np.ndarray  # (n, 2 + 2 substeps) the step's standard normals: the current's, then the DVL's per substep
+    locks: np.ndarray  # (n, substeps) uniforms of the DVL's bottom lock per substep (read only with dropouts)
     u_ref: np.ndarray  # surge set-point [m/s]
     r_ref: np.ndarray  # yaw-rate set-point [rad/s]
     cx: np.ndarray  # the current's velocity during the step [m/s]
@@ -187,7 +189,7 @@ class Simulation:
         self._obstacle_sets = _ObstacleCache(c.vehicle.hull_radius)
         self.vehicle = SparusII(c.vehicle, n)
         self.world = World(c.vehicle, n)
-        self.nav = DeadReckoning(c.navigation, n)
+        self.nav = DeadReckoning(c.navigation, n, c.physics_period)
         self.current = OceanCurrent(c.current, n)
         self.obstacles = ObstacleBatch(n)
         self.sonar = Sonar(c.sonar, n)
@@ -221,9 +223,21 @@ class Simulation:
         self._uniforms = np.empty((n, 2 + 2 * c.substeps + self.max_beams * 2 * c.sonar.bins))
         #: The pings' part of each env's draws: a block (speckle, noise) of uniforms per ping.
         self._blocks = self._uniforms[:, 2 + 2 * c.substeps :].reshape(n, self.max_beams, 2, c.sonar.bins)
+        # The condition factors' draws (sparus_gym.conditions: the veer's sense, the DVL's lock, spurious
+        # echoes) come from a generator of their own per episode, derived from the env's without drawing
+        # from it (_condition_stream): a factor left off draws nothing, and a level changes no other draw
+        # of the episode. Each is drawn whenever any is on, so one factor's draws never depend on another's.
+        self._conditions = (c.current.veer_rate > 0 or c.navigation.dropout_fraction > 0
+                            or c.sonar.spurious_rate > 0)
+        self.condition_rngs: list[np.random.Generator | None] = [None] * n
+        # Per step: the DVL's lock per substep, and whether and where each ping returns a spurious echo;
+        # arrays of their own, not views of one, so that the kernels see one memory layout whatever n.
+        self._locks = np.zeros((n, c.substeps))
+        self._spurious = np.zeros((n, self.max_beams, 2))
         # What _physics reads and writes besides the components, kept to spare allocations.
         self._step = _Step(dt=c.physics_period, substeps=c.substeps, gains=self.current.gains(c.control_period),
-                           normals=np.empty((n, 2 + 2 * c.substeps)), u_ref=np.empty(n), r_ref=np.empty(n),
+                           normals=np.empty((n, 2 + 2 * c.substeps)),
+                           locks=self._locks, u_ref=np.empty(n), r_ref=np.empty(n),
                            cx=np.empty(n), cy=np.empty(n), active=np.zeros(n, dtype=np.bool_),
                            substep=np.zeros(n, dtype=np.int64), outside=np.zeros(n, dtype=np.bool_),
                            step_start=np.zeros(n, dtype=np.int64), poses=np.zeros((n, c.substeps + 1, 6)))
@@ -270,6 +284,10 @@ class Simulation:
         options = dict(options or {})
         check_keys(options, RESET_OPTIONS, what="reset option")
         self.rngs[row] = rng
+        veer, lock = 1.0, 1.0  # counter-clockwise, with lock: what the draws below give with the factors off
+        if self._conditions:
+            self.condition_rngs[row] = conditions = _condition_stream(rng)
+            veer, lock = conditions.random(2)
         self.maps[row] = world_map = self.episode_map(options, rng)
         start = (world_map.start.x, world_map.start.y, world_map.start.heading)
         obstacles = self._obstacle_sets(world_map)
@@ -277,16 +295,16 @@ class Simulation:
         self.world.reset(row, obstacles, start)
         self.sonar.set_altitude(row, world_map.altitude)
         self.vehicle.reset(row)
-        self.nav.reset(row, start, rng)
+        self.nav.reset(row, start, rng, lock=bool(lock >= self.config.navigation.dropout_fraction))
         speed, direction = self._current(world_map, rng)
-        self.current.reset(row, speed, direction, rng)
+        self.current.reset(row, speed, direction, rng, clockwise=bool(veer < 0.5))
         self.schedule.reset(row, int(rng.integers(1 << 30)))
         self.memory.reset(row)
         if self.occupancy is not None:
             self.occupancy.reset(row, world_map.size)
         if self.drift is not None:  # the reading at the fix, as a policy reading the first observation takes it
             self.drift.reset(row)
-            self.drift.update(self.nav.yaw, self.nav.v, self.nav.r, np.arange(self.n) == row)
+            self.drift.update(self.nav.yaw, self.nav.v, self.nav.r, (np.arange(self.n) == row) & self.nav.lock)
         self.image[row] = 0
         self.ticks[row] = self.steps[row] = 0
         self.prev_action[row] = 0.0
@@ -311,6 +329,7 @@ class Simulation:
     def _current(self, world_map: Map, rng: np.random.Generator) -> tuple[float, float]:
         cc = self.config.current
         speed = cc.speed if cc.speed is not None else (world_map.current.speed if world_map.current else 0.1)
+        speed += cc.extra_speed
         if cc.direction is not None:
             direction = math.radians(cc.direction)
         elif world_map.current is not None:
@@ -344,8 +363,8 @@ class Simulation:
             self.assist.advance(live)
         uniforms = self._random_numbers(live)
         _, outside = self._simulate(actions, live, uniforms)
-        if self.drift is not None:
-            self.drift.update(self.nav.yaw, self.nav.v, self.nav.r, live)
+        if self.drift is not None:  # a DVL without lock gives no reading of the current
+            self.drift.update(self.nav.yaw, self.nav.v, self.nav.r, live & self.nav.lock)
         self._scan(live)
         if self.route is not None:
             assert self.occupancy is not None
@@ -365,11 +384,16 @@ class Simulation:
     def _random_numbers(self, live: np.ndarray) -> np.ndarray:
         """Every random number of a step, per live env in one call of its own generator (as a lone env
         draws them): the current's and the DVL's innovations, then the speckle and the noise of the
-        pings that fit in a step, unused ones left over."""
+        pings that fit in a step, unused ones left over; and with a condition factor on, its draws
+        from the env's condition generator."""
         uniforms = self._uniforms
         for i, on in enumerate(live.tolist()):
             if on:
                 self.rngs[i].random(out=uniforms[i])  # type: ignore[union-attr]
+                if self._conditions:
+                    conditions = self.condition_rngs[i]
+                    conditions.random(out=self._locks[i])  # type: ignore[union-attr]
+                    conditions.random(out=self._spurious[i])  # type: ignore[union-attr]
         return uniforms
 
     def _simulate(self, actions: np.ndarray, live: np.ndarray, uniforms: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -402,7 +426,8 @@ class Simulation:
                                                      self.ticks, c.physics_period, self._poses, self.mount)
         pose_true, pose_est = poses
         # Ping k of an env this step takes the k-th block of its draws.
-        intensity = self.sonar.ping(self.obstacles, env, origins, bearing, self._blocks, slot)
+        intensity = self.sonar.ping(self.obstacles, env, origins, bearing, self._blocks, slot,
+                                    self._spurious if self._conditions else None)
         self.image[env, position] = intensity
         beam, bins = self.detector.detect(intensity)
         self.last_pings = Pings(env, ping_t, position, angle, pose_true, pose_est, intensity, beam, bins,
@@ -431,6 +456,7 @@ class Simulation:
             occupancy=self.occupancy,
             current_est=None if self.drift is None else self.drift.current,
             route=self.route,
+            dvl_lock=nav.lock,
         )
 
     def observe(self) -> Any:
@@ -460,6 +486,22 @@ class Simulation:
             current_direction=float(self.current.direction[row]),
             status=_STATUS[self._status[row]],
         )
+
+
+def _condition_stream(rng: np.random.Generator) -> np.random.Generator:
+    """A generator for an episode's condition draws, seeded by the state of ``rng``, which it leaves as it is."""
+    digest = hashlib.sha256(b"sparus_gym.conditions")
+    digest.update(_state_bytes(rng.bit_generator.state))
+    return np.random.default_rng(int.from_bytes(digest.digest()[:16], "little"))
+
+
+def _state_bytes(value: Any) -> bytes:
+    """A bit generator's state (nested dicts of names, integers and arrays) as bytes, in full."""
+    if isinstance(value, dict):
+        return b"".join(str(k).encode() + b"=" + _state_bytes(v) + b";" for k, v in sorted(value.items()))
+    if isinstance(value, np.ndarray):
+        return value.tobytes()
+    return repr(value).encode()
 
 
 @njit(cache=True)
@@ -512,6 +554,8 @@ def _physics(actions, uniforms, run, episodes, p, vehicle_state, flow, reach, hu
                 steps[1] += 1
             near[i] = False
             k = substep[i]
+            if nav.lose > 0.0:  # bottom-lock dropouts
+                navigation.lock_one(i, run.locks[i, k], nav)
             navigation.update_one(i, dt, yaw_start[i], yaw[i], vx[i], vy[i], r[i], normals[i, 2 + 2 * k],
                                   normals[i, 3 + 2 * k], nav)
             ticks[i] += 1

@@ -72,9 +72,10 @@ class SparusMSISEnv(gym.Env, EzPickle):
       ray-clearing costmaps: the free range is how far the beam showed open water, to its nearest
       detection or to where its echo fell into shadow, past which it saw nothing; the detection range
       is its nearest detection's, 0 for none), `pose` (estimated x, y [m], yaw [rad]), `goal` (x, y,
-      radius) and `area` (width and height of the operating area: leaving `[0, w] × [0, h]` ends the
-      episode). Goal and area are mission knowledge the vehicle has before it starts; the obstacles are
-      not.
+      radius), `area` (width and height of the operating area: leaving `[0, w] × [0, h]` ends the
+      episode) and `dvl_lock` (1 while the DVL has bottom lock, 0 while the navigator dead-reckons on
+      its last reading: `navigation.dropout_fraction`). Goal and area are mission knowledge the vehicle
+      has before it starts; the obstacles are not.
     - `costmap`: `Dict(costmap=Box(0, 255, (2, 48, 48), uint8), nav=...)`: a heading-up view, 48 m a
       side in 1 m cells, of an occupancy grid (0.5 m cells) that the beams paint all episode long as
       move_base's obstacle layer does (cleared as far as each beam showed open water, the detection
@@ -118,7 +119,9 @@ class SparusMSISEnv(gym.Env, EzPickle):
 
     The vehicle starts at rest at the map's start pose. Each episode draws from `np_random`: the map
     (unless fixed by `map=`), the current direction when neither config nor map sets it, the
-    navigation drift, the sonar head's starting position, the current variation and the speckle.
+    navigation drift, the sonar head's starting position, the current variation and the speckle; with
+    a condition factor on, also the veer's sense, the DVL's lock and the spurious echoes (from a generator
+    of their own, derived from `np_random` without drawing from it).
 
     ## Episode End
 
@@ -153,8 +156,13 @@ class SparusMSISEnv(gym.Env, EzPickle):
     `reward_action_change` (the reward's terms, summing to it; 0.0 after a reset;
     `sparus_gym.envs.sparus_msis.reward_terms(info)` gathers them by term name), `pose` (true x, y [m]
     and yaw [rad], counter-clockwise from +x, a float64 array of shape (3,); map files give headings
-    in degrees), `pose_est` (the navigation estimate, the same units and type) and `time` [s]. The
-    episode's map is `env.unwrapped.map` (its name `.name`).
+    in degrees), `pose_est` (the navigation estimate, the same units and type), `dvl_lock` (whether the
+    DVL had bottom lock at the end of the step; always with the default `navigation.dropout_fraction` 0)
+    and `time` [s]. The episode's map is `env.unwrapped.map` (its name `.name`).
+
+    Condition presets make the sea and the sensors harder, factor by factor and level by level
+    (`sparus_gym.conditions`: a stronger, veering current; more drift and DVL dropouts; heavier speckle,
+    more noise, spurious echoes): `gym.make("SparusMSIS-v0", config="current-3")`.
 
     ## Vector env
 
@@ -168,7 +176,8 @@ class SparusMSISEnv(gym.Env, EzPickle):
 
     - 0.13.0: `info` holds numbers and poses only, the same keys at reset (`reward_<term>`); beams
       clear the occupancy grid only as far as they saw open water; `dict`'s `beams` gain the
-      detection range.
+      detection range; `dict` and `info` gain `dvl_lock`; the condition factors (`current.extra_speed`,
+      `veer_rate`, `navigation.dropout_fraction`, `dropout_length`, `sonar.spurious_*`, all off by default).
     - 0.12.0: the DWA under `action_mode="dwa-residual"` may take another equally cheap plan.
     - 0.11.0: `action_mode="dwa-residual"`.
     - 0.10.0: `map_weights`; `reward.progress_metric="geodesic"`.

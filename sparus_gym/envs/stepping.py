@@ -147,6 +147,7 @@ def info_columns(sim: Simulation, result: StepResult | None) -> dict[str, np.nda
     info.update(zip(REWARD_KEYS, terms.T, strict=True))
     info["pose"] = _poses(sim)
     info["pose_est"] = sim.nav.estimate
+    info["dvl_lock"] = sim.nav.lock
     info["time"] = sim.time
     return info
 

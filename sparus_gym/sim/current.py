@@ -1,4 +1,5 @@
-"""Ocean current: a uniform mean plus a slow first-order Gauss–Markov variation of speed and direction."""
+"""Ocean current: a uniform mean plus a slow first-order Gauss–Markov variation of speed and direction,
+the mean direction turning at a steady rate (veer)."""
 
 from __future__ import annotations
 
@@ -21,6 +22,7 @@ class CurrentState(NamedTuple):
     mean_direction: np.ndarray  # direction the water flows to [rad]
     speed_dev: np.ndarray  # Gauss–Markov deviation of the speed [m/s]
     direction_dev: np.ndarray  # and of the direction [rad]
+    veer: np.ndarray  # turn rate of the mean direction, counter-clockwise positive [rad/s]
 
 
 class OceanCurrent:
@@ -28,6 +30,9 @@ class OceanCurrent:
 
     Speed and direction each follow ``x' = -(x - mean) / tau + noise``, discretised exactly so that
     the stationary standard deviation is ``speed_sigma`` and ``direction_sigma`` whatever the step.
+    The mean direction veers: it turns by ``±veer_rate`` each minute, the sign drawn per episode, as a
+    tidal stream turns or a vehicle crosses an eddy's shear; ``t`` seconds into an episode it is the
+    starting direction ``± veer_rate · t``.
 
     Args:
         config: Variation parameters.
@@ -37,18 +42,21 @@ class OceanCurrent:
     def __init__(self, config: CurrentConfig, n: int = 1) -> None:
         self.tau = config.time_constant
         self.sigma = (config.speed_sigma, math.radians(config.direction_sigma))
+        self.veer_rate = math.radians(config.veer_rate) / 60.0  # [rad/s]
         #: The arrays of :class:`CurrentState`, also each under its own name.
-        self.state = CurrentState(np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n))
-        self.mean_speed, self.mean_direction, self.speed_dev, self.direction_dev = self.state
+        self.state = CurrentState(np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n))
+        self.mean_speed, self.mean_direction, self.speed_dev, self.direction_dev, self.veer = self.state
 
-    def reset(self, row: int, speed: float, direction: float, rng: np.random.Generator) -> None:
-        """Env ``row``'s current: mean ``speed`` [m/s] towards ``direction`` [rad]; ``rng`` draws the
-        initial deviation from the stationary distribution, so the statistics do not depend on the
-        episode age."""
+    def reset(self, row: int, speed: float, direction: float, rng: np.random.Generator,
+              clockwise: bool = False) -> None:
+        """Env ``row``'s current: mean ``speed`` [m/s] towards ``direction`` [rad], veering ``clockwise``
+        or not; ``rng`` draws the initial deviation from the stationary distribution, so the statistics
+        do not depend on the episode age."""
         self.mean_speed[row] = speed
         self.mean_direction[row] = direction
         self.speed_dev[row] = rng.normal(0.0, self.sigma[0])
         self.direction_dev[row] = rng.normal(0.0, self.sigma[1])
+        self.veer[row] = -self.veer_rate if clockwise else self.veer_rate
 
     @property
     def speed(self) -> np.ndarray:
@@ -74,12 +82,12 @@ class OceanCurrent:
         _advance(self.gains(dt), n_speed, n_direction, rows, plain(self.state), vx, vy)
         return vx, vy
 
-    def gains(self, dt: float) -> tuple[float, float, float]:
-        """The exact discretisation over ``dt`` seconds: the decay of a deviation, and the standard
-        deviations of the speed [m/s] and direction [rad] innovations."""
+    def gains(self, dt: float) -> tuple[float, float, float, float]:
+        """The exact discretisation over ``dt`` seconds: the decay of a deviation, the standard
+        deviations of the speed [m/s] and direction [rad] innovations, and ``dt`` (for the veer)."""
         phi = math.exp(-dt / self.tau)
         scale = math.sqrt(1.0 - phi * phi)
-        return phi, scale * self.sigma[0], scale * self.sigma[1]
+        return phi, scale * self.sigma[0], scale * self.sigma[1], dt
 
 
 @njit(cache=True)
@@ -96,7 +104,9 @@ def _advance(gains, n_speed, n_direction, rows, s, vx, vy):  # pragma: no cover 
 def advance_one(i, gains, n_speed, n_direction, s):  # pragma: no cover - compiled
     """Step env ``i``'s processes (``s``: :class:`CurrentState`) with ``gains`` (:meth:`OceanCurrent.gains`);
     returns its velocity."""
-    phi, sigma_speed, sigma_direction = gains
+    phi, sigma_speed, sigma_direction, dt = gains
+    if s.veer[i] != 0.0:
+        s.mean_direction[i] += s.veer[i] * dt
     s.speed_dev[i] = phi * s.speed_dev[i] + sigma_speed * n_speed
     s.direction_dev[i] = phi * s.direction_dev[i] + sigma_direction * n_direction
     return velocity(s.mean_speed[i] + s.speed_dev[i], s.mean_direction[i] + s.direction_dev[i])

@@ -19,6 +19,11 @@ Two intensity models turn the ensonified surfaces into 8-bit bins:
   a two-way Gaussian beam pattern, spreading and absorption loss, speckle, an additive noise floor,
   then time-varied gain and the device's dB-to-byte mapping.
 
+Either may add spurious echoes (fish, a bubble cloud, a surface return): with probability
+``spurious_rate`` a ping returns, besides what the map returns, a patch ``spurious_length`` long at a
+uniformly drawn slant range, of backscatter strength ``spurious_strength`` at normal incidence over the
+whole vertical aperture. It hides nothing behind it, and the detector sees it as it sees a rock.
+
 Everything works on a batch of envs: pings are a flat list, each with the env it belongs to.
 """
 
@@ -177,6 +182,10 @@ class Echoes(NamedTuple):
     edges: np.ndarray  # (bins + 1,) slant ranges of the bins' edges [m]
     altitude: np.ndarray  # (n,) each env's altitude over its seabed [m]
     seabed: np.ndarray  # (n, 4, bins) its seabed's depression, horizontal range, weight and cos(incidence) per bin
+    spurious_rate: float  # probability that a ping returns a spurious echo
+    spurious_weight: float  # its weight, as _surfaces weighs a face filling the vertical aperture
+    spurious_length: float  # its extent along the beam [m]
+    range_min: float  # its near end lies between this and max_range - spurious_length [m]
 
 
 class Intensities(NamedTuple):
@@ -315,9 +324,13 @@ class Sonar:
         #: Per env and bin: seabed depression angle, horizontal range, weight and cos(incidence).
         self.seabed = np.zeros((n, 4, config.bins))
         self._altitudes: dict[float, np.ndarray] = {}
+        mu_spurious = 10 ** (config.spurious_strength / 10) if self.physical else 1.0
+        #: A spurious echo's weight, as :func:`_surfaces` weighs a face that fills the vertical aperture.
+        self.spurious_weight = 2 * self.half_aperture * mu_spurious
         #: What the kernels read of all the above.
         self.echoes = Echoes(self.offsets, config.range, self.half_aperture, self.physical, self.mu_obstacle,
-                             self.h_weight, config.bin_length, self.edges, self.altitude, self.seabed)
+                             self.h_weight, config.bin_length, self.edges, self.altitude, self.seabed,
+                             config.spurious_rate, self.spurious_weight, config.spurious_length, config.range_min)
         self.intensities = Intensities(self.loss, plain(self.speckle.table), plain(self.exponential.table),
                                        self.noise, self.byte_slope / math.log(10.0), self.byte_offset, self.blanked)
 
@@ -357,23 +370,31 @@ class Sonar:
         bearings: np.ndarray,
         uniforms: np.ndarray,
         block: np.ndarray,
+        spurious: np.ndarray | None = None,
     ) -> np.ndarray:
         """Intensities of pings from sonar positions ``origins`` (P, 2) along world ``bearings`` (P,)
         in the worlds of ``env`` (P,), grouped by env. ``uniforms`` (envs, blocks, 2, bins) in [0, 1)
         are each env's draws: ping ``p`` takes ``uniforms[env[p], block[p]]`` for the speckle and the
-        noise of its bins (indexed, not gathered: a copy of a batch's draws cost more than the lookup).
+        noise of its bins (indexed, not gathered: a copy of a batch's draws cost more than the lookup),
+        and ``spurious[env[p], block[p]]`` (envs, blocks, 2) for whether it returns a spurious echo and
+        where; None: no ping does.
 
         Returns:
             ``(P, bins)`` uint8 intensities.
         """
-        return _ping(env, origins, bearings, uniforms, block, plain(obstacles.arrays), plain(self.echoes),
+        if spurious is None:
+            spurious = np.ones((0, 0, 2))
+        elif self.config.spurious_rate > 0 and spurious.shape[:2] != uniforms.shape[:2]:
+            raise ValueError(f"spurious draws of shape {spurious.shape} for uniforms of shape {uniforms.shape}")
+        return _ping(env, origins, bearings, uniforms, block, spurious, plain(obstacles.arrays), plain(self.echoes),
                      plain(self.intensities))
 
 
 @njit(cache=True)
-def _ping(env, origins, bearings, uniforms, block, obstacles, echoes, intensities):  # pragma: no cover - compiled
-    """Cast the sub-rays of every ping, gather the surfaces that return (``echoes``: :class:`Echoes`), and
-    turn them into bytes (``intensities``: :class:`Intensities`)."""
+def _ping(env, origins, bearings, uniforms, block, spurious, obstacles, echoes,
+          intensities):  # pragma: no cover - compiled
+    """Cast the sub-rays of every ping, gather the surfaces that return (``echoes``: :class:`Echoes`), add
+    the spurious echoes, and turn them into bytes (``intensities``: :class:`Intensities`)."""
     echoes, intensities = Echoes(*echoes), Intensities(*intensities)
     offsets, max_range = echoes.offsets, echoes.max_range
     k = offsets.shape[0]
@@ -396,6 +417,8 @@ def _ping(env, origins, bearings, uniforms, block, obstacles, echoes, intensitie
             break
         capacity *= 4  # more crossings than room: rare (dense fields at long range), cast again
     echo, area = _surfaces(t_in, t_out, cos_inc, hit_height, start, env, echoes)
+    if echoes.spurious_rate > 0.0 and spurious.shape[0] > 0:
+        _spurious(echo, area, spurious, env, block, echoes)
     out = np.empty(echo.shape, dtype=np.uint8)
     if echoes.physical:
         _physical_bytes(echo, uniforms, env, block, intensities, out)
@@ -474,6 +497,18 @@ def _surfaces(t_in, t_out, cos_incidence, height, start, env, echoes):  # pragma
             echo[p, b] -= hidden * seabed_w[b] * seabed_cos[b]
             area[p, b] -= hidden * seabed_w[b]
     return echo, area
+
+
+@njit(cache=True)
+def _spurious(echo, area, draws, env, block, echoes):  # pragma: no cover - compiled
+    """Add a spurious echo to ping ``p`` where its first draw is under the rate; its second places it."""
+    length, near = echoes.spurious_length, echoes.range_min
+    span = echoes.max_range - length - near
+    for p in range(env.shape[0]):
+        u = draws[env[p], block[p]]
+        if u[0] < echoes.spurious_rate:
+            r = near + u[1] * span
+            _splat(echo[p], area[p], r, r + length, echoes.spurious_weight, 1.0, echoes.bin_length, echoes.edges)
 
 
 @njit(cache=True)

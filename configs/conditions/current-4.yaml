@@ -1,0 +1,27 @@
+# Condition preset current-4: the current at severity level 4 of 5
+# (sparus_gym.conditions; docs/robustness.md has the levels table).
+#
+# Level 0, the env's default: the map's current (the currents family's 0.3-0.6 m/s), else 0.1 m/s in a random
+# direction, varying by 0.02 m/s and 10 deg (standard deviations) over 120 s, not veering. This level: a
+# moderate tidal stream (0.5-1.5 m/s class).
+#
+# Mean speed: the map's plus 0.3 m/s, 0.40 m/s on maps without a current of their own and 0.60-0.90 m/s on
+# currents maps, so a currents map stays harder than a rock field at every level (the vehicle's top surge
+# set-point is 1.0 m/s, COLA2 missions cruise at 0.5 m/s). Variation: first-order Gauss-Markov speed and
+# direction (UUV Simulator's model), standard deviations 0.2 m/s (50 % of 0.40 m/s) and 45.0 deg, correlation
+# time 12.0 s (tidal turbulence: intensity 50-10 %, 0.1-0.6 m/s, direction swings of 20-90 deg, periods of
+# 4-10 s). Veer: the mean direction turns 10.0 deg/min (33 deg over a 200 s crossing), clockwise or
+# counter-clockwise as drawn each episode; a tidal stream turns about 0.5 deg/min in open water and reverses
+# within an hour near slack water in a channel (3 deg/min), and a vehicle crossing a shear zone or an eddy of
+# 100 m radius at 0.5 m/s sees it turn about 17 deg/min.
+# Sources (keys of shared/reference/robustness-conditions.md, section 7):
+#   [ML] MarLIN glossary, water flow rate classes: marlin.ac.uk/glossary/waterflowrate
+#   [BCN] Port de Barcelona, currents: portdebarcelona.cat/en/web/el-port/101
+#   [KH] tidal-flow turbulence at 0.2-0.9 m/s: ksft.or.kr/journal/article.php?code=16823
+#   [WLG] Wellington Harbour currents and shear zones: scilit.net/publications/7b5ee93dce1d545bc00683308b63020a
+current:
+  extra_speed: 0.3  # added to the mean speed [m/s]
+  speed_sigma: 0.2  # stationary standard deviation of the speed [m/s]
+  direction_sigma: 45.0  # and of the direction [deg]
+  time_constant: 12.0  # correlation time of both [s]
+  veer_rate: 10.0  # steady turn of the mean direction [deg/min]
