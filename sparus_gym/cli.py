@@ -1,7 +1,9 @@
 """The ``sparus-gym`` command line (also ``python -m sparus_gym``): one console script with subcommands.
 
 ``sparus-gym evaluate`` runs policies on suites and maps, prints the summary table and writes
-results.json, episodes.csv, the resolved env config, figures and, with ``--record``, GIFs.
+results.json, episodes.csv, the resolved env config, figures and, with ``--record``, GIFs; with
+``--suite robustness`` or ``--conditions`` it runs them under the condition presets, level by level, and
+reports each policy's curves and corruption errors.
 ``sparus-gym train`` trains from a YAML config or resumes a run; ``sparus-gym tune`` runs a sweep of
 training runs on Ray Tune; ``sparus-gym list`` says what ships. Exit status: see :data:`EPILOG`.
 """
@@ -49,6 +51,8 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
         compare=args.compare, out=Path(args.out), overwrite=args.overwrite,
         vecnormalize=False if args.no_vecnormalize else args.vecnormalize, backend=args.backend,
         address=args.address, command=sys.argv,
+        conditions=args.conditions.split(",") if args.conditions is not None else None, levels=args.levels,
+        resume=args.resume,
     ))
     return 0
 
@@ -147,7 +151,8 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--policy", action="append", required=True,
                    help=f"baseline ({', '.join(BASELINE_NAMES)}), shipped agent or model .zip (repeatable)")
     e.add_argument("--suite", action="append",
-                   help="shipped suite (<family>-eval, <family>-val, or benchmark: every eval suite) or suite YAML")
+                   help="shipped suite (<family>-eval, <family>-val, or benchmark: every eval suite) or suite YAML; "
+                        "robustness: every eval suite under every condition (--conditions all)")
     e.add_argument("--map", action="append", help="map YAML path or shipped map name (repeatable)")
     e.add_argument("--episodes", type=_count(1), default=100, help="episodes per (policy, suite or map) (default: 100)")
     e.add_argument("--seed", type=_count(0), default=0, help="episode i is reset with seed + i (default: 0)")
@@ -169,10 +174,24 @@ def build_parser() -> argparse.ArgumentParser:
                        help="the model zips were trained without VecNormalize: score them without statistics")
     e.add_argument("--record", type=_count(1), nargs="?", const=1, default=0, metavar="N",
                    help="write a GIF of the first N episodes of each policy and target (--record alone: 1)")
+    e.add_argument("--conditions", metavar="FACTORS",
+                   help="the robustness evaluation: run every suite and map under the condition presets "
+                        "(configs/conditions/FACTOR-LEVEL.yaml, on top of --env-config) of these factors, comma-"
+                        "separated (current,navigation,sonar) or all, at --levels; prints and writes the success "
+                        "and collision rates by level, each policy's corruption errors (CE, mCE) against the dwa "
+                        "(which runs too if not given) and robustness.png")
+    e.add_argument("--levels", type=_levels, metavar="LEVELS",
+                   help="severity levels of --conditions, comma-separated, of 0-5 (default: all; 0 is the env as "
+                        "configured, the plain evaluation)")
     e.add_argument("--out", default="results", help="output folder (default: results)")
-    e.add_argument("--overwrite", action="store_true",
-                   help="replace the files of an earlier evaluate in --out (those its results.json lists, and "
-                        "nothing else); without it such a folder is refused")
+    again = e.add_mutually_exclusive_group()
+    again.add_argument("--overwrite", action="store_true",
+                       help="replace the files of an earlier evaluate in --out (those its results.json lists, and "
+                            "nothing else); without it such a folder is refused")
+    again.add_argument("--resume", action="store_true",
+                       help="robustness evaluation: keep the (policy, target, condition) results --out holds, "
+                            "saved as each completes, and run only the others (a stopped run, or more policies, "
+                            "factors or levels); the same --episodes, --seed, suites and --env-config")
     e.set_defaults(func=cmd_evaluate, usage_error=e.error)
 
     t = sub.add_parser("train", help="train an agent from a YAML config (rl-zoo style), or resume a run",
@@ -248,6 +267,15 @@ def _count(minimum: int) -> Callable[[str], int]:
         return int(value)
 
     return parse
+
+
+def _levels(text: str) -> list[int]:
+    """The argparse type of a comma-separated list of severity levels (whole numbers; which exist is
+    the conditions' to say)."""
+    try:
+        return [int(part) for part in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a comma-separated list of whole numbers: {text!r}") from None
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -1,6 +1,7 @@
 """The evaluation layer: episodes of any policy on suites and maps (``episodes``), their metrics
 (``metrics``), the policies it loads (``models``), its figures (``plots``), the Ray backend
-(``distributed``) and the listings of what can be evaluated (``listing``).
+(``distributed``), the listings of what can be evaluated (``listing``), what ``evaluate`` writes
+(``report``) and its robustness evaluation under the condition presets (``robustness``).
 
 It imports the envs, the baselines and the maps; of the layers, only training and the CLI import it.
 """

@@ -30,15 +30,19 @@ __all__ = [
     "BACKENDS",
     "BATCH",
     "EpisodeResult",
+    "Job",
     "Target",
+    "check_backend",
     "check_scorable",
     "env_mismatch",
+    "episode_jobs",
     "evaluate",
     "make_policy",
     "modes_of",
     "reset_options",
     "run_batched",
     "run_episode",
+    "run_jobs",
     "summarize",
     "trained_env",
 ]
@@ -449,12 +453,45 @@ def evaluate(
     ``address`` (:mod:`sparus_gym.evaluation.distributed`). Every episode's result depends on its seed alone, so
     the backends give the same results.
     """
+    check_backend(backend, workers, address)
+    jobs = episode_jobs(policy_name, target, episodes, seed, env_config, trace_episodes, record_episodes, record_dir,
+                        vecnormalize)
+
+    def warm() -> None:
+        warm_up(config=env_config, **make_policy(policy_name, vecnormalize)[1], **target.env_kwargs())
+
+    done = _flat(run_jobs(jobs, backend, workers, address, warm))
+    return _in_order(progress(done, episodes) if progress else done)
+
+
+#: One unit of work for a worker: a function of this package and its argument, which returns an
+#: :class:`EpisodeResult` or a list of them.
+Job = tuple[Callable[[Any], Any], Any]
+
+
+def check_backend(backend: str, workers: int = 1, address: str | None = None) -> None:
+    """Refuse a backend, worker count and address that do not go together."""
     if backend not in BACKENDS:
         raise ValueError(f"backend must be one of {', '.join(BACKENDS)}, got {backend!r}")
     if backend == "ray" and workers > 1:
         raise ValueError("workers applies to the local backend; Ray runs as many episodes at once as it has CPUs")
     if address is not None and backend != "ray":
         raise ValueError("an address applies to the ray backend")
+
+
+def episode_jobs(
+    policy_name: str,
+    target: Target,
+    episodes: int,
+    seed: int = 0,
+    env_config: dict[str, Any] | None = None,
+    trace_episodes: set[int] | None = None,
+    record_episodes: set[int] | None = None,
+    record_dir: Path | None = None,
+    vecnormalize: str | bool | None = None,
+) -> list[Job]:
+    """The jobs of :func:`evaluate`'s episodes (same arguments), for :func:`run_jobs`; the config, the
+    target and its maps are checked here, before any worker starts."""
     if episodes < 1:
         raise ValueError(f"episodes must be at least 1, got {episodes}")
     config = make_config(env_config)  # bad configs fail here, before any worker starts
@@ -477,7 +514,7 @@ def evaluate(
     learned = _is_learned(policy_name)
     alone = [i for i in range(episodes) if not learned or i in recorded]
     together = [i for i in range(episodes) if learned and i not in recorded]
-    jobs: list[tuple[Callable[[Any], Any], Any]] = [
+    return [
         (_job, (policy_name, target, i, seed + i, env_config or {}, i in traced,
                 str(record_dir) if i in recorded else None, vecnormalize))
         for i in alone
@@ -485,21 +522,32 @@ def evaluate(
         (_batch_job, (policy_name, target, together[k : k + BATCH], seed, env_config or {}, traced, vecnormalize))
         for k in range(0, len(together), BATCH)
     ]
+
+
+def run_jobs(jobs: list[Job], backend: str = "local", workers: int = 1, address: str | None = None,
+             warm: Callable[[], None] | None = None) -> Iterator[Any]:
+    """The results of ``jobs``, as they complete (in no fixed order: callers sort them), run here, on
+    ``workers`` local processes or as Ray tasks (see :func:`evaluate`). ``warm`` runs first where the
+    jobs are spread: it compiles the kernels once (:func:`~sparus_gym.envs.warm_up`) that the workers
+    would otherwise all compile at once."""
+    check_backend(backend, workers, address)
+    spread = backend == "ray" or workers > 1
+    if spread and warm is not None:
+        warm()
     if backend == "ray":
         from sparus_gym.evaluation.distributed import ray_imap
 
-        warm_up(config=env_config, **make_policy(policy_name, vecnormalize)[1], **target.env_kwargs())
-        done: Iterator[Any] = ray_imap(_call, jobs, address)
-        return _in_order(progress(_flat(done), episodes) if progress else _flat(done))
+        return ray_imap(_call, jobs, address)
     if workers > 1:
-        warm_up(config=env_config, **make_policy(policy_name, vecnormalize)[1], **target.env_kwargs())
-        with starting_workers("spawn"):  # on Ctrl-C this process alone stops, and ends them
-            pool = multiprocessing.get_context("spawn").Pool(workers, initializer=worker_init)
-        with pool:
-            done = pool.imap(_call, jobs)
-            return _in_order(progress(_flat(done), episodes) if progress else _flat(done))
-    done = map(_call, jobs)
-    return _in_order(progress(_flat(done), episodes) if progress else _flat(done))
+        return _pooled(jobs, workers)
+    return map(_call, jobs)
+
+
+def _pooled(jobs: list[Job], workers: int) -> Iterator[Any]:
+    with starting_workers("spawn"):  # on Ctrl-C this process alone stops, and ends them
+        pool = multiprocessing.get_context("spawn").Pool(workers, initializer=worker_init)
+    with pool:
+        yield from pool.imap_unordered(_call, jobs)
 
 
 #: Where evaluation episodes run: here (or on local worker processes) or as Ray tasks.

@@ -1,6 +1,7 @@
 """Figures in the manner of the thesis's chapter 5: the map with the sonar-built occupancy grid, the
 planner's path and the driven trajectory (its Figs. 5.1 and 5.5), x(t) and y(t) of planned versus
-driven (Figs. 5.2–5.3 and 5.6–5.7), and a comparison of the policies' outcome rates."""
+driven (Figs. 5.2–5.3 and 5.6–5.7), a comparison of the policies' outcome rates, and their robustness
+curves against the severity of the conditions."""
 
 from __future__ import annotations
 
@@ -13,7 +14,7 @@ from sparus_gym.evaluation.episodes import EpisodeResult
 from sparus_gym.evaluation.metrics import OUTCOMES
 from sparus_gym.maps import HULL_RADIUS, Circle, Map
 
-__all__ = ["plot_comparison", "plot_episode", "plot_map", "plot_rates", "plot_validation"]
+__all__ = ["plot_comparison", "plot_episode", "plot_map", "plot_rates", "plot_robustness", "plot_validation"]
 
 
 def _pyplot() -> Any:
@@ -195,6 +196,43 @@ def plot_rates(summaries: list[dict[str, Any]], path: Path) -> None:
         ax.grid(axis="y", alpha=0.3)
     axes[0][0].set_ylabel("share of episodes (success: 95 % Wilson interval)")
     axes[0][-1].legend(fontsize=8, loc="lower right", framealpha=0.9)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_robustness(points: list[dict[str, Any]], factors: list[str], path: Path,
+                    mce: dict[str, float] | None = None) -> None:
+    """One panel per condition factor: each policy's success rate (solid) and collision rate (dashed)
+    against the severity level, from the robustness evaluation's curve ``points`` (policy, factor, level,
+    rates; the level-0 points, factor ``none``, start every panel); ``mce`` (policy → mCE) labels the lines."""
+    plt = _pyplot()
+    panels = factors or ["none"]
+    policies = list(dict.fromkeys(p["policy"] for p in points))
+    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    fig, axes = plt.subplots(1, len(panels), figsize=(3.6 * len(panels) + 0.6, 3.6), constrained_layout=True,
+                             squeeze=False, sharey=True)
+    for ax, factor in zip(axes[0], panels, strict=True):
+        for k, policy in enumerate(policies):
+            line = sorted((p for p in points if p["policy"] == policy and p["factor"] in (factor, "none")),
+                          key=lambda p: p["level"])
+            if not line:
+                continue
+            levels = [p["level"] for p in line]
+            label = _policy_label(policy)
+            if mce and policy in mce:
+                value = mce[policy]
+                shown = f"{value:.2f}" if np.isfinite(value) else "inf" if value > 0 else "undefined"
+                label += f" (mCE {shown})"
+            colour = colours[k % len(colours)]
+            ax.plot(levels, [p["success_rate"] for p in line], "o-", color=colour, lw=1.5, ms=4, label=label)
+            ax.plot(levels, [p["collision_rate"] for p in line], "x--", color=colour, lw=1, ms=4)
+        ax.set_title(factor if factor != "none" else "level 0 only", fontsize=10)
+        ax.set_xlabel("severity level")
+        ax.set_xticks(range(6))
+        ax.set_ylim(-0.02, 1.02)
+        ax.grid(alpha=0.3)
+    axes[0][0].set_ylabel("success (solid) and collision (dashed) rate")
+    axes[0][-1].legend(fontsize=7, loc="best", framealpha=0.9)
     fig.savefig(path, dpi=110)
     plt.close(fig)
 

@@ -15,12 +15,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-__all__ = ["EVALUATE_FILES", "Request", "earlier_files", "print_table", "progress_display", "run", "short"]
+__all__ = ["EVALUATE_FILES", "Request", "clear_out", "earlier_files", "policy_warnings", "print_table",
+           "progress_display", "run", "short", "suite_version", "targets_of"]
 
 #: The files evaluate writes into its --out folder, as it names them: what an earlier run left there
 #: when its results.json lists none (a run that stopped before writing it).
-EVALUATE_FILES = ("results.json", "episodes.csv", "env-config.yaml", "rates.png", "episode-*.png", "episode-*.gif",
-                  "compare-*.png", "compare-*.gif")
+EVALUATE_FILES = ("results.json", "episodes.csv", "env-config.yaml", "rates.png", "robustness.png", "episode-*.png",
+                  "episode-*.gif", "compare-*.png", "compare-*.gif")
 
 
 @dataclass(frozen=True)
@@ -43,30 +44,31 @@ class Request:
     backend: str = "local"
     address: str | None = None
     command: Sequence[str] = ()  # recorded in results.json
+    # The robustness evaluation (sparus_gym.evaluation.robustness): its factors ("all" for every one),
+    # its levels (None: all), whether to go on from what --out holds, and the policy its CE is relative to.
+    conditions: Sequence[str] | None = None
+    levels: Sequence[int] | None = None
+    resume: bool = False
+    reference: str = "dwa"
 
 
 def run(request: Request) -> Path:
-    """Run ``request``, print its table and write its files; returns the ``results.json`` written."""
-    from sparus_gym.agents import agent_names
-    from sparus_gym.baselines import BASELINES
-    from sparus_gym.evaluation.episodes import Target, env_mismatch, evaluate, summarize, summarize_benchmark
+    """Run ``request``, print its table and write its files; returns the ``results.json`` written.
+    With ``conditions``, or the suite ``robustness``, it is the robustness evaluation
+    (:func:`sparus_gym.evaluation.robustness.run`)."""
+    from sparus_gym.evaluation.episodes import evaluate, summarize, summarize_benchmark
     from sparus_gym.evaluation.metrics import OUTCOMES
-    from sparus_gym.maps import load_benchmark
+    from sparus_gym.evaluation.robustness import ROBUSTNESS
+    from sparus_gym.evaluation.robustness import run as run_robustness
 
     r = request
-    # A benchmark given as --suite stands for its suites; its policies' means come after the table.
-    benchmarks = [b for b in (load_benchmark(spec) for spec in r.suites)]
-    suites = [name for spec, b in zip(r.suites, benchmarks, strict=True) for name in (b.suites if b else [spec])]
-    targets = [Target("suite", s) for s in dict.fromkeys(suites)] + [Target("map", m) for m in r.maps]
-    for spec in r.policies:
-        if spec not in BASELINES and spec not in agent_names() and spec.endswith(".zip") and Path(spec).is_file():
-            print(f"sparus-gym: warning: {spec} is a pickle: loading it runs code from whoever wrote it; "
-                  "load only model files you trust (shipped agents are checked against their SHA-256)",
-                  file=sys.stderr)
-    # A model scored on another env than its own is a fair test of it, but it must be the user's choice.
-    warnings = [w for w in (env_mismatch(spec, r.env_config) for spec in dict.fromkeys(r.policies)) if w]
-    for w in warnings:
-        print(f"sparus-gym: warning: {w}", file=sys.stderr)
+    if r.conditions is not None or ROBUSTNESS in r.suites:
+        return run_robustness(r)
+    if r.levels is not None or r.resume:
+        raise ValueError("--levels and --resume belong to the robustness evaluation: give --suite robustness or "
+                         "--conditions")
+    benchmarks, targets = targets_of(r.suites, r.maps)
+    warnings = policy_warnings(r.policies, r.env_config)
     if r.compare and (len(r.policies) < 2 or not r.plot):
         raise ValueError("--compare draws the episodes --plot N traces of two or more --policy: give both")
     if r.record:
@@ -74,14 +76,7 @@ def run(request: Request) -> Path:
 
         Recorder()  # fails here, with the install hint, rather than in a worker
     out = Path(r.out)
-    earlier = earlier_files(out)
-    if earlier and not r.overwrite:
-        shown = ", ".join(p.name for p in earlier[:4]) + (", ..." if len(earlier) > 4 else "")
-        raise ValueError(f"{out} holds the files of an earlier evaluate ({shown}): give --overwrite to replace "
-                         "them, or another --out")
-    for file in earlier:  # before the episodes: GIFs are recorded into the folder as they run
-        file.unlink()
-    out.mkdir(parents=True, exist_ok=True)
+    clear_out(out, r.overwrite)  # before the episodes: GIFs are recorded into the folder as they run
     summaries: list[dict[str, Any]] = []
     episodes: list[Any] = []
     for policy in r.policies:
@@ -90,7 +85,7 @@ def run(request: Request) -> Path:
                                trace_episodes=set(range(r.plot)), record_episodes=set(range(r.record)),
                                record_dir=out, progress=progress_display(f"evaluate {policy} {short(target.name)}"),
                                vecnormalize=r.vecnormalize, backend=r.backend, address=r.address)
-            summaries.append(summarize(results) | _suite_version(target))
+            summaries.append(summarize(results) | suite_version(target))
             episodes.extend(results)
     print_table(
         [_rounded(s) | {"suite": short(s["suite"])} for s in summaries],
@@ -134,6 +129,49 @@ def _write(r: Request, out: Path, summaries: list[dict[str, Any]], episodes: lis
          "results": summaries, "benchmarks": overall, "files": files}, indent=2))
     print(f"wrote {results}, {out / 'episodes.csv'} and figures in {out}")
     return results
+
+
+def targets_of(suites: Sequence[str], maps: Sequence[str]) -> tuple[list[Any], list[Any]]:
+    """The benchmarks among ``suites`` (None for a plain suite), and every suite and map to evaluate on:
+    a benchmark stands for its suites, each suite comes once."""
+    from sparus_gym.evaluation.episodes import Target
+    from sparus_gym.maps import load_benchmark
+
+    benchmarks = [load_benchmark(spec) for spec in suites]
+    names = [name for spec, b in zip(suites, benchmarks, strict=True) for name in (b.suites if b else [spec])]
+    return benchmarks, [Target("suite", s) for s in dict.fromkeys(names)] + [Target("map", m) for m in maps]
+
+
+def policy_warnings(policies: Sequence[str], env_config: dict[str, Any]) -> list[str]:
+    """Warn (on stderr) of model pickles, and return the warnings of learned policies scored on another
+    env config than their own, which results.json records."""
+    from sparus_gym.agents import agent_names
+    from sparus_gym.baselines import BASELINES
+    from sparus_gym.evaluation.episodes import env_mismatch
+
+    for spec in policies:
+        if spec not in BASELINES and spec not in agent_names() and spec.endswith(".zip") and Path(spec).is_file():
+            print(f"sparus-gym: warning: {spec} is a pickle: loading it runs code from whoever wrote it; "
+                  "load only model files you trust (shipped agents are checked against their SHA-256)",
+                  file=sys.stderr)
+    # A model scored on another env than its own is a fair test of it, but it must be the user's choice.
+    warnings = [w for w in (env_mismatch(spec, env_config) for spec in dict.fromkeys(policies)) if w]
+    for w in warnings:
+        print(f"sparus-gym: warning: {w}", file=sys.stderr)
+    return warnings
+
+
+def clear_out(out: Path, overwrite: bool) -> None:
+    """Make folder ``out`` for a new evaluate: an earlier one's files there are refused, or removed with
+    ``overwrite`` (and nothing else is)."""
+    earlier = earlier_files(out)
+    if earlier and not overwrite:
+        shown = ", ".join(p.name for p in earlier[:4]) + (", ..." if len(earlier) > 4 else "")
+        raise ValueError(f"{out} holds the files of an earlier evaluate ({shown}): give --overwrite to replace "
+                         "them, or another --out")
+    for file in earlier:
+        file.unlink()
+    out.mkdir(parents=True, exist_ok=True)
 
 
 def earlier_files(out: Path) -> list[Path]:
@@ -212,7 +250,7 @@ def print_table(rows: list[dict[str, Any]], columns: Sequence[str]) -> None:
         print("  ".join(str(r[c]).ljust(w) for c, w in zip(columns, widths, strict=True)))
 
 
-def _suite_version(target: Any) -> dict[str, int]:
+def suite_version(target: Any) -> dict[str, int]:
     """The version of a suite target's maps, which its scores hold for (nothing for a map)."""
     from sparus_gym.maps import load_suite
 
