@@ -162,6 +162,14 @@ def test_bad_pretrain_sections_fail_with_the_key_named(tmp_path, change, message
         load_train_config(path)
 
 
+def test_training_only_families_are_trained_and_collected_on_by_name():
+    # arcs-bc-composed is arcs-bc with the composed layouts weighed in among the env's families.
+    assert load_train_config("arcs-bc-composed") == load_train_config(
+        "arcs-bc", {"env_kwargs": {"map_weights": {"composed": 1}}})
+    config = load_train_config("arcs-bc", {"pretrain": {"families": ["rocks", "composed"]}})
+    assert config.pretrain is not None and config.pretrain.families == ("rocks", "composed")
+
+
 def _nll(policy, obs, actions) -> float:
     import torch
 

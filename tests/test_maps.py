@@ -401,6 +401,7 @@ PINNED = {
     "ea865f1cb0a49fb0": [(f, s, {}) for f in FAMILIES if f not in ("rocks", "currents", "traps") for s in SEEDS],
     "bcf31bf932aaf164": [("traps", s, {}) for s in SEEDS],
     "af92002f1d44a0a6": [("currents", s, {}) for s in SEEDS],
+    "4d08b4879f56f81b": [("composed", s, {}) for s in SEEDS],  # training only
 }
 
 
@@ -419,6 +420,7 @@ def test_generated_maps_are_unchanged(pinned: str) -> None:
 SUITE_DIGESTS = {
     ("clutter-eval", 1): "da2a096b54f6d88a", ("clutter-val", 1): "aac49cf3e641760b",
     ("columns-eval", 1): "510a627359d9872b", ("columns-val", 1): "219a19bb3f933257",
+    ("composed-val", 1): "265689315ea9126e",
     ("currents-eval", 1): "2d45db72db6bab14", ("currents-val", 1): "9523770a81ed6ecb",
     ("decoys-eval", 1): "0e2ec88767cf01ce", ("decoys-val", 1): "b80596f75ef556d9",
     ("rocks-eval", 1): "d50a2a9257def367", ("rocks-val", 1): "c52ed8b6c081e68f",

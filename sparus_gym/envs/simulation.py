@@ -24,7 +24,15 @@ from sparus_gym.config import ConfigError, EnvConfig
 from sparus_gym.envs.actions import Assist, AssistedObservation
 from sparus_gym.envs.observation import Observation, Snapshot, make_observation
 from sparus_gym.jit import plain
-from sparus_gym.maps import FAMILIES, TRAIN_SEED_RANGE, Map, generate_map, map_params, resolve_map
+from sparus_gym.maps import (
+    FAMILIES,
+    TRAIN_SEED_RANGE,
+    TRAINING_FAMILIES,
+    Map,
+    generate_map,
+    map_params,
+    resolve_map,
+)
 from sparus_gym.planning.progress import GoalDistance
 from sparus_gym.planning.route import RoutePlanner
 from sparus_gym.sim import current, navigation, vehicle, world
@@ -165,14 +173,18 @@ class Simulation:
         c = self.config = config
         self.n = n
         self.max_episode_steps = max_episode_steps
-        self.fixed_map = None if c.map in (*FAMILIES, "random") else resolve_map(c.map)
+        self.fixed_map = None if c.map in (*FAMILIES, *TRAINING_FAMILIES, "random") else resolve_map(c.map)
         for family, params in c.map_params.items():
             try:
                 map_params(family, params, c.vehicle.hull_radius)
             except ValueError as exc:
                 raise ConfigError(f"map_params: {exc}") from exc
-        check_keys(c.map_weights, FAMILIES, where="map_weights", what="family name", error=ConfigError)
-        weights = np.array([float(c.map_weights.get(f, 1.0)) for f in FAMILIES])
+        check_keys(c.map_weights, (*FAMILIES, *TRAINING_FAMILIES), where="map_weights", what="family name",
+                   error=ConfigError)
+        # A training-only family is drawn only where map_weights weighs it, so that without it the families
+        # drawn, and their draws, are the benchmark's.
+        self._families = (*FAMILIES, *(f for f in TRAINING_FAMILIES if c.map_weights.get(f, 0.0) > 0))
+        weights = np.array([float(c.map_weights.get(f, 1.0)) for f in self._families])
         if not weights.sum() > 0:
             raise ConfigError(f"map_weights leave no family to draw: {c.map_weights!r}")
         # Unweighted, a family is one integer draw (the maps' distribution without weights); weighted, a uniform.
@@ -265,12 +277,12 @@ class Simulation:
 
     def episode_family(self, rng: np.random.Generator) -> str:
         """The family of a new generated map: the config's, or under ``map="random"`` one drawn from ``rng``
-        (uniformly, or by ``map_weights``)."""
+        (uniformly among the benchmark's families, or by ``map_weights``, which may add training-only ones)."""
         if self.config.map != "random":
             return self.config.map
         if self._family_shares is None:
-            return FAMILIES[int(rng.integers(len(FAMILIES)))]
-        return FAMILIES[int(rng.choice(len(FAMILIES), p=self._family_shares))]
+            return self._families[int(rng.integers(len(self._families)))]
+        return self._families[int(rng.choice(len(self._families), p=self._family_shares))]
 
     def _generate(self, family: str, options: dict[str, Any], rng: np.random.Generator) -> Map:
         seed = options.get("map_seed")

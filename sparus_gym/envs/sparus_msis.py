@@ -140,10 +140,11 @@ class SparusMSISEnv(gym.Env, EzPickle):
     `ValueError` like every config error and also a `TypeError`, as Python raises for an unexpected
     keyword (wrappers that probe optional keywords, such as TorchRL's `GymEnv`, rely on it). `map`
     is `"random"` (a family drawn each episode), a generated family (`"rocks"`, `"columns"`, `"traps"`, `"currents"`,
-    `"clutter"`, `"decoys"`), a shipped map name (`stone-field`, `breakwater`) or a YAML map path.
+    `"clutter"`, `"decoys"`, or `"composed"`, for training only), a shipped map name (`stone-field`,
+    `breakwater`) or a YAML map path.
     Under `"random"`, `map_weights={"columns": 3, "currents": 3}` draws the families in proportion to
-    their weights (a family not named weighs 1, a weight of 0 leaves it out); without it each is
-    equally likely.
+    their weights (a family not named weighs 1, but `composed` 0; a weight of 0 leaves it out); without
+    it each of the six benchmark families is equally likely.
     `reset(options={"map_seed": s})` fixes the generated map (the evaluation suites use seeds from 2e9
     upwards; training draws below 1e9). See `sparus_gym.config` for every field.
 

@@ -20,7 +20,15 @@ Modules: :mod:`.model` (the data model), :mod:`.polygon` (polygon geometry), :mo
 from __future__ import annotations
 
 from sparus_gym.maps.catalogue import Benchmark, Suite, load_benchmark, load_suite, resolve_map, shipped_map
-from sparus_gym.maps.generators import FAMILIES, drift_track, generate_columns, generate_map, generate_rocks, map_params
+from sparus_gym.maps.generators import (
+    FAMILIES,
+    TRAINING_FAMILIES,
+    drift_track,
+    generate_columns,
+    generate_map,
+    generate_rocks,
+    map_params,
+)
 from sparus_gym.maps.grid import clearance_grid, rasterize
 from sparus_gym.maps.io import load_map, map_from_dict, map_to_dict, save_map
 from sparus_gym.maps.model import (
@@ -40,6 +48,7 @@ from sparus_gym.maps.model import (
 from sparus_gym.maps.params import (
     ClutterParams,
     ColumnsParams,
+    ComposedParams,
     CurrentsParams,
     DecoysParams,
     RocksParams,
@@ -53,12 +62,14 @@ __all__ = [
     "EVAL_SEED_RANGE",
     "FAMILIES",
     "HULL_RADIUS",
+    "TRAINING_FAMILIES",
     "TRAIN_SEED_RANGE",
     "VALIDATION_SEED_RANGE",
     "Benchmark",
     "Circle",
     "ClutterParams",
     "ColumnsParams",
+    "ComposedParams",
     "Current",
     "CurrentsParams",
     "DecoysParams",

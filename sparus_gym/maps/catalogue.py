@@ -9,7 +9,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from sparus_gym.checks import located, show
-from sparus_gym.maps.generators import FAMILIES, generate_map, map_params
+from sparus_gym.maps.generators import FAMILIES, TRAINING_FAMILIES, generate_map, map_params
 from sparus_gym.maps.io import check_mapping, load_map, load_yaml, map_from_dict, read_text
 from sparus_gym.maps.model import HULL_RADIUS, Map, MapError
 from sparus_gym.resources import shipped_file, shipped_names
@@ -18,6 +18,8 @@ if TYPE_CHECKING:
     from importlib.abc import Traversable
 
 __all__ = ["Benchmark", "Suite", "load_benchmark", "load_suite", "resolve_map", "shipped_map"]
+
+_GENERATED = (*FAMILIES, *TRAINING_FAMILIES)
 
 
 def _shipped(kind: str, name: str) -> tuple[Traversable, str]:
@@ -40,7 +42,7 @@ def shipped_map(name: str) -> Map:
 
 def resolve_map(spec: str | os.PathLike[str]) -> Map | None:
     """The map a spec names: None for a generated family, else a YAML path or a shipped map name."""
-    if spec in FAMILIES:
+    if spec in _GENERATED:
         return None
     return load_map(spec) if _is_path(spec) else shipped_map(str(spec))
 
@@ -98,8 +100,8 @@ def _parse_suite(d: dict[str, Any], folder: Path) -> Suite:
     name, family, params = d["name"], d["family"], d.get("params") or {}
     if not isinstance(name, str) or not name.strip():
         raise MapError(f"'name' must be a non-empty string, got {show(name)}")
-    if family not in FAMILIES:
-        raise MapError(f"unknown family {show(family)} (valid families: {', '.join(FAMILIES)})")
+    if family not in _GENERATED:
+        raise MapError(f"unknown family {show(family)} (valid families: {', '.join(_GENERATED)})")
     check_mapping(d["seeds"], "seeds", ("start", "count"))
     start, count = _integer(d["seeds"], "start", "seeds", 0), _integer(d["seeds"], "count", "seeds", 1)
     if not isinstance(params, dict):

@@ -19,6 +19,7 @@ from sparus_gym.maps.params import (
     HEIGHT_MARGIN,
     ClutterParams,
     ColumnsParams,
+    ComposedParams,
     CurrentsParams,
     DecoysParams,
     RocksParams,
@@ -26,9 +27,10 @@ from sparus_gym.maps.params import (
     TrapsParams,
 )
 from sparus_gym.maps.paths import connected, line_blocked
-from sparus_gym.maps.polygon import _EPS, bounds
+from sparus_gym.maps.polygon import _EPS, bounds, make_polygon
 
-__all__ = ["FAMILIES", "drift_track", "generate_columns", "generate_map", "generate_rocks", "map_params"]
+__all__ = ["FAMILIES", "TRAINING_FAMILIES", "drift_track", "generate_columns", "generate_map", "generate_rocks",
+           "map_params"]
 
 _DECIMALS = 3  # generated coordinates are rounded to millimetres so saved YAML stays readable
 _GEN_RESOLUTION = 0.25  # grid of the generators' feasibility check [m]
@@ -235,21 +237,33 @@ def _draw_columns(rng: np.random.Generator, cfg: ColumnsParams, route: _Route) -
     return tuple(columns)
 
 
-def _wall(rng: np.random.Generator, a: Point, b: Point, cfg: TrapsParams, columns: bool, height: float
-          ) -> list[Obstacle]:
-    """A wall from ``a`` to ``b``: columns too close for the hull, or overlapping rock blobs."""
+def _unit(a: Point, b: Point) -> tuple[float, Point]:
+    """The length of ``a``→``b`` and its unit direction."""
     length = math.dist(a, b)
-    direction = ((b[0] - a[0]) / length, (b[1] - a[1]) / length)
-    if columns:
-        return list(_along(rng, a, direction, (0.0, length), cfg.wall_size, cfg.wall_gap, 0.0, height))
+    return length, ((b[0] - a[0]) / length, (b[1] - a[1]) / length)
+
+
+def _rubble(rng: np.random.Generator, a: Point, b: Point, size: tuple[float, float], height: float
+            ) -> list[Obstacle]:
+    """Overlapping rock blobs of diameters ``size`` from ``a`` to ``b``."""
+    length, direction = _unit(a, b)
     blobs: list[Obstacle] = []
     s = 0.0
     while s <= length:
-        size = rng.uniform(*cfg.wall_size)
-        hull = _blob(rng, (a[0] + s * direction[0], a[1] + s * direction[1]), size / 2)
+        diameter = rng.uniform(*size)
+        hull = _blob(rng, (a[0] + s * direction[0], a[1] + s * direction[1]), diameter / 2)
         blobs.append(Polygon(hull, height, (hull,)))
-        s += 0.35 * size  # a blob's radius is at least 0.6 of size / 2: neighbours overlap
+        s += 0.35 * diameter  # a blob's radius is at least 0.6 of diameter / 2: neighbours overlap
     return blobs
+
+
+def _wall(rng: np.random.Generator, a: Point, b: Point, cfg: TrapsParams, columns: bool, height: float
+          ) -> list[Obstacle]:
+    """A wall from ``a`` to ``b``: columns too close for the hull, or overlapping rock blobs."""
+    if columns:
+        length, direction = _unit(a, b)
+        return list(_along(rng, a, direction, (0.0, length), cfg.wall_size, cfg.wall_gap, 0.0, height))
+    return _rubble(rng, a, b, cfg.wall_size, height)
 
 
 #: Each formation's walls in its own frame, mouth facing -x: depth d, mouth width w.
@@ -368,9 +382,101 @@ def _draw_clutter(rng: np.random.Generator, cfg: ClutterParams, route: _Route) -
     return tuple(obstacles)
 
 
+def _slab(a: Point, b: Point, thickness: float, height: float) -> Polygon:
+    """A solid wall of ``thickness`` from ``a`` to ``b``: a rectangle."""
+    _, (dx, dy) = _unit(a, b)
+    nx, ny = -dy * thickness / 2, dx * thickness / 2
+    corners = [(a[0] - nx, a[1] - ny), (b[0] - nx, b[1] - ny), (b[0] + nx, b[1] + ny), (a[0] + nx, a[1] + ny)]
+    return make_polygon([(_r(x), _r(y)) for x, y in corners], height)
+
+
+def _composed_wall(rng: np.random.Generator, cfg: ComposedParams, centre: Point, angle: float) -> list[Obstacle]:
+    """A polyline of ``wall_segments`` slabs or rubble walls, ``length`` end to end along it, centred on
+    ``centre``; at ``angle`` 0 its first segment runs along +y."""
+    n = _count(rng, cfg.wall_segments)
+    step = rng.uniform(*cfg.length) / n
+    solid = rng.random() < cfg.solid_walls
+    height = _r(rng.uniform(*cfg.height))
+    heading = math.pi / 2 - angle
+    points = [(0.0, 0.0)]
+    for k in range(n):
+        if k:
+            heading += math.radians(rng.uniform(*cfg.wall_turn)) * (1.0 if rng.random() < 0.5 else -1.0)
+        points.append((points[-1][0] + step * math.cos(heading), points[-1][1] + step * math.sin(heading)))
+    # The bounding box's middle on the centre, so that a bent wall straddles it as a straight one does.
+    xs, ys = [x for x, _ in points], [y for _, y in points]
+    dx, dy = centre[0] - (min(xs) + max(xs)) / 2, centre[1] - (min(ys) + max(ys)) / 2
+    corners = [(x + dx, y + dy) for x, y in points]
+    walls: list[Obstacle] = []
+    for a, b in itertools.pairwise(corners):
+        if solid:
+            walls.append(_slab(a, b, rng.uniform(*cfg.wall_size), height))
+        else:
+            walls.extend(_rubble(rng, a, b, cfg.wall_size, height))
+    return walls
+
+
+def _composed_piles(rng: np.random.Generator, cfg: ComposedParams, centre: Point, angle: float) -> list[Obstacle]:
+    """A row of piles ``length`` long through ``centre``, one ``pile_gap`` apart, with ``openings``."""
+    half = rng.uniform(*cfg.length) / 2
+    gap = rng.uniform(*cfg.pile_gap)
+    widths = rng.uniform(*cfg.opening_width, _count(rng, cfg.openings))
+    middles = rng.uniform(-half, half, len(widths))
+    spans = sorted(zip((middles - widths / 2).tolist(), (middles + widths / 2).tolist(), strict=True))
+    direction = (math.sin(angle), math.cos(angle))
+    height = _r(rng.uniform(*cfg.height))
+    return list(_along(rng, centre, direction, (-half, half), cfg.pile_diameter, (gap, gap), cfg.pile_jitter,
+                       height, spans))
+
+
+def _composed_rocks(rng: np.random.Generator, cfg: ComposedParams, centre: Point, angle: float) -> list[Obstacle]:
+    """``cluster_rocks`` rocks spread evenly over an ellipse around ``centre``, long along ``angle``."""
+    n = _count(rng, cfg.cluster_rocks)
+    half_length = rng.uniform(*cfg.cluster_radius)
+    half_width = half_length * rng.uniform(*cfg.cluster_aspect)
+    r, t = np.sqrt(rng.random(n)), rng.uniform(0.0, 2 * math.pi, n)  # uniform over the unit disc
+    u, v = half_length * r * np.cos(t), half_width * r * np.sin(t)
+    (dx, dy), (cx, cy) = (math.sin(angle), math.cos(angle)), centre
+    centres = np.round(np.column_stack([cx + u * dx + v * dy, cy + u * dy - v * dx]), _DECIMALS)
+    sizes = rng.uniform(*cfg.rock_size, n)
+    heights = _rock_heights(rng, cfg, n)
+    rocks: list[Obstacle] = []
+    for (x, y), size, height in zip(centres.tolist(), sizes.tolist(), heights.tolist(), strict=True):
+        rocks.extend(_rock(rng, (x, y), size, height))
+    return rocks
+
+
+#: The composed family's elements, in the order of ``ComposedParams.kind_weights``.
+_ELEMENTS: dict[str, Callable[[np.random.Generator, ComposedParams, Point, float], list[Obstacle]]] = {
+    "wall": _composed_wall,
+    "piles": _composed_piles,
+    "rocks": _composed_rocks,
+}
+
+
+def _draw_composed(rng: np.random.Generator, cfg: ComposedParams, route: _Route) -> tuple[Obstacle, ...]:
+    start, goal = route.start, route.goal
+    b0, b1 = cfg.band
+    shares = np.array(cfg.kind_weights) / sum(cfg.kind_weights)
+    kinds = list(_ELEMENTS.values())
+    obstacles: list[Obstacle] = []
+    for k in range(_count(rng, cfg.elements)):
+        make = kinds[int(rng.choice(len(kinds), p=shares))]
+        x = rng.uniform(b0, b1)
+        # The first element on the straight route, which it most often blocks; the others anywhere near it.
+        y = _line_y(start, goal, x) + (0.0 if k == 0 else rng.uniform(-cfg.offset, cfg.offset))
+        obstacles.extend(make(rng, cfg, (x, y), math.radians(rng.uniform(*cfg.angle))))
+    keep = [o for o in obstacles if _clear_of_route(o, start, goal, cfg.keep_out)]
+    return (*keep, *_draw_rocks(rng, cfg, route))
+
+
 def _draw_current(rng: np.random.Generator, cfg: RouteParams) -> Current | None:
-    """The map's current: drawn for the currents family, none for the others (the env then sets it)."""
-    if not isinstance(cfg, CurrentsParams):
+    """The map's current: drawn for the currents family and for ``current_fraction`` of the composed
+    maps, none for the others (the env then sets it)."""
+    if isinstance(cfg, ComposedParams):
+        if rng.random() >= cfg.current_fraction:
+            return None
+    elif not isinstance(cfg, CurrentsParams):
         return None
     # Whole tenths of a degree, so that the YAML (in degrees) round-trips exactly.
     return Current(_r(rng.uniform(*cfg.current_speed)), math.radians(round(rng.uniform(0.0, 360.0), 1)))
@@ -437,9 +543,13 @@ _FAMILIES: dict[str, tuple[type[RouteParams], Callable[..., tuple[Obstacle, ...]
     "currents": (CurrentsParams, _draw_currents),
     "clutter": (ClutterParams, _draw_clutter),
     "decoys": (DecoysParams, _draw_rocks),
+    "composed": (ComposedParams, _draw_composed),
 }
-#: Generated map families.
-FAMILIES = tuple(_FAMILIES)
+#: Generated families for training only: no evaluation or validation suite of the benchmark draws them,
+#: nor ``map="random"`` unless ``map_weights`` names them.
+TRAINING_FAMILIES = ("composed",)
+#: Generated map families of the benchmark: ``map="random"`` draws among them.
+FAMILIES = tuple(f for f in _FAMILIES if f not in TRAINING_FAMILIES)
 
 
 def map_params(family: str, params: dict[str, Any], hull_radius: float = HULL_RADIUS) -> RouteParams:
@@ -448,7 +558,7 @@ def map_params(family: str, params: dict[str, Any], hull_radius: float = HULL_RA
     Unknown families and keys raise ``ValueError``; the hull radius is the vehicle's, not a key of ``params``.
     """
     if family not in _FAMILIES:
-        raise ValueError(f"unknown map family {family!r} (valid families: {', '.join(FAMILIES)})")
+        raise ValueError(f"unknown map family {family!r} (valid families: {', '.join(_FAMILIES)})")
     cls = _FAMILIES[family][0]
     valid = [f.name for f in dataclasses.fields(cls) if f.name != "hull_radius"]
     check_keys(params, valid, what=f"{family} parameter")
@@ -456,7 +566,8 @@ def map_params(family: str, params: dict[str, Any], hull_radius: float = HULL_RA
 
 
 def generate_map(family: str, seed: int, *, hull_radius: float = HULL_RADIUS, **params: Any) -> Map:
-    """A generated map of ``family`` ("rocks" or "columns") with generator parameters ``params``.
+    """A generated map of ``family`` (one of :data:`FAMILIES` or :data:`TRAINING_FAMILIES`) with generator
+    parameters ``params``.
 
     ``hull_radius`` [m] is the vehicle's: it decides which obstacles are collidable, in the
     feasibility check and in the drawing of rock heights. The last 256 maps made are cached, keyed by

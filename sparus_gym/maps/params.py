@@ -14,6 +14,7 @@ __all__ = [
     "HEIGHT_MARGIN",
     "ClutterParams",
     "ColumnsParams",
+    "ComposedParams",
     "CurrentsParams",
     "DecoysParams",
     "RocksParams",
@@ -397,3 +398,108 @@ class DecoysParams(RocksParams):
     density: float = 14.0
     low_fraction: float = 0.7
     line_fraction: float = 0.5
+
+
+@dataclass(frozen=True)
+class ComposedParams(RocksParams):
+    """For training only: layouts composed of 2–5 elements, walls, rows of piles and clusters of rocks,
+    each of a random kind, angle, spacing and scale, around the route, among a few scattered rocks,
+    some maps under a current of their own. No evaluation suite draws them.
+
+    The first element stands on the straight route, the others within ``offset`` of it. A wall is a
+    polyline of straight segments, each either a solid slab or rubble (overlapping rock blobs, as the
+    traps' rock walls); a row of piles has one gap between neighbours, closed to the route or a
+    passage, and a few openings; a cluster is rocks scattered over an ellipse. The rocks parameters
+    (inherited) place the scattered rocks, and their ``rock_size``, ``rock_height`` and
+    ``low_fraction`` also make the clusters' rocks.
+
+    Attributes:
+        band: Elements' and scattered rocks' centres lie in this x range [m].
+        density: Scattered rocks per 1000 m² of the band.
+        elements: Range of the number of elements (whole numbers, at least 1).
+        kind_weights: Relative odds of an element being a wall, a row of piles and a cluster of rocks.
+        offset: Elements but the first are centred within ± this of the straight route [m].
+        angle: Range of an element's angle to the map's y axis [deg] (0: a wall or row square to the
+            route, a cluster long across it).
+        length: Range of a wall's or a row's length along it, end to end [m].
+        wall_segments: Range of the number of a wall's straight segments (whole numbers, at least 1).
+        wall_turn: Range of the turn, either way, between a wall's consecutive segments [deg].
+        solid_walls: Fraction of walls that are solid slabs rather than rubble.
+        wall_size: Range of a rubble wall's blob diameter and of a slab's thickness [m].
+        pile_diameter: Range of the piles' diameters [m].
+        pile_gap: Range of the surface gap between neighbouring piles, drawn per row [m]: under
+            ``2 * clearance`` the row is closed but for its openings, over it a passage.
+        pile_jitter: Pile centres move by up to ± this across their row [m].
+        openings: Range of the number of openings per row (whole numbers, at least 0).
+        opening_width: Range of an opening's width [m]; wider than the feasibility disc.
+        cluster_radius: Range of a cluster's half-length along its angle [m].
+        cluster_aspect: Range of a cluster's half-width over its half-length.
+        cluster_rocks: Range of the number of rocks in a cluster (whole numbers, at least 1).
+        height: Range of the height of walls and piles [m]; collidable.
+        current_fraction: Fraction of maps with a current of their own; the others take the env's.
+        current_speed: Range of that current's speed [m/s], in any direction (the currents family's).
+    """
+
+    band: tuple[float, float] = (20.0, 95.0)
+    density: float = 2.0
+    line_fraction: float = 0.0
+    elements: tuple[float, float] = (2.0, 5.0)
+    kind_weights: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    offset: float = 12.0
+    angle: tuple[float, float] = (-90.0, 90.0)
+    length: tuple[float, float] = (6.0, 30.0)
+    wall_segments: tuple[float, float] = (1.0, 3.0)
+    wall_turn: tuple[float, float] = (30.0, 120.0)
+    solid_walls: float = 0.5
+    wall_size: tuple[float, float] = (0.5, 2.0)
+    pile_diameter: tuple[float, float] = (0.5, 1.5)
+    pile_gap: tuple[float, float] = (0.05, 3.0)
+    pile_jitter: float = 0.3
+    openings: tuple[float, float] = (0.0, 2.0)
+    opening_width: tuple[float, float] = (3.0, 8.0)
+    cluster_radius: tuple[float, float] = (3.0, 10.0)
+    cluster_aspect: tuple[float, float] = (0.3, 1.0)
+    cluster_rocks: tuple[float, float] = (4.0, 15.0)
+    height: tuple[float, float] = (5.0, 10.0)
+    current_fraction: float = 0.3
+    current_speed: tuple[float, float] = (0.3, 0.6)
+
+    def _checks(self) -> list[tuple[bool, str]]:
+        keel = self.altitude - self.hull_radius
+        (a0, a1), (l0, l1), (t0, t1) = self.angle, self.length, self.wall_turn
+        (z0, z1), (p0, p1), (g0, g1) = self.wall_size, self.pile_diameter, self.pile_gap
+        (w0, w1), (r0, r1), (e0, e1) = self.opening_width, self.cluster_radius, self.cluster_aspect
+        (h0, h1), (c0, c1) = self.height, self.current_speed
+        return [
+            *super()._checks(),
+            (not _whole_range(self.elements, 1),
+             f"elements must be whole numbers 1 <= low <= high, got {self.elements}"),
+            (min(self.kind_weights) < 0 or not sum(self.kind_weights) > 0,
+             f"kind_weights (wall, piles, rocks) must be >= 0 and not all 0, got {self.kind_weights}"),
+            (self.offset < 0, f"offset must be >= 0, got {self.offset}"),
+            (not -90 <= a0 <= a1 <= 90, f"angle must satisfy -90 <= low <= high <= 90, got {self.angle}"),
+            (not 0 < l0 <= l1, f"length must satisfy 0 < low <= high, got {self.length}"),
+            (not _whole_range(self.wall_segments, 1),
+             f"wall_segments must be whole numbers 1 <= low <= high, got {self.wall_segments}"),
+            (not 0 <= t0 <= t1 <= 180, f"wall_turn must satisfy 0 <= low <= high <= 180, got {self.wall_turn}"),
+            (not 0 <= self.solid_walls <= 1, f"solid_walls must be in [0, 1], got {self.solid_walls}"),
+            (not 0 < z0 <= z1, f"wall_size must satisfy 0 < low <= high, got {self.wall_size}"),
+            (not 0 < p0 <= p1, f"pile_diameter must satisfy 0 < low <= high, got {self.pile_diameter}"),
+            (not 0 < g0 <= g1, f"pile_gap must satisfy 0 < low <= high, got {self.pile_gap}"),
+            (self.pile_jitter < 0, f"pile_jitter must be >= 0, got {self.pile_jitter}"),
+            (not _whole_range(self.openings, 0),
+             f"openings must be whole numbers 0 <= low <= high, got {self.openings}"),
+            (not 2 * self.clearance < w0 <= w1,
+             f"opening_width must satisfy 2 * clearance = {2 * self.clearance:g} < low <= high, "
+             f"got {self.opening_width}"),
+            (not 0 < r0 <= r1, f"cluster_radius must satisfy 0 < low <= high, got {self.cluster_radius}"),
+            (not 0 < e0 <= e1 <= 1, f"cluster_aspect must satisfy 0 < low <= high <= 1, got {self.cluster_aspect}"),
+            (not _whole_range(self.cluster_rocks, 1),
+             f"cluster_rocks must be whole numbers 1 <= low <= high, got {self.cluster_rocks}"),
+            (not keel + HEIGHT_MARGIN < h0 <= h1,
+             f"height must satisfy {keel + HEIGHT_MARGIN:g} < low <= high (collidable), got {self.height}"),
+            (not 0 <= self.current_fraction <= 1,
+             f"current_fraction must be in [0, 1], got {self.current_fraction}"),
+            (not 0 <= c0 <= c1 < 1.0,
+             f"current_speed must satisfy 0 <= low <= high < 1 m/s, got {self.current_speed}"),
+        ]

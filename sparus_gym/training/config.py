@@ -25,7 +25,7 @@ import yaml
 
 from sparus_gym.checks import check_keys, check_type, merged, yaml_mapping
 from sparus_gym.evaluation.models import ALGOS, algo_class
-from sparus_gym.maps import FAMILIES
+from sparus_gym.maps import FAMILIES, TRAINING_FAMILIES
 from sparus_gym.resources import shipped_file, shipped_names
 
 __all__ = ["EvalSettings", "PretrainSettings", "TrainConfig", "TrainingError", "apply_overrides", "as_numbers",
@@ -91,9 +91,10 @@ class PretrainSettings:
             raise TrainingError(f"pretrain.workers ({self.workers}) must not exceed pretrain.n_envs ({self.n_envs})")
         if not all(math.isfinite(b) and 0.0 <= b <= 1.0 for b in self.beta):
             raise TrainingError(f"pretrain.beta: each round's share must be in [0, 1], got {list(self.beta)}")
-        unknown = [f for f in self.families if f not in FAMILIES]
+        generated = (*FAMILIES, *TRAINING_FAMILIES)
+        unknown = [f for f in self.families if f not in generated]
         if unknown:
-            raise TrainingError(f"pretrain.families: unknown {unknown}; families are {', '.join(FAMILIES)}")
+            raise TrainingError(f"pretrain.families: unknown {unknown}; families are {', '.join(generated)}")
         if not (math.isfinite(self.learning_rate) and self.learning_rate > 0):
             raise TrainingError(f"pretrain.learning_rate must be a positive number, got {self.learning_rate!r}")
         if not 0.0 < self.holdout < 1.0:
