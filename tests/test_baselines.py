@@ -12,7 +12,7 @@ from sparus_gym.baselines import BASELINES, make_baseline
 from sparus_gym.envs.observation import NAV_FIELDS
 from sparus_gym.evaluation.episodes import Target, run_episode
 from sparus_gym.maps import Circle, Current, Goal, Map, Polygon, Start, make_polygon
-from sparus_gym.planning.costmap import FREE, LETHAL, UNKNOWN, SonarCostmap
+from sparus_gym.planning.costmap import FREE, LETHAL, SHADOW, UNKNOWN, SonarCostmap
 
 
 @pytest.mark.parametrize("name", sorted(BASELINES))
@@ -81,6 +81,45 @@ def test_costmap_marks_inflates_and_clears():
     # An invalid (padding) row changes nothing.
     costmap.update(beam(2.0, 10.0, 0.0, 3.0, valid=0.0))
     assert not (costmap.state == LETHAL).any()
+
+
+def test_costmap_marks_the_shadow_behind_a_detection_and_a_later_beam_clears_it():
+    costmap = SonarCostmap((0.0, 0.0), (40.0, 20.0), 0.25)
+    # Along +x from (2, 10.125), a detection at 12 m and a 2 m shadow: the detection's cell (x 14-14.25)
+    # lethal, the eight cells behind it (to x = 16.25) shadowed, the water beyond unknown.
+    costmap.update(beam(2.0, 10.125, 0.0, 12.0), shadow_depth=2.0)
+    row = costmap.state[int(10.125 / 0.25)]
+    assert row[56] == LETHAL
+    assert (row[57:65] == SHADOW).all() and row[65] == UNKNOWN
+    assert (row[8:55] == FREE).all()
+    # A shadow never overwrites what a beam has seen: a second detection 1 m short of the first one
+    # shades the cells the first beam cleared (to 0.25 m short of its detection) and the lethal one,
+    # which stay as they were, and the one unknown cell between them.
+    costmap.update(beam(2.0, 10.125, 0.0, 11.0), shadow_depth=2.0)
+    assert row[52] == LETHAL and row[56] == LETHAL and (row[53:55] == FREE).all() and row[55] == SHADOW
+    version = costmap.version
+    # A beam across the shadow (along x = 15.125), through open water, clears the cell it crosses as it
+    # clears unknown ones, and only that one.
+    costmap.update(beam(15.125, 2.0, math.pi / 2, 50.0))
+    assert row[60] == FREE and row[59] == SHADOW and row[61] == SHADOW
+    assert costmap.version == version  # nothing lethal or shadowed appeared
+
+
+def test_dwa_plans_round_a_shadow_while_it_can_and_through_it_when_it_must():
+    policy = make_baseline("dwa", shadow_depth=2.0)
+    policy._start(np.array([40.0, 20.0]), 2.0, 10.0)
+    costmap = policy.costmap
+    # A shadow band across the whole area at x = 20: the only way to a goal beyond it is through it.
+    costmap.state[:] = FREE
+    band = np.s_[:, int(20 / 0.25) : int(21 / 0.25)]
+    costmap.state[band] = SHADOW
+    policy._replan(2.0, 10.0, np.array([38.0, 10.0]))
+    assert len(policy.plan) and policy._plan_hidden
+    # Open a gap at the band's north end: the plan goes round through it, though the way is longer.
+    costmap.state[int(17 / 0.25) :, int(20 / 0.25) : int(21 / 0.25)] = FREE
+    policy._replan(2.0, 10.0, np.array([38.0, 10.0]))
+    crossing = policy.plan[np.abs(policy.plan[:, 0] - 20.5) < 0.5]
+    assert not policy._plan_hidden and (crossing[:, 1] > 17.0).all()
 
 
 def open_map(*obstacles: Circle, current: float = 0.1) -> Map:
@@ -198,12 +237,11 @@ def test_dwa_backs_out_of_a_dead_end_too_narrow_to_turn_in_and_goes_round():
     assert poses[turn][0] < 20.5  # it backed out to the mouth before it turned
 
 
-@pytest.mark.xfail(strict=True, reason="the global plan still threads the gaps, a few metres wide, between "
-                   "the side walls' grazing-incidence detections, and drift carries the hull onto a wall's end")
 @pytest.mark.parametrize("seed", [6])
 def test_dwa_does_not_enter_a_bay_it_has_seen_closed(seed):
     # The sonar sees the end wall through the mouth from 50 m and picks the side walls out at grazing
-    # incidence, a few metres apart: the plan must not thread the gaps between those detections.
+    # incidence, a few metres apart: the plan must not thread the gaps between those detections (with
+    # no shadows, this seed's plan did, and the vehicle went in to x = 58.4 m and hit a wall's end).
     world = blind_bay()
     policy = make_baseline("dwa")
     env = gym.make("SparusMSIS-v0", obs_mode="dict")

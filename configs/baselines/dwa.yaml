@@ -9,6 +9,7 @@ area_margin: 1.0  # the hull keeps this much more from the area's edge than from
 cost_scaling_factor: 3.0  # Nav2's k in 252 exp(-k (d - r_inscribed))
 unknown: free  # "free" (track_unknown_space false) or "forbidden" (only discovered cells)
 unknown_obstacle_distance: 1.5  # with "free": unknown cells this close to a lethal cell plan as blocked [m]
+shadow_depth: 10.0  # unknown cells this far behind a detection, in its shadow, plan as blocked [m]
 min_vel_x: 0.0  # no reversing, as move_base's default
 acc_lim_x: 0.3  # surge acceleration the Sparus II reaches within a control period [m/s²]
 acc_lim_theta: 0.4  # [rad/s²]

@@ -3,10 +3,18 @@
 The grid lives in the navigation frame and covers the operating area. Each step, as
 costmap_2d's obstacle layer does, the beams of the last step first clear the cells they passed
 through, as far as each showed open water (its ``free_range``: to its first detection, or to where
-its echo fell into shadow), and then mark the cell of their detection as lethal. Inflation follows
+its echo fell into shadow), and then mark the cell of their detection as lethal and the cells behind it,
+in its acoustic shadow, as shadowed. Inflation follows
 costmap_2d's ``computeCost``: lethal at the obstacle, inscribed within the footprint's inscribed
 radius, then ``252 exp(-k (d - r_inscribed))`` out to the inflation radius
 (:func:`sparus_gym.planning.route.inflation_cost`, which the observation's route plans with too).
+
+Shadowed cells are the thesis's evidence of an obstacle: a detection is a peak followed by a shadow,
+so the water just behind a detection is not known to be water. They matter along walls seen at
+grazing incidence, where successive beams hit the wall metres apart: each hit's shadow runs on along
+the wall's face and covers the gap to the next one, which a planner would otherwise thread into the
+unknown water behind the wall. Any beam that later passes through a shadowed cell clears it, as it
+clears unknown ones.
 """
 
 from __future__ import annotations
@@ -16,9 +24,9 @@ from scipy import ndimage
 
 from sparus_gym.planning.route import inflation_cost
 
-__all__ = ["FREE", "LETHAL", "UNKNOWN", "SonarCostmap"]
+__all__ = ["FREE", "LETHAL", "SHADOW", "UNKNOWN", "SonarCostmap"]
 
-FREE, UNKNOWN, LETHAL = 0, 1, 2
+FREE, UNKNOWN, LETHAL, SHADOW = 0, 1, 2, 3
 
 
 class SonarCostmap:
@@ -36,7 +44,7 @@ class SonarCostmap:
         width, height = upper[0] - lower[0], upper[1] - lower[1]
         self.shape = (int(np.ceil(height / resolution)), int(np.ceil(width / resolution)))
         self.state = np.full(self.shape, UNKNOWN, dtype=np.uint8)
-        self.version = 0  # bumped whenever a lethal cell appears or disappears
+        self.version = 0  # bumped whenever a lethal or shadowed cell appears, or a lethal one disappears
 
     def cell(self, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Row and column of points ``xy`` (n, 2), and whether they fall inside the grid."""
@@ -48,8 +56,8 @@ class SonarCostmap:
         """Navigation-frame centres of cells."""
         return self.origin + (np.stack([cols, rows], axis=1) + 0.5) * self.resolution
 
-    def update(self, beams: np.ndarray, beam_width: float = 0.0) -> None:
-        """Clear along each beam as far as it showed open water, then mark its detection.
+    def update(self, beams: np.ndarray, beam_width: float = 0.0, shadow_depth: float = 0.0) -> None:
+        """Clear along each beam as far as it showed open water, then mark its detection and its shadow.
 
         Args:
             beams: Rows of ``[x, y, bearing, free_range, valid, detection_range]`` (the ``dict``
@@ -57,11 +65,14 @@ class SonarCostmap:
             beam_width: The sonar's horizontal beam width [rad]. An echo comes from somewhere across
                 the beam, so its whole arc at the detection's range is marked (as range-sensor
                 costmap layers mark a sonar cone's arc); 0 marks the acoustic axis alone.
+            shadow_depth: How far behind a detection its arc's unknown cells are marked shadowed [m]
+                (0: none).
         """
         beams = beams[beams[:, 4] > 0]
         if len(beams) == 0:
             return
         before = self.state == LETHAL
+        shadowed = np.count_nonzero(self.state == SHADOW)
         step = 0.5 * self.resolution
         # Sample every beam from its origin to just short of its free range (bresenham2D stops one
         # cell short of the end point, so a detection's own cell is not cleared).
@@ -81,21 +92,30 @@ class SonarCostmap:
         self.state[r[clear], c[clear]] = FREE
         hit = beams[:, 5] > 0
         if hit.any():
+            if shadow_depth > 0:
+                for behind in np.arange(1, int(np.ceil(shadow_depth / step)) + 1) * step:
+                    self._mark_arcs(beams[hit], beam_width, behind, SHADOW)
             self._mark_arcs(beams[hit], beam_width)
-        if not np.array_equal(before, self.state == LETHAL):
+        if (not np.array_equal(before, self.state == LETHAL)
+                or np.count_nonzero(self.state == SHADOW) > shadowed):
             self.version += 1
 
-    def _mark_arcs(self, beams: np.ndarray, beam_width: float) -> None:
-        """Mark the cells under each beam's arc of ``beam_width`` at its detection's range, sampled
-        every half cell along the arc."""
-        ranges = beams[:, 5]
+    def _mark_arcs(self, beams: np.ndarray, beam_width: float, behind: float = 0.0, mark: int = LETHAL) -> None:
+        """Mark the cells under each beam's arc of ``beam_width`` at ``behind`` metres past its
+        detection's range, sampled every half cell along the arc: lethal ones at the detection, and
+        shadowed ones behind it where nothing is known yet."""
+        ranges = beams[:, 5] + behind
         count = np.maximum(1, np.ceil(ranges * beam_width / (0.5 * self.resolution)).astype(int) + 1)
         k = np.arange(count.max())
         share = np.where(count[:, None] > 1, k[None, :] / np.maximum(count[:, None] - 1, 1), 0.5) - 0.5
         angle = beams[:, 2:3] + share * beam_width
         xy = beams[:, None, :2] + ranges[:, None, None] * np.stack([np.cos(angle), np.sin(angle)], axis=2)
         r, c, inside = self.cell(xy[k[None, :] < count[:, None]])
-        self.state[r[inside], c[inside]] = LETHAL
+        r, c = r[inside], c[inside]
+        if mark == SHADOW:
+            keep = self.state[r, c] == UNKNOWN
+            r, c = r[keep], c[keep]
+        self.state[r, c] = mark
 
     def disc(self, xy: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
         """Rows and columns of the cells whose centres lie within ``radius`` of ``xy``."""
@@ -123,8 +143,8 @@ class SonarCostmap:
         self.state[rows[ok], cols[ok]] = FREE
 
     def reset_outside(self, xy: tuple[float, float], half_size: float) -> None:
-        """move_base's ClearCostmapRecovery: forget lethal cells outside a square around ``xy``."""
-        r, c = np.nonzero(self.state == LETHAL)
+        """move_base's ClearCostmapRecovery: forget lethal and shadowed cells outside a square around ``xy``."""
+        r, c = np.nonzero((self.state == LETHAL) | (self.state == SHADOW))
         if len(r) == 0:
             return
         centres = self.centre(r, c)

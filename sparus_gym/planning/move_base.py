@@ -18,6 +18,11 @@ Where it departs from move_base, and why (each a failure seen on this benchmark'
   seen: a hole between the columns the sonar has picked out of a breakwater is a gap it has not seen
   through, not an opening; an opening is a gap beams have cleared. Planning through such holes drives
   the vehicle along a row into columns the sonar has not yet returned.
+- The water in a detection's acoustic shadow, ``shadow_depth`` behind it, plans as blocked while a way
+  round it exists (the thesis's evidence of an obstacle is a peak followed by a shadow). A wall seen at
+  grazing incidence returns only every few metres; each return's shadow runs on along its face and
+  closes the gap to the next, which a plan into a bay would otherwise take to the water behind the
+  wall. Where no way round the shadows exists, the plan crosses them at the highest passable cost.
 - Rollouts add the drift of the current. The vehicle's controller holds the DVL's surge over ground
   at the set-point, but nothing holds its sway: across its heading the vehicle drifts with the current.
   The current (a world-frame vector) is estimated by exponentially forgotten least squares from the
@@ -55,7 +60,7 @@ from numba import njit
 from scipy import ndimage
 
 from sparus_gym.checks import check_parameters, yaml_mapping
-from sparus_gym.planning.costmap import LETHAL, UNKNOWN, SonarCostmap
+from sparus_gym.planning.costmap import LETHAL, SHADOW, UNKNOWN, SonarCostmap
 from sparus_gym.planning.global_planner import grid_path
 from sparus_gym.planning.platform import Platform
 from sparus_gym.planning.route import distance_field, plan_passable
@@ -77,6 +82,7 @@ class DWAParams:
         "area_margin": (0.0, 10.0),
         "cost_scaling_factor": (0.0, 100.0),
         "unknown_obstacle_distance": (0.0, 20.0),
+        "shadow_depth": (0.0, 20.0),
         "min_vel_x": (0.0, 5.0),
         "acc_lim_x": (0.001, 10.0),
         "acc_lim_theta": (0.001, 10.0),
@@ -114,6 +120,7 @@ class DWAParams:
     cost_scaling_factor: float  # Nav2's k in 252 exp(-k (d - r_inscribed))
     unknown: str  # "free" (track_unknown_space false) or "forbidden" (only discovered cells)
     unknown_obstacle_distance: float  # with "free": unknown cells this close to a lethal cell plan as blocked [m]
+    shadow_depth: float  # unknown cells this far behind a detection, in its shadow, plan as blocked [m]
     min_vel_x: float  # no reversing, as move_base's default
     acc_lim_x: float  # surge acceleration the Sparus II reaches within a control period [m/s²]
     acc_lim_theta: float  # [rad/s²]
@@ -203,6 +210,7 @@ class MoveBase:
         self.plan: np.ndarray = np.zeros((0, 2))
         self.plans: list[tuple[float, np.ndarray]] = []
         self._plan_version = -1
+        self._plan_hidden = False  # the plan crosses shadowed cells: there was no way round them
         self._plan_time = -math.inf
         self._time = 0.0
         self._stuck = 0.0
@@ -249,7 +257,7 @@ class MoveBase:
         costmap = self.costmap
         assert costmap is not None
         if self.oracle is None:
-            costmap.update(obs["beams"], lim.beam_width)
+            costmap.update(obs["beams"], lim.beam_width, p.shadow_depth)
             costmap.clear_footprint((x, y), lim.hull_half_length)
         sway = float(obs["nav"][4]) * lim.max_surge
         self.velocity = float(obs["nav"][3]) * lim.max_surge, float(obs["nav"][5]) * lim.max_yaw_rate
@@ -301,12 +309,14 @@ class MoveBase:
     def _plan_blocked(self) -> bool:
         """Whether the plan now crosses a cell the planner would not plan through (move_base replans
         when its path becomes invalid): one whose centre lies within the inscribed radius of a lethal
-        cell, or an unknown one within ``unknown_obstacle_distance`` of one. A wall marked across the
-        plan, a bay's end wall among them, blocks it at once."""
+        cell, an unknown one within ``unknown_obstacle_distance`` of one, or a shadowed one. A wall
+        marked across the plan, a bay's end wall among them, blocks it at once."""
         costmap = self.costmap
         assert costmap is not None
         p = self.params
         rows, cols, _ = costmap.cell(self.plan)  # the plan runs through cell centres
+        if not self._plan_hidden and (costmap.state[rows[1:], cols[1:]] == SHADOW).any():
+            return True
         unknown = costmap.state[rows, cols] == UNKNOWN
         far = np.inf if p.unknown == "forbidden" else p.unknown_obstacle_distance
         if p.unknown == "forbidden" and unknown[1:-1].any():
@@ -332,6 +342,7 @@ class MoveBase:
         cost = costmap.inflated_cost(self.inscribed_radius, p.inflation_radius, p.cost_scaling_factor, distance)
         unknown_distance = np.inf if p.unknown == "forbidden" else p.unknown_obstacle_distance
         passable = plan_passable(distance, costmap.state == UNKNOWN, self.inscribed_radius, unknown_distance)
+        hidden = costmap.state == SHADOW
         for place in self.dead_ends:
             rows, cols = costmap.disc(place, p.dead_end_radius)
             cost[rows, cols] = np.maximum(cost[rows, cols], _DEAD_END_COST)
@@ -344,7 +355,13 @@ class MoveBase:
         passable[start] = True  # the vehicle is where it is, whatever the map says
         if p.unknown == "forbidden":
             passable[end] = True
-        cells = grid_path(cost, start, end, passable)
+        # What may hide an obstacle blocks the plan while a way round it exists; where none does, the
+        # plan crosses it at the highest passable cost rather than leave the vehicle without a plan.
+        cells = grid_path(cost, start, end, passable & ~hidden)
+        self._plan_hidden = len(cells) == 0 and bool(hidden.any())
+        if self._plan_hidden:
+            cost[hidden] = np.maximum(cost[hidden], _DEAD_END_COST)
+            cells = grid_path(cost, start, end, passable)
         self.plan = costmap.centre(cells[:, 0], cells[:, 1]) if len(cells) else np.zeros((0, 2))
         self.plans.append((self._time, self.plan))
 
