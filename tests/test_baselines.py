@@ -122,6 +122,58 @@ def test_dwa_plans_round_a_shadow_while_it_can_and_through_it_when_it_must():
     assert not policy._plan_hidden and (crossing[:, 1] > 17.0).all()
 
 
+def test_costmap_fades_a_mark_made_once_and_keeps_one_marked_again():
+    costmap = SonarCostmap((0.0, 0.0), (40.0, 20.0), 0.25)
+    # A fish at 8 m, marked by one ping at t = 0; a column at 12 m (on another bearing), marked at t = 0
+    # and again at t = 5 by the next sweep.
+    costmap.update(beam(2.0, 5.125, 0.0, 8.0), time=0.0)
+    for t in (0.0, 5.0):
+        costmap.update(beam(2.0, 15.125, 0.0, 12.0), time=t)
+    fish, column = (int(5.125 / 0.25), int(10 / 0.25)), (int(15.125 / 0.25), int(14 / 0.25))
+    assert costmap.hits[fish] == 1 and costmap.hits[column] == 2
+    version = costmap.version
+    costmap.fade(time=9.0, lifetime=10.0, persist_hits=2)  # not yet 10 s old
+    assert costmap.state[fish] == LETHAL and costmap.version == version
+    costmap.fade(time=10.5, lifetime=10.0, persist_hits=2)
+    assert costmap.state[fish] == UNKNOWN and costmap.state[column] == LETHAL and costmap.version > version
+    # A beam that clears a cell resets its count: marked once again, it fades again.
+    costmap.update(beam(2.0, 15.125, 0.0, 50.0), time=11.0)
+    costmap.update(beam(2.0, 15.125, 0.0, 12.0), time=11.0)
+    assert costmap.hits[column] == 1
+
+
+def test_dwa_keeps_the_drift_grown_since_a_mark_from_it_and_grows_it_faster_without_bottom_lock():
+    policy = make_baseline("dwa", margin_per_metre=0.02, dropout_drift=0.1)
+    env = gym.make("SparusMSIS-v0", obs_mode="dict")
+    obs, _ = env.reset(seed=0, options={"map": open_map()})
+    policy.act(obs)  # at rest: nothing run, bottom lock held
+    assert policy.uncertainty == 0.0
+    obs["dvl_lock"][:] = 0.0
+    policy.act(obs)  # a control period (0.5 s) without lock
+    assert policy.uncertainty == pytest.approx(0.1 * 0.5)
+    costmap = policy.costmap
+    costmap.state[:] = FREE
+    r, c, _ = costmap.cell(np.array([[10.125, 9.625]]))
+    costmap.state[r, c] = LETHAL
+    costmap.marked_uncertainty[r, c] = 0.0
+    px, py, heading = np.array([[10.0]]), np.array([[10.0]]), np.array([[0.0]])
+    # The cell is 0.375 m from the hull's axis (see the clearance test above); 2 m run since it was
+    # marked at 0.02 m/m, plus the dropout's 0.05 m, bring it 0.09 m nearer.
+    policy.uncertainty = 0.05 + 0.02 * 2.0
+    assert policy._clearance(px, py, heading, 10.0, 10.0)[0, 0] == pytest.approx(0.375 - 0.09)
+    costmap.marked_uncertainty[r, c] = policy.uncertainty  # marked just now: no margin
+    assert policy._clearance(px, py, heading, 10.0, 10.0)[0, 0] == pytest.approx(0.375)
+
+
+def test_dwa_replans_when_set_off_course():
+    policy = make_baseline("dwa", off_course_distance=3.0)
+    policy._start(np.array([40.0, 20.0]), 5.0, 5.0)
+    policy.plan = np.stack([np.arange(5.0, 20.0, 0.25), np.full(60, 5.0)], axis=1)  # cell by cell, as planned
+    policy._plan_time, policy._plan_version = 0.0, policy.costmap.version
+    assert not policy._needs_plan(10.0, 7.5)  # 2.5 m beside it
+    assert policy._needs_plan(10.0, 8.5)  # 3.5 m
+
+
 def open_map(*obstacles: Circle, current: float = 0.1) -> Map:
     return Map("open-test", (120.0, 60.0), 4.0, Start(5.0, 30.0, 0.0), Goal(110.0, 30.0, 2.0), obstacles,
                Current(current, math.pi / 2))

@@ -10,6 +10,11 @@ cost_scaling_factor: 3.0  # Nav2's k in 252 exp(-k (d - r_inscribed))
 unknown: free  # "free" (track_unknown_space false) or "forbidden" (only discovered cells)
 unknown_obstacle_distance: 1.5  # with "free": unknown cells this close to a lethal cell plan as blocked [m]
 shadow_depth: 10.0  # unknown cells this far behind a detection, in its shadow, plan as blocked [m]
+mark_lifetime: 0.0  # a lethal cell marked fewer than persist_hits times is forgotten after this long (0: never) [s]
+persist_hits: 2  # marks after which a lethal cell stays until a beam clears it
+margin_per_metre: 0.0  # the hull keeps this much more from a mark per metre run since it was made [m/m]
+dropout_drift: 0.0  # and this much more per second run without the DVL's bottom lock since [m/s]
+off_course_distance: 0.0  # replan when this far from the plan (0: only when it is blocked or due) [m]
 min_vel_x: 0.0  # no reversing, as move_base's default
 acc_lim_x: 0.3  # surge acceleration the Sparus II reaches within a control period [m/s²]
 acc_lim_theta: 0.4  # [rad/s²]

@@ -45,6 +45,11 @@ class SonarCostmap:
         self.shape = (int(np.ceil(height / resolution)), int(np.ceil(width / resolution)))
         self.state = np.full(self.shape, UNKNOWN, dtype=np.uint8)
         self.version = 0  # bumped whenever a lethal or shadowed cell appears, or a lethal one disappears
+        #: Per cell, of its latest mark: the navigation's accumulated uncertainty then [m], the time [s],
+        #: and how many marks it has had since a beam last cleared it.
+        self.marked_uncertainty = np.zeros(self.shape)
+        self.marked_time = np.zeros(self.shape)
+        self.hits = np.zeros(self.shape, dtype=np.int32)
 
     def cell(self, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Row and column of points ``xy`` (n, 2), and whether they fall inside the grid."""
@@ -56,7 +61,8 @@ class SonarCostmap:
         """Navigation-frame centres of cells."""
         return self.origin + (np.stack([cols, rows], axis=1) + 0.5) * self.resolution
 
-    def update(self, beams: np.ndarray, beam_width: float = 0.0, shadow_depth: float = 0.0) -> None:
+    def update(self, beams: np.ndarray, beam_width: float = 0.0, shadow_depth: float = 0.0,
+               uncertainty: float = 0.0, time: float = 0.0) -> None:
         """Clear along each beam as far as it showed open water, then mark its detection and its shadow.
 
         Args:
@@ -67,6 +73,10 @@ class SonarCostmap:
                 costmap layers mark a sonar cone's arc); 0 marks the acoustic axis alone.
             shadow_depth: How far behind a detection its arc's unknown cells are marked shadowed [m]
                 (0: none).
+            uncertainty: The navigation's position uncertainty accumulated so far [m], recorded with
+                each mark: how far the estimate may since have drifted from the frame the mark was
+                placed in is the growth from then to now.
+            time: Now [s], recorded with each mark (for :meth:`fade`).
         """
         beams = beams[beams[:, 4] > 0]
         if len(beams) == 0:
@@ -90,20 +100,24 @@ class SonarCostmap:
         off_line = np.abs(offset[:, 0] * d[ray, 1] - offset[:, 1] * d[ray, 0])
         clear = (self.state[r, c] != LETHAL) | (off_line < 0.25 * self.resolution)
         self.state[r[clear], c[clear]] = FREE
+        self.hits[r[clear], c[clear]] = 0
         hit = beams[:, 5] > 0
         if hit.any():
             if shadow_depth > 0:
                 for behind in np.arange(1, int(np.ceil(shadow_depth / step)) + 1) * step:
                     self._mark_arcs(beams[hit], beam_width, behind, SHADOW)
-            self._mark_arcs(beams[hit], beam_width)
+            r, c = self._mark_arcs(beams[hit], beam_width)
+            self.marked_uncertainty[r, c], self.marked_time[r, c] = uncertainty, time
+            np.add.at(self.hits, (r, c), 1)
         if (not np.array_equal(before, self.state == LETHAL)
                 or np.count_nonzero(self.state == SHADOW) > shadowed):
             self.version += 1
 
-    def _mark_arcs(self, beams: np.ndarray, beam_width: float, behind: float = 0.0, mark: int = LETHAL) -> None:
+    def _mark_arcs(self, beams: np.ndarray, beam_width: float, behind: float = 0.0, mark: int = LETHAL
+                   ) -> tuple[np.ndarray, np.ndarray]:
         """Mark the cells under each beam's arc of ``beam_width`` at ``behind`` metres past its
         detection's range, sampled every half cell along the arc: lethal ones at the detection, and
-        shadowed ones behind it where nothing is known yet."""
+        shadowed ones behind it where nothing is known yet. Returns the cells marked, once each."""
         ranges = beams[:, 5] + behind
         count = np.maximum(1, np.ceil(ranges * beam_width / (0.5 * self.resolution)).astype(int) + 1)
         k = np.arange(count.max())
@@ -116,6 +130,18 @@ class SonarCostmap:
             keep = self.state[r, c] == UNKNOWN
             r, c = r[keep], c[keep]
         self.state[r, c] = mark
+        unique = np.unique(r * self.shape[1] + c)
+        return unique // self.shape[1], unique % self.shape[1]
+
+    def fade(self, time: float, lifetime: float, persist_hits: int) -> None:
+        """Forget the lethal cells marked fewer than ``persist_hits`` times whose latest mark is older
+        than ``lifetime`` seconds (spatio-temporal voxel layer's decay; a wall is marked again by every
+        sweep that sees it, a fish or a bubble cloud once)."""
+        stale = (self.state == LETHAL) & (self.hits < persist_hits) & (time - self.marked_time > lifetime)
+        if stale.any():
+            self.state[stale] = UNKNOWN
+            self.hits[stale] = 0
+            self.version += 1
 
     def disc(self, xy: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
         """Rows and columns of the cells whose centres lie within ``radius`` of ``xy``."""
@@ -157,6 +183,10 @@ class SonarCostmap:
         """Centres of the lethal cells (n, 2)."""
         r, c = np.nonzero(self.state == LETHAL)
         return self.centre(r, c)
+
+    def lethal_uncertainty(self) -> np.ndarray:
+        """The accumulated uncertainty at each lethal cell's latest mark, in :meth:`lethal_points`' order [m]."""
+        return self.marked_uncertainty[self.state == LETHAL]
 
     def obstacle_distance(self) -> np.ndarray:
         """Distance from every cell centre to the nearest lethal cell [m] (inf when there is none)."""

@@ -83,6 +83,11 @@ class DWAParams:
         "cost_scaling_factor": (0.0, 100.0),
         "unknown_obstacle_distance": (0.0, 20.0),
         "shadow_depth": (0.0, 20.0),
+        "mark_lifetime": (0.0, 10000.0),
+        "persist_hits": (1, 100),
+        "margin_per_metre": (0.0, 1.0),
+        "dropout_drift": (0.0, 5.0),
+        "off_course_distance": (0.0, 100.0),
         "min_vel_x": (0.0, 5.0),
         "acc_lim_x": (0.001, 10.0),
         "acc_lim_theta": (0.001, 10.0),
@@ -121,6 +126,11 @@ class DWAParams:
     unknown: str  # "free" (track_unknown_space false) or "forbidden" (only discovered cells)
     unknown_obstacle_distance: float  # with "free": unknown cells this close to a lethal cell plan as blocked [m]
     shadow_depth: float  # unknown cells this far behind a detection, in its shadow, plan as blocked [m]
+    mark_lifetime: float  # a lethal cell marked fewer than persist_hits times fades after this long (0: never) [s]
+    persist_hits: int  # marks after which a lethal cell stays until a beam clears it
+    margin_per_metre: float  # the hull keeps this much more from a mark per metre run since it was made [m/m]
+    dropout_drift: float  # and this much more per second run without the DVL's bottom lock since [m/s]
+    off_course_distance: float  # replan when this far from the plan (0: only when it is blocked or due) [m]
     min_vel_x: float  # no reversing, as move_base's default
     acc_lim_x: float  # surge acceleration the Sparus II reaches within a control period [m/s²]
     acc_lim_theta: float  # [rad/s²]
@@ -229,6 +239,9 @@ class MoveBase:
         self.current = np.zeros(2)  # estimated world-frame current [m/s]
         self._slip = 0.0  # sway through the water now [m/s]
         self.velocity = (0.0, 0.0)  # surge over ground [m/s] and yaw rate [rad/s] the DVL and gyro read now
+        #: How far the navigation estimate may have drifted since the start [m] (margin_per_metre per metre
+        #: run, dropout_drift per second without bottom lock); a mark keeps the growth since it was made.
+        self.uncertainty = 0.0
         self.gave_up = False
 
     def plan_history(self) -> list[tuple[float, np.ndarray]]:
@@ -256,10 +269,15 @@ class MoveBase:
             self._start(obs["area"].astype(float), x, y)
         costmap = self.costmap
         assert costmap is not None
-        if self.oracle is None:
-            costmap.update(obs["beams"], lim.beam_width, p.shadow_depth)
-            costmap.clear_footprint((x, y), lim.hull_half_length)
         sway = float(obs["nav"][4]) * lim.max_surge
+        locked = float(obs["dvl_lock"][0]) > 0.5 if "dvl_lock" in obs else True
+        run = math.hypot(float(obs["nav"][3]) * lim.max_surge, sway) * lim.control_period
+        self.uncertainty += p.margin_per_metre * run + (0.0 if locked else p.dropout_drift * lim.control_period)
+        if self.oracle is None:
+            costmap.update(obs["beams"], lim.beam_width, p.shadow_depth, self.uncertainty, self._time)
+            if p.mark_lifetime > 0:
+                costmap.fade(self._time, p.mark_lifetime, p.persist_hits)
+            costmap.clear_footprint((x, y), lim.hull_half_length)
         self.velocity = float(obs["nav"][3]) * lim.max_surge, float(obs["nav"][5]) * lim.max_yaw_rate
         self._estimate_current(yaw, sway, r)
         # What the current does not explain is the hull's own sideslip through the water (after a turn).
@@ -302,6 +320,9 @@ class MoveBase:
     def _needs_plan(self, x: float, y: float) -> bool:
         if len(self.plan) == 0 or self._time - self._plan_time >= self.params.replan_period:
             return True
+        if self.params.off_course_distance > 0 and \
+                np.hypot(self.plan[:, 0] - x, self.plan[:, 1] - y).min() > self.params.off_course_distance:
+            return True  # set off course (a gust of the current, a navigation jump): the plan starts elsewhere
         if self._plan_version == self.costmap.version:  # type: ignore[union-attr]
             return False
         return self._plan_blocked()
@@ -441,14 +462,19 @@ class MoveBase:
         ends_x, ends_y = np.stack([px + hx, px - hx]), np.stack([py + hy, py - hy])
         edge = np.minimum(np.minimum(ends_x, self.area[0] - ends_x), np.minimum(ends_y, self.area[1] - ends_y))
         edge = edge.min(axis=0) - p.area_margin
-        lethal = self.costmap.lethal_points()  # type: ignore[union-attr]
+        costmap = self.costmap
+        assert costmap is not None
+        lethal = costmap.lethal_points()
+        # A mark made earlier sits where the estimate then placed it: it keeps the drift grown since.
+        margin = self.uncertainty - costmap.lethal_uncertainty()
         reach = max(lim.max_surge, lim.max_reverse) * p.sim_time + np.hypot(*self.current) * p.sim_time \
             + lim.hull_half_length + p.inflation_radius
         if len(lethal):
-            lethal = lethal[np.hypot(lethal[:, 0] - x, lethal[:, 1] - y) <= reach]
+            near = np.hypot(lethal[:, 0] - x, lethal[:, 1] - y) <= reach + margin
+            lethal, margin = lethal[near], margin[near]
         if len(lethal) == 0:
             return edge
-        gap = _axis_gap(px, py, cos, sin, lethal, lim.hull_half_length)
+        gap = _axis_gap(px, py, cos, sin, lethal, margin, lim.hull_half_length)
         return np.minimum(gap, edge)
 
     def _distance_fields(self, x: float, y: float, local_goal: np.ndarray, path: np.ndarray) -> tuple[Any, Any]:
@@ -630,10 +656,10 @@ class MoveBase:
 
 
 @njit(cache=True)
-def _axis_gap(px, py, cos, sin, points, half_length):  # pragma: no cover - compiled
+def _axis_gap(px, py, cos, sin, points, margins, half_length):  # pragma: no cover - compiled
     """Distance from the hull axis (the segment of ``half_length`` either side of each pose, along its
-    heading) to the nearest of ``points``, per pose: one pass over the points, where numpy's broadcast
-    would hold every (pose, point) pair."""
+    heading) to the nearest of ``points``, each moved ``margins`` nearer, per pose: one pass over the
+    points, where numpy's broadcast would hold every (pose, point) pair."""
     gap = np.full(px.shape, np.inf)
     for i in range(px.shape[0]):
         for j in range(px.shape[1]):
@@ -641,7 +667,7 @@ def _axis_gap(px, py, cos, sin, points, half_length):  # pragma: no cover - comp
             for k in range(len(points)):
                 dx, dy = points[k, 0] - px[i, j], points[k, 1] - py[i, j]
                 along = min(max(dx * c + dy * s, -half_length), half_length)
-                best = min(best, math.hypot(dx - along * c, dy - along * s))
+                best = min(best, math.hypot(dx - along * c, dy - along * s) - margins[k])
             gap[i, j] = best
     return gap
 
