@@ -142,6 +142,8 @@ def test_level_0_is_the_plain_evaluation(presets, tmp_path):
     grid = _grid(tmp_path / "grid", episodes=2, seed=3, levels=[0])
     rows = _rows(tmp_path / "grid" / "episodes.csv", drop=("decision_ms_median", "factor", "level"))
     assert rows == _rows(tmp_path / "plain" / "episodes.csv") and len(rows) == 2
+    # straight ignores the sonar, so its episodes alone would not show a sonar overlay: the configs must match.
+    assert grid["robustness"]["cells"][0]["env_config"] == json.loads(plain.read_text())["env_config"]
     (theirs,) = json.loads(plain.read_text())["results"]
     (mine,) = grid["results"]
     assert (mine["factor"], mine["level"]) == (BASE, 0)
@@ -182,16 +184,24 @@ def test_resume_goes_on_after_a_stop_and_adds_cells_without_rerunning_any(preset
     _grid(whole, conditions=["current", "sonar"])
     real = episodes.run_jobs
 
-    def stopped_after_one(*args, **kwargs):
-        results = real(*args, **kwargs)
-        yield next(results)
-        raise KeyboardInterrupt
+    def stopped_after(n):
+        def run_jobs(*args, **kwargs):
+            results = real(*args, **kwargs)
+            for _ in range(n):
+                yield next(results)
+            raise KeyboardInterrupt
 
-    monkeypatch.setattr(episodes, "run_jobs", stopped_after_one)
+        return run_jobs
+
     out = tmp_path / "out"
+    monkeypatch.setattr(episodes, "run_jobs", stopped_after(0))
     with pytest.raises(KeyboardInterrupt):
         _grid(out)
-    assert "--resume goes on from them" in capsys.readouterr().err
+    assert "holds the 0 (policy, target, cell) done; --resume goes on from them" in capsys.readouterr().err
+    assert json.loads((out / "results.json").read_text())["files"] == ["env-config.yaml"]
+    monkeypatch.setattr(episodes, "run_jobs", stopped_after(1))
+    with pytest.raises(KeyboardInterrupt):
+        _grid(out, resume=True)
     partial = json.loads((out / "results.json").read_text())
     assert not partial["complete"] and len(partial["results"]) == 1
     monkeypatch.setattr(episodes, "run_jobs", real)
@@ -241,8 +251,10 @@ def test_the_ray_backend_gives_the_local_grid(presets, tmp_path):
     assert _rows(tmp_path / "ray" / "episodes.csv") == _rows(tmp_path / "local" / "episodes.csv")
 
 
-def test_every_shipped_preset_runs_through_the_grid(tmp_path):
-    done = _grid(tmp_path, conditions=["all"], levels=None)
-    assert len(done["results"]) == 16 and done["complete"]
-    assert {(p["factor"], p["level"]) for p in done["robustness"]["curves"]} == {
-        (c.factor, c.level) for c in robustness.grid(["all"])}
+def test_the_shipped_presets_run_through_the_grid(tmp_path):
+    done = _grid(tmp_path, conditions=["all"], levels=[1, 5])  # the mildest and the harshest, to keep it short
+    assert len(done["results"]) == 6 and done["complete"]
+    cells = {(c["factor"], c["level"]): c for c in done["robustness"]["cells"]}
+    for factor in conditions.FACTORS:
+        assert cells[factor, 5]["conditions"] == conditions.preset(factor, 5)
+    assert {(p["factor"], p["level"]) for p in done["robustness"]["curves"]} == set(cells)

@@ -161,14 +161,15 @@ def policy_warnings(policies: Sequence[str], env_config: dict[str, Any]) -> list
     return warnings
 
 
-def clear_out(out: Path, overwrite: bool) -> None:
+def clear_out(out: Path, overwrite: bool, resumable: bool = False) -> None:
     """Make folder ``out`` for a new evaluate: an earlier one's files there are refused, or removed with
-    ``overwrite`` (and nothing else is)."""
+    ``overwrite`` (and nothing else is); ``resumable``: the refusal offers ``--resume`` too."""
     earlier = earlier_files(out)
     if earlier and not overwrite:
         shown = ", ".join(p.name for p in earlier[:4]) + (", ..." if len(earlier) > 4 else "")
-        raise ValueError(f"{out} holds the files of an earlier evaluate ({shown}): give --overwrite to replace "
-                         "them, or another --out")
+        resume = "--resume to go on from its cells, " if resumable else ""
+        raise ValueError(f"{out} holds the files of an earlier evaluate ({shown}): give {resume}--overwrite to "
+                         "replace them, or another --out")
     for file in earlier:
         file.unlink()
     out.mkdir(parents=True, exist_ok=True)

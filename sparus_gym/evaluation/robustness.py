@@ -203,29 +203,28 @@ def run(r: Request) -> Path:
         except ValueError as exc:
             raise ValueError(f"the env config of {cell.name} (--env-config with its preset on top): {exc}") from None
     out = Path(r.out)
-    state: dict[str, Any] = {"command": list(r.command), "version": __version__,
-             "env_config": config_to_dict(make_config(r.env_config)), "episodes": r.episodes, "seed": r.seed,
-             "reference": r.reference, "targets": [t.name for t in targets]}
-    earlier = earlier_files(out)
-    if r.resume and earlier:
-        summaries, rows, known = _resumed(out, state)
+    state: dict[str, Any] = {
+        "command": list(r.command), "version": __version__, "env_config": config_to_dict(make_config(r.env_config)),
+        "episodes": r.episodes, "seed": r.seed, "reference": r.reference, "targets": [t.name for t in targets]}
+    if r.resume and earlier_files(out):
+        summaries, rows, known, warned = _resumed(out, state)
     else:
-        if earlier and not r.overwrite:
-            raise ValueError(f"{out} holds the files of an earlier evaluate ({', '.join(p.name for p in earlier[:4])}"
-                             f"{', ...' if len(earlier) > 4 else ''}): give --resume to go on from its cells, "
-                             "--overwrite to replace them, or another --out")
-        clear_out(out, overwrite=True)
-        summaries, rows, known = [], [], []
+        if r.resume:
+            print(f"nothing to resume in {out}: starting the grid")
+        clear_out(out, r.overwrite, resumable=True)
+        summaries, rows, known, warned = [], [], [], []
     cells = _union(known, cells)
     done = {(s["policy"], s["suite"], s["factor"], s["level"]) for s in summaries}
     # Cell by cell, level 0 first: a run stopped early has whole low levels rather than scattered cells.
     pending = [(p, t, c) for c in cells if (c.factor, c.level) in configs for p in policies for t in targets
                if (p, t.name, c.factor, c.level) not in done]
-    jobs: list[Job] = [(_keyed, ((p, t.name, c.factor, c.level), fn, args)) for p, t, c in pending
-            for fn, args in episode_jobs(p, t, r.episodes, r.seed, configs[c.factor, c.level],
-                                         vecnormalize=r.vecnormalize)]
+    jobs: list[Job] = [
+        (_keyed, ((p, t.name, c.factor, c.level), fn, args)) for p, t, c in pending
+        for fn, args in episode_jobs(p, t, r.episodes, r.seed, configs[c.factor, c.level], vecnormalize=r.vecnormalize)
+    ]
     (out / "env-config.yaml").write_text(_yaml(state["env_config"]))
-    doc = state | {"warnings": warnings}
+    doc = state | {"warnings": list(dict.fromkeys([*warned, *warnings])),
+                   "policies": list(dict.fromkeys([*(s["policy"] for s in summaries), *policies]))}
     _save(out, doc, cells, summaries, rows, complete=False)  # from now on --resume and --overwrite know the folder
 
     def warm() -> None:
@@ -234,8 +233,8 @@ def run(r: Request) -> Path:
             for key in dict.fromkeys((c.factor, c.level) for q, _, c in pending if q == p):
                 warm_up(config=configs[key], **modes, **targets[0].env_kwargs())
 
-    print(f"robustness: {len(pending)} of {len(cells) * len(policies) * len(targets)} (policy, target, cell) to run, "
-          f"{len(pending) * r.episodes} episodes")
+    total = len(cells) * len(doc["policies"]) * len(targets)
+    print(f"robustness: {len(pending)} of {total} (policy, target, cell) to run, {len(pending) * r.episodes} episodes")
     stream = _episodes(run_jobs(jobs, r.backend, r.workers, r.address, warm) if jobs else iter(()), r, len(pending))
     by_key: dict[tuple[str, str, str, int], list[Any]] = {}
     try:
@@ -246,7 +245,7 @@ def run(r: Request) -> Path:
                 summaries.append(summary)
                 rows.extend(new_rows)
                 _save(out, doc, cells, summaries, rows, complete=False)
-    except KeyboardInterrupt:
+    except (KeyboardInterrupt, Exception):
         print(f"sparus-gym: {out} holds the {len(summaries)} (policy, target, cell) done; --resume goes on from them",
               file=sys.stderr)
         raise
@@ -294,11 +293,12 @@ def _union(known: Sequence[Cell], asked: Sequence[Cell]) -> list[Cell]:
     """The cells of the folder and of this run, level 0 first, then factor by factor."""
     cells = {(c.factor, c.level): c for c in [*known, *asked]}
     order = [BASE, *conditions.FACTORS]
-    return sorted(cells.values(), key=lambda c: (order.index(c.factor) if c.factor in order else len(order), c.level))
+    return sorted(cells.values(), key=lambda c: (order.index(c.factor), c.level))
 
 
-def _resumed(out: Path, state: dict[str, Any]) -> tuple[list[dict[str, Any]], list[dict[str, Any]], list[Cell]]:
-    """The summaries, episode rows and cells of the robustness evaluation in ``out``, if it was run as
+def _resumed(out: Path, state: dict[str, Any]
+             ) -> tuple[list[dict[str, Any]], list[dict[str, Any]], list[Cell], list[str]]:
+    """The summaries, episode rows, cells and warnings of the robustness evaluation in ``out``, if it was run as
     ``state`` says this one is (the same episodes, seed, targets, env config, reference and version)
     and its cells' presets are still the same."""
     try:
@@ -326,11 +326,14 @@ def _resumed(out: Path, state: dict[str, Any]) -> tuple[list[dict[str, Any]], li
         known.append(Cell(c["factor"], c["level"], c["conditions"]))
     summaries = earlier["results"]
     done = {(s["policy"], s["suite"], s["factor"], str(s["level"])) for s in summaries}
-    with open(out / "episodes.csv", newline="") as f:
-        # A run stopped between writing episodes.csv and results.json leaves rows of cells results.json lacks.
-        rows = [row for row in csv.DictReader(f) if (row["policy"], row["target"], row["factor"], row["level"]) in done]
+    rows = []
+    if summaries:  # a run stopped before its first cell wrote no episodes.csv
+        with open(out / "episodes.csv", newline="") as f:
+            # A stop between writing episodes.csv and results.json leaves rows of cells results.json lacks.
+            rows = [row for row in csv.DictReader(f)
+                    if (row["policy"], row["target"], row["factor"], row["level"]) in done]
     print(f"resuming {out}: {len(summaries)} (policy, target, cell) done")
-    return summaries, rows, known
+    return summaries, rows, known, list(earlier.get("warnings", []))
 
 
 def _plain(data: Any) -> Any:
@@ -348,11 +351,13 @@ def _save(out: Path, doc: dict[str, Any], cells: Sequence[Cell], summaries: Sequ
           rows: Sequence[dict[str, Any]], complete: bool, extra: dict[str, Any] | None = None,
           figure: bool = False) -> Path:
     """Write episodes.csv, then results.json, each whole or not at all (a stop in between leaves rows
-    that results.json does not list, which :func:`_resumed` drops)."""
+    that results.json does not list, which :func:`_resumed` drops), in the grid's order: cells, then
+    policies, targets and episodes, however the workers' results came in."""
+    summaries, rows = _ordered(doc, cells, summaries, rows)
     if rows:
         _replace(out / "episodes.csv", lambda f: _csv(f, rows))
     files = sorted(["env-config.yaml", *(["episodes.csv"] if rows else []), *([FIGURE] if figure else [])])
-    section = {k: doc[k] for k in ("episodes", "seed", "reference", "targets")} | {
+    section = {k: doc[k] for k in ("episodes", "seed", "reference", "policies", "targets")} | {
         "factors": list(dict.fromkeys(c.factor for c in cells if c.level > 0)),
         "levels": sorted({c.level for c in cells}),
         "cells": [{"factor": c.factor, "level": c.level, "conditions": _plain(c.conditions),
@@ -363,6 +368,19 @@ def _save(out: Path, doc: dict[str, Any], cells: Sequence[Cell], summaries: Sequ
         {k: doc[k] for k in ("command", "version", "env_config", "warnings")}
         | {"complete": complete, "robustness": section, "results": list(summaries), "files": files}, f, indent=2))
     return results
+
+
+def _ordered(doc: dict[str, Any], cells: Sequence[Cell], summaries: Sequence[dict[str, Any]],
+             rows: Sequence[dict[str, Any]]) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
+    """``summaries`` and ``rows`` by cell, policy, target and episode (rows read back from episodes.csv
+    hold their numbers as text)."""
+    cell = {(c.factor, c.level): k for k, c in enumerate(cells)}
+    policy = {p: k for k, p in enumerate(doc["policies"])}
+    target = {t: k for k, t in enumerate(doc["targets"])}
+    return (sorted(summaries, key=lambda s: (cell[s["factor"], int(s["level"])], policy[s["policy"]],
+                                             target[s["suite"]])),
+            sorted(rows, key=lambda r: (cell[r["factor"], int(r["level"])], policy[r["policy"]], target[r["target"]],
+                                        int(r["episode"]))))
 
 
 def _resolved(env_config: dict[str, Any], overlay: dict[str, Any]) -> dict[str, Any]:
@@ -394,12 +412,13 @@ def _report(out: Path, doc: dict[str, Any], cells: Sequence[Cell], summaries: Se
     from sparus_gym.evaluation.report import print_table
 
     factors = list(dict.fromkeys(c.factor for c in cells if c.level > 0))
+    summaries, rows = _ordered(doc, cells, summaries, rows)
     points = curves(summaries, doc["targets"])
     table = scores(points, factors, doc["reference"])
     levels = sorted({c.level for c in cells})
     at = {(p["policy"], p["factor"], p["level"]): p for p in points}
     lines = []
-    for policy in dict.fromkeys(s["policy"] for s in summaries):
+    for policy in doc["policies"]:
         for factor in factors or [BASE]:
             line: dict[str, Any] = {"policy": policy, "factor": factor}
             for level in levels:
