@@ -21,11 +21,16 @@ from typing import Any
 MANIFEST = Path(__file__).resolve().parent.parent / "agents" / "manifest.json"
 
 
-def scores(agent: str, results: dict[str, Any], legacy_version: str | None) -> dict[str, Any]:
-    """The manifest's ``scores`` entry of ``agent`` from a results file's content."""
+def scores(agent: str, results: dict[str, Any], legacy_version: str | None, drives_on_dwa: bool = False
+           ) -> dict[str, Any]:
+    """The manifest's ``scores`` entry of ``agent`` from a results file's content; an agent that
+    ``drives_on_dwa`` also records the digest of the DWA stack it was measured with."""
     version = results.get("version") or legacy_version
     if version is None:
         raise SystemExit("the results file records no package version: give --legacy-version")
+    if drives_on_dwa and "dwa_stack" not in results:
+        raise SystemExit(f"{agent} drives on the DWA and the results file records no digest of the DWA stack "
+                         "it was measured with (written before evaluate recorded it): evaluate it again")
     rows = [r for r in results["results"] if r["policy"] == agent and r["suite"].endswith("-eval")]
     if not rows:
         raise SystemExit(f"the results file has no evaluation suite scored for {agent!r}")
@@ -43,7 +48,10 @@ def scores(agent: str, results: dict[str, Any], legacy_version: str | None) -> d
         command = shlex.join(["sparus-gym", *args])
     else:
         command = str(argv)
-    return {"version": version, "command": command, "suites": suites}
+    entry = {"version": version, "command": command, "suites": suites}
+    if drives_on_dwa:
+        entry["dwa_stack"] = results["dwa_stack"]
+    return entry
 
 
 def main() -> None:
@@ -55,12 +63,16 @@ def main() -> None:
     manifest = json.loads(MANIFEST.read_text())
     if args.agent not in manifest:
         raise SystemExit(f"no shipped agent {args.agent!r}; shipped: {', '.join(sorted(manifest))}")
-    parts = [scores(args.agent, json.loads(f.read_text()), args.legacy_version) for f in args.results]
-    if len({p["version"] for p in parts}) > 1:
-        raise SystemExit("the results files are of different package versions: "
-                         + ", ".join(f"{f}: {p['version']}" for f, p in zip(args.results, parts, strict=True)))
+    drives_on_dwa = manifest[args.agent].get("env_kwargs", {}).get("action_mode") == "dwa-residual"
+    parts = [scores(args.agent, json.loads(f.read_text()), args.legacy_version, drives_on_dwa) for f in args.results]
+    for key, what in (("version", "package versions"), ("dwa_stack", "DWA stacks")):
+        if len({p.get(key) for p in parts}) > 1:
+            raise SystemExit(f"the results files are of different {what}: "
+                             + ", ".join(f"{f}: {p.get(key)}" for f, p in zip(args.results, parts, strict=True)))
     merged = {"version": parts[0]["version"], "command": " && ".join(dict.fromkeys(p["command"] for p in parts)),
               "suites": {k: v for p in parts for k, v in p["suites"].items()}}
+    if drives_on_dwa:
+        merged["dwa_stack"] = parts[0]["dwa_stack"]
     manifest[args.agent]["scores"] = merged
     MANIFEST.write_text(json.dumps(manifest, indent=2) + "\n")
     print(f"{args.agent}: {len(manifest[args.agent]['scores']['suites'])} suites recorded in {MANIFEST}")

@@ -115,6 +115,7 @@ class Source:
     machines: tuple[tuple[str, str], ...] = ()
 
     def machine_of(self, version: str) -> str:
+        version = version.split(",")[0]  # "0.13.0.dev0, on an earlier DWA…" (see source_rows)
         return dict(self.machines).get(version, self.machine if self.agent is None else UNRECORDED)
 
     def where(self) -> str:
@@ -128,8 +129,14 @@ def _results(folder: str) -> dict[str, Any]:
 def source_rows(source: Source) -> tuple[dict[str, dict[str, Any]], str, str]:
     """Suite → row (success_rate, collision_rate, suite_version...), the command and the version."""
     if source.agent is not None:
-        scores = json.loads(MANIFEST.read_text())[source.agent]["scores"]
-        return dict(scores["suites"]), display_command(scores["command"]), scores["version"]
+        from sparus_gym.planning.move_base import stack_digest
+
+        entry = json.loads(MANIFEST.read_text())[source.agent]
+        scores, version = entry["scores"], entry["scores"]["version"]
+        drives_on_dwa = entry.get("env_kwargs", {}).get("action_mode") == "dwa-residual"
+        if drives_on_dwa and scores.get("dwa_stack") != stack_digest():
+            version += ", on an earlier DWA than today's"  # it drives on the DWA: its scores are of that one
+        return dict(scores["suites"]), display_command(scores["command"]), version
     results = _results(source.folder or "")
     rows = {r["suite"]: r for r in results["results"] if r["policy"] == source.policy}
     if not rows:

@@ -46,24 +46,30 @@ def _first_line(doc: str | None) -> str:
 def _agents() -> list[tuple[str, str]]:
     from importlib import resources
 
-    from sparus_gym.agents import agent_names, agent_scores
+    from sparus_gym.agents import agent_env_kwargs, agent_names, agent_scores
 
     folder = resources.files("sparus_gym.agents")
     out = []
     for name in agent_names():
         card = (folder / f"{name}.md").read_text()
         summary = _sentence(next((line for line in card.splitlines()[1:] if line.strip()), "").rstrip(","))
-        out.append((name, f"{summary} — {_headline(agent_scores(name))}"))
+        drives_on_dwa = (agent_env_kwargs(name) or {}).get("action_mode") == "dwa-residual"
+        out.append((name, f"{summary} — {_headline(agent_scores(name), drives_on_dwa)}"))
     return out
 
 
-def _headline(scores: dict[str, Any] | None) -> str:
+def _headline(scores: dict[str, Any] | None, drives_on_dwa: bool = False) -> str:
     """An agent's success rate on each suite it was scored on, where the suite's maps are still those
-    it was scored on; a suite whose maps have changed since is named as not scored."""
+    it was scored on; a suite whose maps have changed since is named as not scored. An agent that
+    ``drives_on_dwa`` has no current scores once the DWA stack has changed."""
     from sparus_gym.maps import load_suite
+    from sparus_gym.planning.move_base import stack_digest
 
     if not scores:
         return "not scored on the current suites"
+    if drives_on_dwa and scores.get("dwa_stack") != stack_digest():
+        return (f"not scored with today's DWA, which it drives on (its scores of {scores['version']} are of an "
+                "earlier planning code or configs/baselines/dwa.yaml)")
     current, stale = [], []
     for suite, s in scores["suites"].items():
         try:

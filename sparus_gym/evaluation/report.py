@@ -109,6 +109,7 @@ def _write(r: Request, out: Path, summaries: list[dict[str, Any]], episodes: lis
 
     from sparus_gym import __version__
     from sparus_gym.config import config_to_dict, make_config
+    from sparus_gym.planning.move_base import stack_digest
 
     config = make_config(r.env_config)
     resolved = config_to_dict(config)
@@ -125,8 +126,8 @@ def _write(r: Request, out: Path, summaries: list[dict[str, Any]], episodes: lis
     results = out / "results.json"
     # Last, with the list of what this run wrote: what a later --overwrite removes.
     results.write_text(json.dumps(
-        {"command": list(r.command), "version": __version__, "env_config": resolved, "warnings": warnings,
-         "results": summaries, "benchmarks": overall, "files": files}, indent=2))
+        {"command": list(r.command), "version": __version__, "dwa_stack": stack_digest(), "env_config": resolved,
+         "warnings": warnings, "results": summaries, "benchmarks": overall, "files": files}, indent=2))
     print(f"wrote {results}, {out / 'episodes.csv'} and figures in {out}")
     return results
 

@@ -51,6 +51,7 @@ Where it departs from move_base, and why (each a failure seen on this benchmark'
 
 from __future__ import annotations
 
+import hashlib
 import math
 from dataclasses import dataclass
 from typing import Any, ClassVar
@@ -67,7 +68,7 @@ from sparus_gym.planning.route import distance_field, plan_passable
 from sparus_gym.resources import shipped_file
 from sparus_gym.sim.navigation import CurrentEstimator
 
-__all__ = ["FROM_ENV", "DWAParams", "MoveBase", "shipped_params"]
+__all__ = ["FROM_ENV", "DWAParams", "MoveBase", "shipped_params", "stack_digest"]
 
 
 @dataclass(frozen=True)
@@ -185,6 +186,22 @@ def shipped_params() -> dict[str, Any]:
     file = shipped_file("baselines", "dwa")
     assert file is not None, "configs/baselines/dwa.yaml is shipped with the package"
     return yaml_mapping(file.read_text(), "configs/baselines/dwa.yaml")
+
+
+def stack_digest() -> str:
+    """A digest of the stack as shipped: the planning package's code and ``configs/baselines/dwa.yaml``.
+    Scores of an agent that drives on the DWA (the ``dwa-residual`` action mode) hold only for the
+    stack they were measured with; any change to either, comments included, calls for a re-score."""
+    from importlib import resources
+
+    digest = hashlib.sha256()
+    package = resources.files("sparus_gym.planning")
+    for name in sorted(f.name for f in package.iterdir() if f.name.endswith(".py")):
+        digest.update(name.encode() + b"\0" + (package / name).read_bytes())
+    file = shipped_file("baselines", "dwa")
+    assert file is not None, "configs/baselines/dwa.yaml is shipped with the package"
+    digest.update(b"dwa.yaml\0" + file.read_bytes())
+    return digest.hexdigest()[:16]
 
 
 _RECOVERIES = ("back_out", "conservative_reset", "rotate", "aggressive_reset", "rotate")
