@@ -6,10 +6,11 @@
     python scripts/results_table.py --check                # exit 1 if a table there differs from its results
 
 The named tables (``TABLES``) are built from committed results only: the ``results.json`` of
-`sparus-gym evaluate` folders under ``docs/results/`` and the shipped agents' scores in
-``agents/manifest.json``. In a Markdown file a table sits between ``<!-- table: NAME -->`` and
-``<!-- end table -->``; `--write` replaces what is between them, and ``tests/test_docs_tables.py``
-fails when a file's table and its results disagree. Each table ends with the commands, package
+`sparus-gym evaluate` folders under ``docs/results/``, the ``seed-scores.json`` of
+``scripts/seed_scores.py`` there and the shipped agents' scores in ``agents/manifest.json``. In a
+Markdown file a table sits between ``<!-- table: NAME -->`` and ``<!-- end table -->``; `--write`
+replaces what is between them, and ``tests/test_docs_tables.py`` fails when a file's table and its
+results disagree. Each table ends with the commands, package
 versions and machines its rows come from.
 """
 
@@ -211,6 +212,16 @@ def suite_table(sources: list[Source]) -> str:
     return markdown_table(rows, labels.__getitem__) + "\n\n" + _provenance(sources, note)
 
 
+def seed_table(folder: str) -> str:
+    """``scripts/seed_scores.py``'s table of the ``seed-scores.json`` it wrote in ``docs/results/<folder>/``:
+    the scores over training seeds with their bootstrap intervals, and the command."""
+    from sparus_gym.evaluation.aggregate import markdown_table as seed_markdown
+
+    written = json.loads((RESULTS / folder / "seed-scores.json").read_text())
+    return (seed_markdown(written["groups"]) + f"\n\n{GENERATED} `docs/results/{folder}/seed-scores.json`, "
+            f"written by `{shlex.join(['python', *written['command']])}`.")
+
+
 # --- The tables of the README and the documentation -------------------------------------------------
 
 BASELINE_NAMES = ["dwa", "dwa-oracle", "apf", "vfh", "bug2", "reactive", "straight", "random"]
@@ -278,6 +289,7 @@ TABLES: dict[str, Callable[[], str]] = {
     "learned": lambda: grid_table([*LEARNED, *_baselines(["dwa", "dwa-oracle", "vfh", "reactive"])],
                                   bold=frozenset({"ppo-dwa-residual, as shipped in 0.11.0"})),
     "tried": lambda: grid_table([*TRIED, *_baselines(["dwa"])]),
+    "seeds-example": lambda: seed_table("ppo-mixed-seed-scores-0.13"),
 }
 
 
