@@ -237,10 +237,8 @@ SHIPPED = [
            machines=(("0.12.0", TWO_CORES), ("0.13.0.dev0", TWO_CORES))),
     Source(policy="ppo-mixed", label="ppo-mixed", agent="ppo-mixed", machines=(("0.13.0.dev0", TWO_CORES),)),
 ]
-DWA_NOW = [
-    Source(policy="dwa", label="dwa", folder="dwa-100-0.12", version="0.12.0", machine=TWO_CORES),
-    Source(policy="dwa", label="dwa (traps-eval only)", folder="dwa-traps-eval-v2", machine=TWO_CORES),
-]
+DWA_NOW = [Source(policy="dwa", label="dwa", folder="dwa-100-0.13", machine=TWO_CORES)]
+DWA_012 = Source(policy="dwa", label="dwa", folder="dwa-100-0.12", version="0.12.0", machine=TWO_CORES)
 LEARNED = [
     Source(policy="/work/runs/ppo-dwa-res-1/best_model.zip", label="ppo-dwa-residual, as shipped in 0.11.0",
            folder="ppo-dwa-res-1-100", version="0.11.0"),
@@ -280,12 +278,12 @@ TABLES: dict[str, Callable[[], str]] = {
                                    bold=frozenset({"ppo-dwa-residual", "ppo-mixed", "dwa"})),
     "baselines-summary": lambda: summary_table("benchmark-100", "0.4.0", TWO_CORES),
     "baselines": lambda: suite_table(_baselines(BASELINE_NAMES)),
-    "dwa-0.12": lambda: suite_table(DWA_NOW[:1]),
+    "dwa-0.12": lambda: suite_table([DWA_012]),
     "current": lambda: suite_table([
         Source(policy="ppo-dwa-residual", label="ppo-dwa-residual", folder="ppo-dwa-residual-100-0.13",
                machine=TWO_CORES),
         Source(policy="ppo-mixed", label="ppo-mixed", folder="ppo-mixed-100-0.13", machine=TWO_CORES),
-        Source(policy="dwa", label="dwa", folder="dwa-traps-eval-v2", machine=TWO_CORES)]),
+        *DWA_NOW]),
     "learned": lambda: grid_table([*LEARNED, *_baselines(["dwa", "dwa-oracle", "vfh", "reactive"])],
                                   bold=frozenset({"ppo-dwa-residual, as shipped in 0.11.0"})),
     "tried": lambda: grid_table([*TRIED, *_baselines(["dwa"])]),
