@@ -145,8 +145,8 @@ def test_generated_maps_are_feasible_reproducible_and_distinct(family: str) -> N
     print(f"{family}: generation {1e3 * np.mean(times):.1f} ms mean, {1e3 * max(times):.1f} ms max")
 
 
-def straight_route_hits(m: Map) -> bool:
-    """Whether the hull, run along the straight start→goal line, touches a collidable obstacle (pymunk)."""
+def hull_space(m: Map) -> pymunk.Space:
+    """The map's collidable obstacles as pymunk shapes."""
     space = pymunk.Space()
     for o in m.obstacles:
         if m.collidable(o):
@@ -154,6 +154,12 @@ def straight_route_hits(m: Map) -> bool:
                 space.add(pymunk.Circle(space.static_body, o.radius, (o.x, o.y)))
             else:
                 space.add(*(pymunk.Poly(space.static_body, list(part)) for part in o.parts))
+    return space
+
+
+def straight_route_hits(m: Map) -> bool:
+    """Whether the hull, run along the straight start→goal line, touches a collidable obstacle (pymunk)."""
+    space = hull_space(m)
     hit = space.segment_query_first((m.start.x, m.start.y), (m.goal.x, m.goal.y), HULL_RADIUS, pymunk.ShapeFilter())
     return hit is not None
 

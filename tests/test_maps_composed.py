@@ -17,6 +17,7 @@ import numpy as np
 import pymunk
 import pytest
 import yaml
+from test_maps import hull_space
 
 import sparus_gym  # noqa: F401 (registers the env)
 from sparus_gym.config import ConfigError
@@ -60,17 +61,6 @@ def fresh_caches() -> Iterator[None]:
     generators._cached_map.cache_clear()
     paths._cached_route.cache_clear()
 
-
-def hull_space(m: Map) -> pymunk.Space:
-    """The map's collidable obstacles as pymunk shapes."""
-    space = pymunk.Space()
-    for o in m.obstacles:
-        if m.collidable(o):
-            if isinstance(o, Circle):
-                space.add(pymunk.Circle(space.static_body, o.radius, (o.x, o.y)))
-            else:
-                space.add(*(pymunk.Poly(space.static_body, list(part)) for part in o.parts))
-    return space
 
 
 def swept(space: pymunk.Space, a: Any, b: Any, radius: float) -> bool:
