@@ -465,3 +465,19 @@ def test_ctrl_c_while_evaluate_starts_its_workers_exits_with_one_line(tmp_path):
     lines = [line for line in out.replace("\r", "\n").splitlines() if line.strip() and "episode" not in line]
     assert code == 130 and lines == ["sparus-gym: interrupted"], out
     assert not (tmp_path / "out" / "results.json").exists()
+
+
+def test_an_interrupt_python_swallowed_is_raised_again_at_the_next_step():
+    # A signal whose KeyboardInterrupt lands in an import-lock or weakref callback is only printed as
+    # "Exception ignored": the run would go on to its end. The run's callback raises it again.
+    from sparus_gym.training import run as training_run
+
+    watch = training_run._signal_watch()
+    training_run._SIGNALLED.clear()
+    assert watch._on_step()
+    training_run._SIGNALLED.set()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            watch._on_step()
+    finally:
+        training_run._SIGNALLED.clear()

@@ -194,8 +194,29 @@ def _check_checkpoint(run: Path, checkpoint: Path) -> None:
         raise TrainingError(f"{exc}{hint}") from exc
 
 
+#: Set by a Ctrl-C or SIGTERM during a run. Python only prints an exception raised inside a weakref or
+#: import-lock callback ("Exception ignored"), so a signal landing there would be lost; the run's
+#: callback raises it again at the next step.
+_SIGNALLED = threading.Event()
+
+
 def _terminate(signum: int, frame: Any) -> None:
+    _SIGNALLED.set()
     raise KeyboardInterrupt
+
+
+def _signal_watch() -> Any:
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    class SignalWatch(BaseCallback):
+        """Raises the interrupt a signal asked for, where the handler's own raise was swallowed."""
+
+        def _on_step(self) -> bool:
+            if _SIGNALLED.is_set():
+                raise KeyboardInterrupt
+            return True
+
+    return SignalWatch()
 
 
 @contextmanager
@@ -299,14 +320,17 @@ def train(cfg: TrainConfig, run: Path, extra_callbacks: Sequence[Any] = (), resu
     first step: then nothing is saved, and the folder of a new run is removed).
     """
     # SIGTERM (a batch scheduler's notice, `kill`) stops the run like Ctrl-C: checkpoint, summary, exit;
-    # from the start, so that while the run starts it leaves no half-made folder either.
+    # from the start, so that while the run starts it leaves no half-made folder either. Both are
+    # remembered, in case Python swallows the KeyboardInterrupt (see _SIGNALLED).
     if threading.current_thread() is not threading.main_thread():  # a sweep's trial: the sweep handles signals
         return _train(cfg, run, extra_callbacks, resume_from, report)
-    previous = signal.signal(signal.SIGTERM, _terminate)
+    _SIGNALLED.clear()
+    previous = {s: signal.signal(s, _terminate) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
-        return _train(cfg, run, extra_callbacks, resume_from, report)
+        return _train(cfg, run, [*extra_callbacks, _signal_watch()], resume_from, report)
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        for s, handler in previous.items():
+            signal.signal(s, handler)
 
 
 def _train(cfg: TrainConfig, run: Path, extra_callbacks: Sequence[Any], resume_from: Path | None,
